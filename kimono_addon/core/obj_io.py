@@ -1,17 +1,21 @@
 """Vertex positions and face topology from Wavefront OBJ files (plain or gzipped), with numpy.
 
 Marvelous Designer, CLO and Blender write one ``v x y z`` line per vertex; the parsing here is
-done by the regex engine and numpy in C, never a Python loop over lines.
+done on the file's bytes by numpy in C, never a Python loop over lines.
 """
 import gzip
-import re
+import warnings
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
 
-_VERTEX_LINE = re.compile(rb"^v[ \t]+([^\r\n]*)", re.MULTILINE)
-_FACE_LINE = re.compile(rb"^f[ \t]+([^\r\n]*)", re.MULTILINE)
-_FACE_SUFFIX = re.compile(rb"/[^\s]*")
+# ASCII whitespace as ``bytes.split`` sees it.
+_WHITESPACE = np.zeros(256, dtype=bool)
+_WHITESPACE[[9, 10, 11, 12, 13, 32]] = True
+# What a face line may hold once its texture and normal indices are cut out.
+_FACE_CHARACTERS = _WHITESPACE.copy()
+_FACE_CHARACTERS[[ord(c) for c in "0123456789+-"]] = True
 
 
 class ObjError(ValueError):
@@ -31,50 +35,116 @@ def read_bytes(path):
     if data[:2] == b"\x1f\x8b":  # gzip magic, whatever the file is called
         try:
             data = gzip.decompress(data)
-        except (OSError, EOFError) as error:
+        except (OSError, EOFError, zlib.error) as error:
             raise ObjError(f"{path}: not a readable gzip file ({error})") from None
     return data
 
 
+def _lines(data):
+    """The file as a byte array (ending in a newline) with every line's start, length and kind."""
+    buf = np.frombuffer(bytes(data) + b"\n", dtype=np.uint8)
+    ends = np.flatnonzero(buf == 10)
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    first = buf[starts]
+    second = buf[np.minimum(starts + 1, len(buf) - 1)]
+    keyword_ends = (second == 32) | (second == 9)
+    return buf, starts, ends - starts + 1, keyword_ends & (first == ord("v")), keyword_ends & (first == ord("f"))
+
+
+def _select(buf, starts, lengths, chosen):
+    """The bytes of the chosen lines, concatenated (each keeps its newline), and their starts in it."""
+    selected = buf[np.repeat(chosen, lengths)]
+    line_starts = np.concatenate([[0], np.cumsum(lengths[chosen])[:-1]]).astype(np.int64)
+    return selected, line_starts
+
+
+def _tokens_per_line(selected, line_count):
+    """Whitespace-separated tokens on each of the newline-terminated lines in ``selected``."""
+    space = _WHITESPACE[selected]
+    token_starts = np.flatnonzero(~space & np.concatenate([[True], space[:-1]]))
+    newlines = np.flatnonzero(selected == 10)
+    return np.bincount(np.searchsorted(newlines, token_starts), minlength=line_count)[:line_count]
+
+
 def parse_obj(data, source="<obj>"):
-    vertex_lines = _VERTEX_LINE.findall(data)
-    if not vertex_lines:
+    lines = _lines(data)
+    buf, starts, lengths, is_vertex, is_face = lines
+    vertex_count = int(np.count_nonzero(is_vertex))
+    if not vertex_count:
         raise ObjError(f"{source}: no vertex ('v x y z') lines")
-    values = np.array(b" ".join(vertex_lines).split(), dtype=object)
-    per_line = len(values) / len(vertex_lines)
-    if per_line not in (3.0, 4.0, 6.0, 7.0):
-        raise ObjError(f"{source}: vertex lines must have 3 coordinates (optionally w or a colour), "
-                       f"found {len(values)} numbers on {len(vertex_lines)} lines")
+    selected, line_starts = _select(buf, starts, lengths, is_vertex)
+    selected[line_starts] = 32  # the 'v' keyword
+    per_line = _tokens_per_line(selected, vertex_count)
+    counts = np.unique(per_line)
+    if len(counts) != 1 or counts[0] not in (3, 4, 6, 7):
+        usual = int(np.bincount(per_line).argmax())
+        odd = int(np.flatnonzero(per_line != usual)[0]) if len(counts) > 1 else 0
+        line = int(np.flatnonzero(is_vertex)[odd]) + 1
+        raise ObjError(f"{source}: vertex lines must all have 3 coordinates (optionally w or a colour), "
+                       f"line {line} has {int(per_line[odd])} numbers"
+                       + (f" where the others have {usual}" if len(counts) > 1 else ""))
     try:
-        numbers = values.astype(float).reshape(len(vertex_lines), int(per_line))
+        numbers = np.array(selected.tobytes().split(), dtype=float).reshape(vertex_count, int(counts[0]))
     except ValueError as error:
         raise ObjError(f"{source}: a vertex line is not numeric ({error})") from None
     positions = numbers[:, :3]
     if not np.all(np.isfinite(positions)):
         bad = int(np.flatnonzero(~np.all(np.isfinite(positions), axis=1))[0])
         raise ObjError(f"{source}: vertex {bad + 1} is not finite: {positions[bad].tolist()}")
-    face_sizes, face_vertices = _parse_faces(data, len(positions), source)
+    face_sizes, face_vertices = _faces(lines, len(positions), source)
     return ObjMesh(positions, face_sizes, face_vertices)
 
 
 def _parse_faces(data, vertex_count, source):
-    face_lines = _FACE_LINE.findall(data)
-    if not face_lines:
+    return _faces(_lines(data), vertex_count, source)
+
+
+def _faces(lines, vertex_count, source):
+    buf, starts, lengths, is_vertex, is_face = lines
+    face_count = int(np.count_nonzero(is_face))
+    if not face_count:
         return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
-    # "f 1/1/1 2/2/2 3/3/3" -> "1 2 3"; faces are separated by a 0, never a valid OBJ index.
-    joined = _FACE_SUFFIX.sub(b"", b" 0 ".join(face_lines))
-    try:
-        tokens = np.array(joined.split(), dtype=np.int64)
-    except ValueError as error:
-        raise ObjError(f"{source}: a face line is not made of vertex indices ({error})") from None
+    selected, line_starts = _select(buf, starts, lengths, is_face)
+    # "f 1/1/1 2/2/2 3/3/3" -> "0 1 2 3": the keyword becomes a 0 (never a valid OBJ index) that
+    # separates the faces, and everything from a corner's first '/' to the next blank (its texture
+    # and normal indices) is cut out.
+    selected[line_starts] = ord("0")
+    slashes = np.flatnonzero(selected == ord("/"))
+    if slashes.size:
+        blanks = np.flatnonzero(_WHITESPACE[selected])  # the line's newline always follows
+        next_blank = np.searchsorted(blanks, slashes)
+        first = np.concatenate([[True], next_blank[1:] != next_blank[:-1]])  # a corner's first '/'
+        edges = np.empty(2 * int(np.count_nonzero(first)), dtype=np.int64)
+        edges[0::2] = slashes[first]
+        edges[1::2] = blanks[next_blank[first]]
+        runs = np.diff(np.concatenate([[0], edges, [len(selected)]]))
+        selected = selected[np.repeat(np.arange(len(runs)) % 2 == 0, runs)]
+    allowed = _FACE_CHARACTERS[selected]
+    if not np.all(allowed):
+        bad = selected[int(np.flatnonzero(~allowed)[0])]
+        raise ObjError(f"{source}: a face line is not made of vertex indices (found {bytes([bad])!r})")
+    space = _WHITESPACE[selected]
+    token_count = int(np.count_nonzero(~space[1:] & space[:-1]))  # every selected line starts with '0'
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # numpy warns where it stops early; the count below says so
+        tokens = np.fromstring(selected.tobytes(), dtype=np.int64, sep=" ")
+    if len(tokens) != token_count + 1:
+        raise ObjError(f"{source}: a face line is not made of vertex indices")
     breaks = np.flatnonzero(tokens == 0)
-    face_sizes = np.diff(np.concatenate([[-1], breaks, [len(tokens)]])) - 1
+    if len(breaks) != face_count:
+        raise ObjError(f"{source}: a face uses vertex index 0; OBJ indices start at 1 (or count back from -1)")
+    face_sizes = np.diff(np.concatenate([breaks, [len(tokens)]])) - 1
     corners = tokens[tokens != 0]
-    # Negative indices count back from the vertices read so far; resolve them against the end.
-    corners = np.where(corners < 0, vertex_count + corners, corners - 1)
-    if corners.size and (corners.min() < 0 or corners.max() >= vertex_count):
-        raise ObjError(f"{source}: a face uses vertex {int(corners.max()) + 1} but the file has {vertex_count}")
-    return face_sizes, corners
+    # Negative indices count back from the vertices read so far (before that face's line).
+    vertices_before = np.cumsum(is_vertex)[is_face]
+    before = np.repeat(vertices_before, face_sizes)
+    resolved = np.where(corners < 0, before + corners, corners - 1)
+    bad = (resolved < 0) | (resolved >= vertex_count)
+    if np.any(bad):
+        first = int(np.flatnonzero(bad)[0])
+        raise ObjError(f"{source}: a face uses vertex {int(corners[first])} but the file has {vertex_count} vertices"
+                       + (f" ({int(before[first])} before that face)" if corners[first] < 0 else ""))
+    return face_sizes, resolved
 
 
 def read_obj(path):

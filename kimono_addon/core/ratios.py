@@ -58,7 +58,10 @@ def smooth_ratios(distances, threshold, fallback="nearest"):
     if np.any(exact):
         ratios[exact] = 1.0 / np.count_nonzero(exact)
         return ratios
-    weights = np.where(similar, (np.maximum(threshold - distances, 0.0) / (threshold * distances)) ** 2, 0.0)
+    # Scaled by (c * D_min)^2, which the normalisation cancels, so that tiny distances cannot
+    # overflow to inf (and inf / inf to NaN): every scaled weight is at most c^2.
+    nearest = float(np.min(distances[similar]))
+    weights = np.where(similar, (np.maximum(threshold - distances, 0.0) * (nearest / np.where(similar, distances, 1.0))) ** 2, 0.0)
     total = float(np.sum(weights))
     if total <= 0.0:
         # Every similar example sits exactly on the threshold: treat them alike.

@@ -1,0 +1,33 @@
+"""Shared set-up for the pure-Python core tests: no Blender, deterministic hypothesis runs."""
+import os
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, settings
+
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+if REPO_ROOT not in sys.path:
+    sys.path.insert(0, REPO_ROOT)
+
+settings.register_profile(
+    "core",
+    derandomize=True,
+    max_examples=60,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+    print_blob=True,
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "core"))
+
+
+@pytest.fixture(autouse=True)
+def _no_blender():
+    """The core must stay importable and usable without Blender."""
+    yield
+    assert "bpy" not in sys.modules and "mathutils" not in sys.modules
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20020707)
