@@ -104,8 +104,16 @@ def load(path):
         raise ManifestError(f"{path}: manifest file not found") from None
     except (OSError, UnicodeDecodeError) as error:
         raise ManifestError(f"{path}: cannot be read ({error})") from None
+    def no_duplicate_keys(pairs):
+        # json.loads would silently keep the last of two "ShoulderRight" joints (or bones in a pose)
+        keys = [key for key, _ in pairs]
+        for key in keys:
+            if keys.count(key) > 1:
+                raise ManifestError(f"{path}: {key!r} appears twice in the same JSON object")
+        return dict(pairs)
+
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=no_duplicate_keys)
     except json.JSONDecodeError as error:
         raise ManifestError(f"{path}: not valid JSON: {error.msg} at line {error.lineno}, column {error.colno}") from None
     return parse(data, path)
@@ -114,7 +122,7 @@ def load(path):
 def parse(data, path):
     if not isinstance(data, dict):
         raise ManifestError(f"{path}: the manifest must be a JSON object")
-    if data.get("format") != FORMAT_VERSION:
+    if data.get("format") != FORMAT_VERSION or isinstance(data.get("format"), bool):
         raise ManifestError(f"{path}: 'format' must be {FORMAT_VERSION}, got {data.get('format')!r}")
     obj_up = data.get("obj_up", "Y")
     if obj_up not in ("Y", "Z"):
