@@ -21,13 +21,6 @@ settings.register_profile(
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "core"))
 
 
-@pytest.fixture(autouse=True)
-def _no_blender():
-    """The core must stay importable and usable without Blender."""
-    yield
-    assert "bpy" not in sys.modules and "mathutils" not in sys.modules
-
-
 @pytest.fixture
 def rng():
     return np.random.default_rng(20020707)

@@ -205,3 +205,20 @@ def test_default_joints_are_kinect_joints():
     assert set(joints.DEFAULT_JOINTS) <= set(joints.KINECT_JOINTS)
     assert len(set(joints.KINECT_JOINTS)) == 25
     assert joints.DEFAULT_THRESHOLD > 0
+
+
+def test_core_imports_without_blender():
+    """``kimono_addon`` and every ``core`` module import without bpy or mathutils."""
+    import os
+    import subprocess
+    import sys
+
+    repo_root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+    code = (
+        "import sys, kimono_addon, pkgutil, importlib, kimono_addon.core as core\n"
+        "for m in pkgutil.iter_modules(core.__path__): importlib.import_module('kimono_addon.core.' + m.name)\n"
+        "bad = sorted(n for n in sys.modules if n.split('.')[0] in ('bpy', 'mathutils', 'bmesh'))\n"
+        "assert not bad, bad\n"
+    )
+    subprocess.run([sys.executable, "-c", code], cwd=repo_root, check=True)
