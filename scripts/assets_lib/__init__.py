@@ -1,0 +1,1 @@
+"""Helpers for scripts/build_assets.py (kimono sample assets)."""

@@ -1,0 +1,268 @@
+"""Build the sample kimono assets (body, armature, kimono, 18 target shapes, validation
+shapes, manifest, base.blend) deterministically with headless Blender (bpy wheel).
+
+    python scripts/build_assets.py                    # everything, final quality
+    python scripts/build_assets.py --quality draft    # fast iteration (fewer substeps)
+    python scripts/build_assets.py --only-base        # body + kimono + rest settle only
+    python scripts/build_assets.py --only ShoulderLeft_39 --only V3_A45
+    python scripts/build_assets.py --render-only      # contact sheets of what is built
+    python scripts/build_assets.py --from-anny-wheel anny-0.6.2-py3-none-any.whl
+                                                     # re-derive assets/kimono/body/
+"""
+import argparse
+import gzip
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+from mathutils import Quaternion, Vector  # noqa: E402
+
+from assets_lib import body as bodylib  # noqa: E402
+from assets_lib import kimono as kimonolib  # noqa: E402
+from assets_lib import poses as poselib  # noqa: E402
+from assets_lib import sim  # noqa: E402
+
+OUT = os.path.join(ROOT, "assets", "kimono")
+BODY_DIR = os.path.join(OUT, "body")
+
+SETTLE_FRAMES = 150     # rest-pose drape of the freshly cut kimono
+MOVE_FRAMES = 24        # rest -> pose
+HOLD_FRAMES = 48        # hold the pose while the cloth settles
+FPS = 24
+
+T0 = time.time()
+
+
+def log(msg):
+    print(f"[{time.time() - T0:7.1f}s] {msg}", flush=True)
+
+
+def gz_write(path, data: bytes):
+    with open(path, "wb") as fh:
+        with gzip.GzipFile(fileobj=fh, mode="wb", mtime=0, filename="") as gz:
+            gz.write(data)
+
+
+def reset_scene():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    sc.render.fps = FPS
+    sc.frame_start = 1
+    sc.frame_end = 1
+    sc.unit_settings.system = "METRIC"
+    sc.unit_settings.scale_length = 1.0
+
+
+def material(name, rgba):
+    m = bpy.data.materials.new(name)
+    m.diffuse_color = rgba
+    return m
+
+
+def build_base(quality):
+    reset_scene()
+    data = bodylib.BodyData(BODY_DIR)
+    arm, body = bodylib.build_body_and_armature(bpy, data)
+    body.data.materials.append(material("Skin", (0.80, 0.62, 0.52, 1.0)))
+    log(f"body: {len(body.data.vertices)} verts, {len(body.data.polygons)} faces; "
+        f"armature: {len(arm.data.bones)} bones (T rest)")
+
+    km = kimonolib.build_kimono(body, arm)
+    log(f"kimono cut: {km.info['n_verts']} verts, {km.info['n_faces']} faces")
+    me = bpy.data.meshes.new("Kimono")
+    me.from_pydata(km.verts.tolist(), [], [list(f) for f in km.faces])
+    me.update()
+    for nm, c in (("Kimono", (0.13, 0.22, 0.50, 1)), ("Obi", (0.78, 0.58, 0.18, 1)),
+                  ("Eri", (0.92, 0.90, 0.84, 1))):
+        me.materials.append(material(nm, c))
+    me.polygons.foreach_set("material_index", km.face_mat.tolist())
+    for p in me.polygons:
+        p.use_smooth = True
+    ob = bpy.data.objects.new("Kimono", me)
+    bpy.context.scene.collection.objects.link(ob)
+
+    # skinning: weights from the body
+    bones = [b.name for b in arm.data.bones]
+    body_W = np.zeros((len(body.data.vertices), len(bones)))
+    gi = {g.index: bones.index(g.name) for g in body.vertex_groups}
+    for v in body.data.vertices:
+        for g in v.groups:
+            body_W[v.index, gi[g.group]] = g.weight
+    W = kimonolib.skin_weights(km, body, bones, body_W)
+    for j, b in enumerate(bones):
+        nz = np.nonzero(W[:, j] > 0)[0]
+        if len(nz) == 0:
+            continue
+        vg = ob.vertex_groups.new(name=b)
+        for i in nz:
+            vg.add([int(i)], float(W[i, j]), "REPLACE")
+    regions = kimonolib.region_weights(km, bones, W)
+    for g in ("ShoulderLeft", "ShoulderRight", "ElbowLeft", "ElbowRight"):
+        vg = ob.vertex_groups.new(name=g)
+        for i in np.nonzero(regions[g] > 1e-4)[0]:
+            vg.add([int(i)], float(regions[g][i]), "REPLACE")
+    vg = ob.vertex_groups.new(name="Pin")
+    for i in np.nonzero(km.pin > 0)[0]:
+        vg.add([int(i)], float(km.pin[i]), "REPLACE")
+    mod = ob.modifiers.new("Armature", "ARMATURE")
+    mod.object = arm
+    log("kimono skinned: bone groups + ShoulderLeft/Right, ElbowLeft/Right regions + Pin")
+
+    # drape at rest
+    sim.ensure_collision(body)
+    sim.add_cloth(ob, quality=quality, frame_end=SETTLE_FRAMES)
+    log(f"rest drape: {SETTLE_FRAMES} frames ({quality})")
+    co, res, _ = sim.run(bpy, ob, SETTLE_FRAMES, log=log, every=15)
+    log(f"rest drape settled: residual {res * 1000:.2f} mm/frame max, "
+        f"{sim.run.last_p95 * 1000:.2f} mm p95")
+    for m in list(ob.modifiers):
+        if m.type == "CLOTH":
+            ob.modifiers.remove(m)
+    for m in list(body.modifiers):
+        if m.type == "COLLISION":
+            body.modifiers.remove(m)
+    bpy.context.scene.frame_set(1)
+    ob.data.vertices.foreach_set("co", co.ravel())
+    ob.data.update()
+    bpy.context.scene.frame_end = MOVE_FRAMES + HOLD_FRAMES
+    path = os.path.join(OUT, "base.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path, compress=True)
+    log(f"saved {os.path.relpath(path, ROOT)}")
+    export_obj(ob, os.path.join(OUT, "kimono_rest.obj.gz"))
+    return dict(settle_residual_mm=round(res * 1000, 3),
+                settle_residual_p95_mm=round(sim.run.last_p95 * 1000, 3), n_verts=len(me.vertices),
+                n_faces=len(me.polygons), info={k: (round(v, 5) if isinstance(v, float) else v)
+                                                for k, v in km.info.items()})
+
+
+def export_obj(ob, gz_path):
+    """Blender's OBJ exporter (default axes: Y up, -Z forward), gzip'd."""
+    for o in bpy.context.scene.objects:
+        o.select_set(o == ob)
+    bpy.context.view_layer.objects.active = ob
+    with tempfile.TemporaryDirectory() as td:
+        p = os.path.join(td, "shape.obj")
+        bpy.ops.wm.obj_export(filepath=p, export_selected_objects=True, apply_modifiers=True,
+                              export_eval_mode="DAG_EVAL_VIEWPORT", export_uv=False,
+                              export_normals=False, export_materials=False,
+                              export_triangulated_mesh=False, export_vertex_groups=False,
+                              forward_axis="NEGATIVE_Z", up_axis="Y")
+        with open(p, "rb") as fh:
+            data = fh.read()
+    gz_write(gz_path, data)
+
+
+def simulate_pose(name, pose, quality, rel_path):
+    """Open base.blend, animate rest -> pose, simulate, export.  pose: {bone: Quaternion}."""
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+    sc = bpy.context.scene
+    arm = bpy.data.objects["Armature"]
+    body = bpy.data.objects["Body"]
+    ob = bpy.data.objects["Kimono"]
+    n = MOVE_FRAMES + HOLD_FRAMES
+    for pb in arm.pose.bones:
+        pb.rotation_mode = "QUATERNION"
+    for bn, q in pose.items():
+        pb = arm.pose.bones[bn]
+        pb.rotation_quaternion = (1, 0, 0, 0)
+        pb.keyframe_insert("rotation_quaternion", frame=1)
+        pb.rotation_quaternion = q
+        pb.keyframe_insert("rotation_quaternion", frame=1 + MOVE_FRAMES)
+    sim.ensure_collision(body)
+    sim.add_cloth(ob, quality=quality, frame_end=n)
+    t = time.time()
+    co, res, hist = sim.run(bpy, ob, n, log=None)
+    export_obj(ob, os.path.join(OUT, rel_path))
+    log(f"  {name:22s} {n} frames in {time.time() - t:5.1f} s, residual "
+        f"{res * 1000:5.2f} mm/frame max, {sim.run.last_p95 * 1000:4.2f} p95 "
+        f"(peak {max(hist) * 1000:5.1f})")
+    return res, sim.run.last_p95
+
+
+def q_list(q):
+    return [round(float(c), 6) for c in q]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--quality", choices=sorted(sim.QUALITY), default="final")
+    ap.add_argument("--only-base", action="store_true")
+    ap.add_argument("--skip-base", action="store_true", help="reuse the existing base.blend")
+    ap.add_argument("--only", action="append", default=[], help="simulate only these shapes")
+    ap.add_argument("--render-only", action="store_true")
+    ap.add_argument("--no-render", action="store_true")
+    ap.add_argument("--from-anny-wheel", help="re-derive assets/kimono/body from the anny wheel")
+    a = ap.parse_args()
+
+    if a.from_anny_wheel:
+        bodylib.derive_from_wheel(a.from_anny_wheel, BODY_DIR)
+        log("body files derived from the anny wheel")
+    os.makedirs(os.path.join(OUT, "targets"), exist_ok=True)
+    os.makedirs(os.path.join(OUT, "validation"), exist_ok=True)
+    report_path = os.path.join(OUT, "build_report.json")
+    report = {}
+    if os.path.exists(report_path):
+        with open(report_path) as fh:
+            report = json.load(fh)
+    report["quality"] = a.quality
+    report["frames"] = dict(settle=SETTLE_FRAMES, move=MOVE_FRAMES, hold=HOLD_FRAMES, fps=FPS)
+
+    if not a.render_only:
+        if not a.skip_base and not a.only:
+            report["base"] = build_base(a.quality)
+        if a.only_base:
+            write_report(report_path, report)
+            return
+        # bone rest frames, for world -> local rotations
+        bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+        arm = bpy.data.objects["Armature"]
+        targets = poselib.database(arm)
+        valid = poselib.validation(arm)
+        manifest = poselib.manifest(targets)
+        with open(os.path.join(OUT, "manifest.json"), "w") as fh:
+            json.dump(manifest, fh, indent=1)
+            fh.write("\n")
+        vj = poselib.validation_json(valid)
+        with open(os.path.join(OUT, "validation.json"), "w") as fh:
+            json.dump(vj, fh, indent=1)
+            fh.write("\n")
+        res = report.setdefault("residual_mm", {})
+        jobs = [(t["name"], t["pose"], t["shape"]) for t in targets] + \
+               [(v["name"], v["pose"], v["shape"]) for v in valid]
+        log(f"simulating {len(jobs)} shapes ({a.quality}, {MOVE_FRAMES}+{HOLD_FRAMES} frames)")
+        for name, pose, shape in jobs:
+            if a.only and name not in a.only:
+                continue
+            r, r95 = simulate_pose(name, {b: Quaternion(q) for b, q in pose.items()},
+                                   a.quality, shape)
+            res[name] = round(r * 1000, 3)
+            report.setdefault("residual_p95_mm", {})[name] = round(r95 * 1000, 3)
+            write_report(report_path, report)
+        if res:
+            report["residual_mm_max"] = max(res.values())
+        report["build_seconds"] = round(time.time() - T0, 1)
+        write_report(report_path, report)
+    if not a.no_render:
+        from assets_lib import check
+        check.render_all(bpy, OUT, os.path.join(ROOT, "out", "asset_check"), log)
+    log("done")
+
+
+def write_report(path, report):
+    with open(path, "w") as fh:
+        json.dump(report, fh, indent=1, sort_keys=True)
+        fh.write("\n")
+
+
+if __name__ == "__main__":
+    main()
