@@ -1,0 +1,82 @@
+"""Frame and depsgraph handlers that keep every driven garment's shape keys on the pose.
+
+Same-frame correctness comes from ``frame_change_post``: it reads the evaluated armature and
+writes only when the ratios changed, which makes Blender re-evaluate the garment once more.
+``frame_change_pre`` avoids that second evaluation where it can: when the driving bones follow
+their action's F-curves alone, it predicts the new frame's pose and writes the ratios before
+Blender evaluates, so the post handler then finds nothing to change.
+"""
+import bpy
+from bpy.app.handlers import persistent
+
+from . import pose_reading, runtime
+
+
+def _garments(scene):
+    return [obj for obj in scene.objects if runtime.is_driven(obj)]
+
+
+@persistent
+def on_frame_change_pre(scene, depsgraph=None):
+    frame = scene.frame_current + scene.frame_subframe
+    for garment in _garments(scene):
+        armature = garment.kimono.armature
+        entry = runtime.compiled(garment)
+        if armature is None or entry is None or not pose_reading.predictable(armature):
+            continue
+        rotations = {
+            joint: pose_reading.predicted_rotation(armature, bone, frame)
+            for joint, bone in entry.joint_bones.items()
+        }
+        runtime.drive(garment, rotations)
+
+
+@persistent
+def on_frame_change_post(scene, depsgraph=None):
+    depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
+    for garment in _garments(scene):
+        runtime.drive_from_pose(garment, depsgraph)
+
+
+@persistent
+def on_depsgraph_update_post(scene, depsgraph=None):
+    # Posing by hand changes no frame: follow the pose here. Writes happen only when a ratio
+    # changed, so the garment's own update does not call back into a loop.
+    if depsgraph is None or not depsgraph.id_type_updated("OBJECT"):
+        return
+    for garment in _garments(scene):
+        runtime.drive_from_pose(garment, depsgraph)
+
+
+@persistent
+def on_file_change(*_args):
+    runtime.invalidate()
+
+
+_HANDLERS = (
+    (bpy.app.handlers.frame_change_pre, on_frame_change_pre),
+    (bpy.app.handlers.frame_change_post, on_frame_change_post),
+    (bpy.app.handlers.depsgraph_update_post, on_depsgraph_update_post),
+    (bpy.app.handlers.load_post, on_file_change),
+    (bpy.app.handlers.undo_post, on_file_change),
+    (bpy.app.handlers.redo_post, on_file_change),
+)
+
+
+def register_handlers():
+    for handler_list, function in _HANDLERS:
+        _remove(handler_list, function)
+        handler_list.append(function)
+
+
+def unregister_handlers():
+    for handler_list, function in _HANDLERS:
+        _remove(handler_list, function)
+
+
+def _remove(handler_list, function):
+    # Match by name too: a reloaded add-on's old functions are other objects with the same name.
+    for existing in list(handler_list):
+        if existing is function or (getattr(existing, "__name__", None) == function.__name__
+                                    and getattr(existing, "__module__", None) == function.__module__):
+            handler_list.remove(existing)

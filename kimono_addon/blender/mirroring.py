@@ -1,0 +1,72 @@
+"""Making the other side's targets and regions from one side's, on a left-right symmetric garment."""
+import numpy as np
+
+from ..core import quaternion
+from ..core.joints import mirror_name
+from ..core.symmetry import mirror_correspondence
+from . import runtime, scene_data
+
+
+class MirrorFailure(ValueError):
+    pass
+
+
+def mirror_targets(garment, source_side="Right", tolerance=None):
+    """Create or replace the mirror of every target whose joint is on ``source_side``.
+
+    Vertices are paired by position across the garment's X = 0 plane; an asymmetric mesh is
+    reported (with the count and the largest gap) and nothing is changed. Returns the names made.
+    """
+    settings = garment.kimono
+    armature = settings.armature
+    key = garment.data.shape_keys
+    if armature is None or key is None:
+        raise MirrorFailure(f"{garment.name!r} has no armature or no shape keys: import targets first")
+    base = scene_data.key_positions(key.reference_key)
+    if tolerance is None:
+        tolerance = 1e-4 * float(np.linalg.norm(base.max(axis=0) - base.min(axis=0)))
+    partner, gap = mirror_correspondence(base, tolerance)
+    unmatched = np.flatnonzero(partner < 0)
+    if unmatched.size:
+        raise MirrorFailure(
+            f"{garment.name!r} is not left-right symmetric: {unmatched.size} of {len(base)} vertices have no mirror "
+            f"partner within {tolerance:.3g} (largest gap {np.max(gap[np.isfinite(gap)], initial=np.inf):.3g}); "
+            "raise the tolerance or symmetrize the mesh")
+    sources = [t for t in settings.targets if source_side in t.joint]
+    if not sources:
+        raise MirrorFailure(f"{garment.name!r} has no targets on joints of the {source_side} side")
+    bones = armature.data.bones
+    plans = []
+    for target in sources:
+        joint = settings.joints[target.joint]
+        other_joint, other_bone = mirror_name(joint.name), mirror_name(joint.bone)
+        if other_bone not in bones:
+            raise MirrorFailure(f"joint {joint.name}'s bone {joint.bone!r} has no mirror bone {other_bone!r} in {armature.name!r}")
+        rest_source = np.array(bones[joint.bone].matrix_local.to_3x3())
+        rest_mirror = np.array(bones[other_bone].matrix_local.to_3x3())
+        rotation = quaternion.mirror_local_rotation(target.rotation, rest_source, rest_mirror)
+        shape = scene_data.key_positions(key.key_blocks[target.name])[partner] * np.array([-1.0, 1.0, 1.0])
+        plans.append((target, joint, other_joint, other_bone, rotation, shape))
+    made, mirrored_regions = [], set()
+    for target, joint, other_joint, other_bone, rotation, shape in plans:
+        region = mirror_name(joint.region) if joint.region else other_joint
+        if joint.region in garment.vertex_groups and region not in mirrored_regions:
+            weights = scene_data.group_weights(garment, [joint.region])[:, 0][partner]
+            scene_data.set_group_weights(garment, region, weights)
+            mirrored_regions.add(region)
+        mirrored = settings.joints.get(other_joint) or settings.joints.add()
+        mirrored.name, mirrored.bone, mirrored.threshold, mirrored.region = other_joint, other_bone, joint.threshold, region
+        name = mirror_name(target.name)
+        if name == target.name:
+            name = f"{target.name}_mirror"
+        block = key.key_blocks.get(name) or garment.shape_key_add(name=name, from_mix=False)
+        block.data.foreach_set("co", shape.astype(np.float32).ravel())
+        block.relative_key = key.reference_key
+        block.vertex_group = region
+        entry = settings.targets.get(name) or settings.targets.add()
+        entry.name, entry.joint, entry.rotation, entry.space = name, other_joint, tuple(rotation), target.space
+        entry.source = f"mirror:{target.name}"
+        made.append(name)
+    garment.data.update()
+    runtime.invalidate()
+    return made

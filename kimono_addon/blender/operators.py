@@ -1,0 +1,192 @@
+"""Operators: import targets, bake and clear, mirror, go to a target's pose."""
+import bpy
+from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy_extras.io_utils import ImportHelper
+
+from . import baking, mirroring, runtime, target_import
+
+
+def _garment(context):
+    obj = context.object
+    return obj if obj is not None and obj.type == "MESH" else None
+
+
+class KIMONO_OT_import_targets(bpy.types.Operator, ImportHelper):
+    """Import target shapes listed in a kimono manifest (JSON) onto the selected garment"""
+
+    bl_idname = "kimono.import_targets"
+    bl_label = "Import Kimono Targets"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filename_ext = ".json"
+    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
+    armature_name: StringProperty(
+        name="Armature", description="Armature that drives the garment (default: the garment's Armature modifier)")
+
+    @classmethod
+    def poll(cls, context):
+        return _garment(context) is not None and context.mode == "OBJECT"
+
+    def execute(self, context):
+        garment = _garment(context)
+        armature = bpy.data.objects.get(self.armature_name) if self.armature_name else None
+        if self.armature_name and armature is None:
+            self.report({"ERROR"}, f"no object named {self.armature_name!r}")
+            return {"CANCELLED"}
+        try:
+            plan = target_import.plan_import(garment, self.filepath, armature)
+        except target_import.ImportFailure as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        target_import.apply_import(garment, plan)
+        runtime.drive_from_pose(garment, context.evaluated_depsgraph_get())
+        generated = f", generated regions {', '.join(plan.generated)}" if plan.generated else ""
+        self.report({"INFO"}, f"imported {len(plan.shapes)} targets onto {garment.name!r}{generated}")
+        return {"FINISHED"}
+
+
+class KIMONO_OT_bake(bpy.types.Operator):
+    """Keyframe the blend ratios on the shape keys over a frame range, for playback and export without the add-on"""
+
+    bl_idname = "kimono.bake"
+    bl_label = "Bake Ratios"
+    bl_options = {"REGISTER", "UNDO"}
+
+    frame_start: IntProperty(name="Start", default=1)
+    frame_end: IntProperty(name="End", default=250)
+    step: IntProperty(name="Step", default=1, min=1)
+
+    @classmethod
+    def poll(cls, context):
+        garment = _garment(context)
+        return garment is not None and len(garment.kimono.targets) > 0
+
+    def invoke(self, context, event):
+        self.frame_start, self.frame_end = context.scene.frame_start, context.scene.frame_end
+        return context.window_manager.invoke_props_dialog(self)
+
+    def execute(self, context):
+        if self.frame_end < self.frame_start:
+            self.report({"ERROR"}, f"end frame {self.frame_end} is before start frame {self.frame_start}")
+            return {"CANCELLED"}
+        wm = context.window_manager
+        wm.progress_begin(0, self.frame_end - self.frame_start + 1)
+        try:
+            count = baking.bake(context, _garment(context), self.frame_start, self.frame_end, self.step,
+                                progress=lambda done, total: wm.progress_update(done))
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        finally:
+            wm.progress_end()
+        self.report({"INFO"}, f"baked {count} frames; live driving is off until Clear Bake")
+        return {"FINISHED"}
+
+
+class KIMONO_OT_clear_bake(bpy.types.Operator):
+    """Remove the baked keyframes of the garment's targets and drive them live again"""
+
+    bl_idname = "kimono.clear_bake"
+    bl_label = "Clear Bake"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return _garment(context) is not None
+
+    def execute(self, context):
+        removed = baking.clear(_garment(context))
+        self.report({"INFO"}, f"removed {removed} baked curves")
+        return {"FINISHED"}
+
+
+class KIMONO_OT_mirror_targets(bpy.types.Operator):
+    """Make the other side's targets and regions from this side's, on a left-right symmetric garment"""
+
+    bl_idname = "kimono.mirror_targets"
+    bl_label = "Mirror Targets"
+    bl_options = {"REGISTER", "UNDO"}
+
+    source: EnumProperty(
+        name="From", items=[("Right", "Right to Left", ""), ("Left", "Left to Right", "")], default="Right")
+    tolerance: FloatProperty(
+        name="Tolerance", description="Largest distance between a vertex's mirror image and its partner (0: 1e-4 of the mesh's size)",
+        default=0.0, min=0.0, precision=6, unit="LENGTH")
+
+    @classmethod
+    def poll(cls, context):
+        garment = _garment(context)
+        return garment is not None and len(garment.kimono.targets) > 0 and context.mode == "OBJECT"
+
+    def execute(self, context):
+        try:
+            made = mirroring.mirror_targets(_garment(context), self.source, self.tolerance or None)
+        except mirroring.MirrorFailure as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"mirrored {len(made)} targets: {', '.join(made)}")
+        return {"FINISHED"}
+
+
+class KIMONO_OT_go_to_target_pose(bpy.types.Operator):
+    """Pose the armature's joint bone at a target's rotation, to check the target"""
+
+    bl_idname = "kimono.go_to_target_pose"
+    bl_label = "Go to Target Pose"
+    bl_options = {"REGISTER", "UNDO"}
+
+    target: StringProperty(name="Target")
+
+    @classmethod
+    def poll(cls, context):
+        garment = _garment(context)
+        return garment is not None and garment.kimono.armature is not None
+
+    def execute(self, context):
+        settings = _garment(context).kimono
+        target = settings.targets.get(self.target)
+        if target is None:
+            self.report({"ERROR"}, f"no target named {self.target!r}")
+            return {"CANCELLED"}
+        joint = settings.joints.get(target.joint)
+        pose_bone = settings.armature.pose.bones.get(joint.bone) if joint else None
+        if pose_bone is None:
+            self.report({"ERROR"}, f"target {target.name!r}: its joint's bone is not in the armature")
+            return {"CANCELLED"}
+        set_rotation(pose_bone, target.rotation)
+        return {"FINISHED"}
+
+
+def set_rotation(pose_bone, rotation):
+    """Give a pose bone a quaternion rotation in whatever rotation mode it uses."""
+    from mathutils import Quaternion
+
+    q = Quaternion(rotation).normalized()
+    if pose_bone.rotation_mode == "QUATERNION":
+        pose_bone.rotation_quaternion = q
+    elif pose_bone.rotation_mode == "AXIS_ANGLE":
+        axis, angle = q.to_axis_angle()
+        pose_bone.rotation_axis_angle = (angle, *axis)
+    else:
+        pose_bone.rotation_euler = q.to_euler(pose_bone.rotation_mode)
+
+
+def _menu_import(self, context):
+    self.layout.operator(KIMONO_OT_import_targets.bl_idname, text="Kimono Targets (.json)")
+
+
+classes = (
+    KIMONO_OT_import_targets,
+    KIMONO_OT_bake,
+    KIMONO_OT_clear_bake,
+    KIMONO_OT_mirror_targets,
+    KIMONO_OT_go_to_target_pose,
+)
+
+
+def register_menus():
+    bpy.types.TOPBAR_MT_file_import.append(_menu_import)
+
+
+def unregister_menus():
+    bpy.types.TOPBAR_MT_file_import.remove(_menu_import)

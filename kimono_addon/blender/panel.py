@@ -1,0 +1,80 @@
+"""The "Kimono" tab of the 3D View sidebar."""
+import bpy
+from bpy.props import PointerProperty, StringProperty
+
+from . import runtime
+
+
+class KimonoUIState(bpy.types.PropertyGroup):
+    """Panel-only state: not part of any garment, so it lives on the window manager."""
+
+    target: StringProperty(name="Target", description="Target whose pose Go to Target Pose applies")
+
+
+class KIMONO_PT_garment(bpy.types.Panel):
+    bl_label = "Kimono Shape Keys"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Kimono"
+
+    def draw(self, context):
+        layout = self.layout
+        garment = context.object
+        if garment is None or garment.type != "MESH":
+            layout.label(text="Select the garment mesh", icon="INFO")
+            return
+        settings = garment.kimono
+        layout.prop(settings, "enabled")
+        layout.prop(settings, "armature")
+        row = layout.row(align=True)
+        row.prop(settings, "mode", text="")
+        row.prop(settings, "fallback", text="")
+        for message in runtime.status(garment):
+            layout.label(text=message, icon="ERROR")
+        if settings.armature is None and settings.targets:
+            layout.label(text="No armature: the garment is not driven", icon="ERROR")
+        row = layout.row(align=True)
+        row.operator("kimono.import_targets", text="Import", icon="IMPORT")
+        row.operator("kimono.mirror_targets", text="Mirror", icon="MOD_MIRROR")
+        row = layout.row(align=True)
+        row.operator("kimono.bake", text="Bake", icon="REC")
+        row.operator("kimono.clear_bake", text="Clear Bake", icon="X")
+        self._draw_joints(layout, garment, settings)
+        if settings.targets:
+            ui = context.window_manager.kimono_ui
+            row = layout.row(align=True)
+            row.prop_search(ui, "target", settings, "targets", text="")
+            op = row.operator("kimono.go_to_target_pose", text="Go to Pose", icon="ARMATURE_DATA")
+            op.target = ui.target
+
+    def _draw_joints(self, layout, garment, settings):
+        key = garment.data.shape_keys
+        armature = settings.armature
+        for joint in settings.joints:
+            box = layout.box()
+            header = box.row()
+            header.label(text=joint.name, icon="BONE_DATA")
+            if armature is not None:
+                header.prop_search(joint, "bone", armature.data, "bones", text="")
+            box.prop(joint, "threshold")
+            if joint.region and joint.region not in garment.vertex_groups:
+                box.label(text=f"Region {joint.region!r} is not a vertex group", icon="ERROR")
+            for target in settings.targets:
+                if target.joint != joint.name:
+                    continue
+                block = key.key_blocks.get(target.name) if key else None
+                if block is None:
+                    box.label(text=f"{target.name}: shape key missing", icon="ERROR")
+                    continue
+                box.progress(factor=max(0.0, min(1.0, block.value)), type="BAR", text=f"{target.name}  {block.value:.3f}")
+
+
+classes = (KimonoUIState, KIMONO_PT_garment)
+
+
+def register_ui():
+    bpy.types.WindowManager.kimono_ui = PointerProperty(type=KimonoUIState)
+
+
+def unregister_ui():
+    del bpy.types.WindowManager.kimono_ui

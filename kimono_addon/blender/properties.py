@@ -1,0 +1,85 @@
+"""Settings owned by the garment object (``Object.kimono``), saved in the .blend with it."""
+import bpy
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    FloatVectorProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+from ..core.joints import DEFAULT_THRESHOLD
+from . import runtime
+
+
+def _changed(self, context):
+    runtime.invalidate()
+
+
+def _is_armature(self, obj):
+    return obj.type == "ARMATURE"
+
+
+class KimonoJoint(bpy.types.PropertyGroup):
+    # ``name`` (inherited) is the Kinect v2 joint name, e.g. ShoulderRight.
+    bone: StringProperty(name="Bone", description="Armature bone that drives this joint", update=_changed)
+    threshold: FloatProperty(
+        name="Threshold",
+        description="Largest pose difference ||log(q_in^-1 q_example)||^2 at which an example still counts as similar",
+        default=DEFAULT_THRESHOLD, min=1e-6, soft_max=1.0, precision=4, step=0.1, update=_changed,
+    )
+    region: StringProperty(name="Region", description="Vertex group limiting this joint's targets", update=_changed)
+
+
+class KimonoTarget(bpy.types.PropertyGroup):
+    # ``name`` (inherited) is the shape key holding the target shape.
+    joint: StringProperty(name="Joint", description="Driving joint of this example", update=_changed)
+    rotation: FloatVectorProperty(
+        name="Rotation", description="The joint bone's local rotation at this example (w, x, y, z)",
+        size=4, subtype="QUATERNION", default=(1.0, 0.0, 0.0, 0.0), update=_changed,
+    )
+    space: EnumProperty(
+        name="Authored in",
+        items=[("posed", "Posed", "The shape was authored as the garment hangs in the pose"),
+               ("rest", "Rest", "The shape was authored in the rest pose's space")],
+        default="posed",
+    )
+    source: StringProperty(name="Source", description="Where the shape was imported from")
+
+
+class KimonoSettings(bpy.types.PropertyGroup):
+    enabled: BoolProperty(
+        name="Drive Shapes", description="Set the target shape keys from the armature's pose on every frame",
+        default=False, update=_changed,
+    )
+    armature: PointerProperty(
+        name="Armature", type=bpy.types.Object, poll=_is_armature, update=_changed,
+        description="Armature whose pose drives the garment",
+    )
+    mode: EnumProperty(
+        name="Mode",
+        items=[("paper", "Paper", "The published blend ratios (S - D_k) / sum (S - D_m) over the similar set"),
+               ("smooth", "Smooth", "Normalised Shepard weights ((c - D)+ / (c D))^2: continuous, exact at each example")],
+        default="paper", update=_changed,
+    )
+    fallback: EnumProperty(
+        name="No Similar Example",
+        items=[("nearest", "Nearest", "The closest example gets the whole shape"),
+               ("rest", "Rest", "All of the joint's targets go to 0")],
+        default="nearest", update=_changed,
+    )
+    joints: CollectionProperty(type=KimonoJoint)
+    targets: CollectionProperty(type=KimonoTarget)
+
+
+classes = (KimonoJoint, KimonoTarget, KimonoSettings)
+
+
+def register_properties():
+    bpy.types.Object.kimono = PointerProperty(type=KimonoSettings)
+
+
+def unregister_properties():
+    del bpy.types.Object.kimono

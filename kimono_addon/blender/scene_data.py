@@ -1,0 +1,106 @@
+"""Reading a garment and its armature into numpy arrays (foreach_get, no per-vertex loops
+except where Blender offers no bulk access: vertex-group weights, read once at import)."""
+import numpy as np
+
+
+def vertex_positions(mesh):
+    co = np.empty(len(mesh.vertices) * 3, dtype=np.float64)
+    mesh.vertices.foreach_get("co", co)
+    return co.reshape(-1, 3)
+
+
+def key_positions(key_block):
+    co = np.empty(len(key_block.data) * 3, dtype=np.float64)
+    key_block.data.foreach_get("co", co)
+    return co.reshape(-1, 3)
+
+
+def face_topology(mesh):
+    """(corners per face, vertex index per corner) in Blender's polygon and loop order."""
+    sizes = np.empty(len(mesh.polygons), dtype=np.int64)
+    mesh.polygons.foreach_get("loop_total", sizes)
+    corners = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", corners)
+    return sizes, corners
+
+
+def group_weights(obj, group_names):
+    """(V, len(group_names)) weights of the named vertex groups (0 where a vertex is not in one)."""
+    column = {}
+    for i, name in enumerate(group_names):
+        group = obj.vertex_groups.get(name)
+        if group is not None:
+            column[group.index] = i
+    weights = np.zeros((len(obj.data.vertices), len(group_names)))
+    if column:
+        for vertex in obj.data.vertices:
+            for element in vertex.groups:
+                i = column.get(element.group)
+                if i is not None:
+                    weights[vertex.index, i] = element.weight
+    return weights
+
+
+def set_group_weights(obj, name, weights):
+    """Create or overwrite vertex group ``name`` with per-vertex ``weights`` (zeros left out)."""
+    group = obj.vertex_groups.get(name) or obj.vertex_groups.new(name=name)
+    group.remove(list(range(len(weights))))
+    weights = np.clip(np.asarray(weights, dtype=float), 0.0, 1.0)
+    # One call per distinct weight rather than per vertex.
+    values, inverse = np.unique(weights, return_inverse=True)
+    for k, value in enumerate(values):
+        if value > 0.0:
+            group.add(np.flatnonzero(inverse == k).tolist(), float(value), "REPLACE")
+    return group
+
+
+def armature_modifier(obj):
+    """The garment's first enabled Armature modifier, or None."""
+    for modifier in obj.modifiers:
+        if modifier.type == "ARMATURE" and modifier.object is not None and modifier.show_viewport:
+            return modifier
+    return None
+
+
+def bone_hierarchy(armature_obj):
+    """Bones in parents-first order: names, parent indices, rest matrices (armature space)."""
+    bones = list(armature_obj.data.bones)
+    order, seen = [], set()
+
+    def visit(bone):
+        if bone.name in seen:
+            return
+        if bone.parent is not None:
+            visit(bone.parent)
+        seen.add(bone.name)
+        order.append(bone)
+
+    for bone in bones:
+        visit(bone)
+    index = {bone.name: i for i, bone in enumerate(order)}
+    names = [bone.name for bone in order]
+    parents = np.array([index[b.parent.name] if b.parent else -1 for b in order], dtype=int)
+    rest = np.array([np.array(b.matrix_local) for b in order])
+    deform = np.array([b.use_deform for b in order], dtype=bool)
+    return names, parents, rest, deform
+
+
+def matrix(m):
+    return np.array(m, dtype=float)
+
+
+def action_fcurves(animation_data):
+    """The F-curve collection of the active action for this user: the slot's channel bag on
+    Blender 4.4+ (slotted actions), ``action.fcurves`` before. None when there is no action."""
+    action = animation_data.action if animation_data is not None else None
+    if action is None:
+        return None
+    slot = getattr(animation_data, "action_slot", None)
+    if slot is not None and hasattr(action, "layers") and len(action.layers):
+        for layer in action.layers:
+            for strip in layer.strips:
+                bag = strip.channelbag(slot)
+                if bag is not None:
+                    return bag.fcurves
+        return None
+    return getattr(action, "fcurves", None)

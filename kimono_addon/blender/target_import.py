@@ -1,0 +1,218 @@
+"""Importing a manifest's target shapes onto a garment: everything is read and checked first
+(``plan_import``, which changes nothing), then written in one go (``apply_import``)."""
+import os
+from dataclasses import dataclass
+
+import bpy
+import numpy as np
+
+from ..core import manifest as manifest_io
+from ..core import obj_io, regions, skinning
+from . import runtime, scene_data
+
+
+class ImportFailure(ValueError):
+    pass
+
+
+@dataclass
+class ImportPlan:
+    manifest: manifest_io.Manifest
+    armature: bpy.types.Object
+    shapes: list  # (TargetSpec, (V, 3) rest-space positions of the shape key)
+    regions: dict  # joint -> vertex group name
+    generated: dict  # vertex group name -> (V,) weights to write
+    skinned: bool
+
+
+def plan_import(garment, manifest_path, armature=None):
+    if garment is None or garment.type != "MESH":
+        raise ImportFailure("select the garment: a mesh object")
+    try:
+        manifest = manifest_io.load(manifest_path)
+    except manifest_io.ManifestError as error:
+        raise ImportFailure(str(error)) from None
+    modifier = scene_data.armature_modifier(garment)
+    armature = armature or garment.kimono.armature or (modifier.object if modifier else None) or _only_armature()
+    if armature is None or armature.type != "ARMATURE":
+        raise ImportFailure(f"{manifest.path}: no armature to drive {garment.name!r}: set the garment's armature, or add an Armature modifier")
+    _check_bones(manifest, armature)
+    base = _base_positions(garment)
+    faces = scene_data.face_topology(garment.data)
+    posed_to_rest = _skinning_inverter(garment, modifier) if modifier else None
+    shapes = []
+    for target in manifest.targets:
+        positions = _read_shape(target, manifest, garment, len(base), faces)
+        if target.space == "posed" and posed_to_rest is not None:
+            positions = posed_to_rest(target.pose, positions)
+            if not np.all(np.isfinite(positions)):
+                raise ImportFailure(f"{target.shape_file or target.shape_object}: target {target.name!r} cannot be "
+                                    "brought to rest space: its vertices' skinning is singular at this pose")
+        shapes.append((target, positions))
+    region_names, generated = _plan_regions(garment, manifest, armature)
+    return ImportPlan(manifest, armature, shapes, region_names, generated, modifier is not None)
+
+
+def _only_armature():
+    armatures = [obj for obj in bpy.context.scene.objects if obj.type == "ARMATURE"]
+    return armatures[0] if len(armatures) == 1 else None
+
+
+def _check_bones(manifest, armature):
+    bones = armature.data.bones
+    for joint in manifest.joints.values():
+        if joint.bone not in bones:
+            raise ImportFailure(f"{manifest.path}: joint {joint.name}: bone {joint.bone!r} is not in armature "
+                                f"{armature.name!r} (it has {len(bones)} bones, e.g. {', '.join(b.name for b in list(bones)[:6])})")
+    for target in manifest.targets:
+        for bone in target.pose:
+            if bone not in bones:
+                raise ImportFailure(f"{manifest.path}: target {target.name!r}: pose names bone {bone!r}, "
+                                    f"which is not in armature {armature.name!r}")
+
+
+def _base_positions(garment):
+    key = garment.data.shape_keys
+    if key is not None and key.reference_key is not None:
+        return scene_data.key_positions(key.reference_key)
+    return scene_data.vertex_positions(garment.data)
+
+
+def _read_shape(target, manifest, garment, vertex_count, faces):
+    if target.shape_file:
+        source = target.shape_file
+        try:
+            mesh = obj_io.read_obj(source)
+        except obj_io.ObjError as error:
+            raise ImportFailure(f"target {target.name!r}: {error}") from None
+        positions = obj_io.to_blender_axes(mesh.positions, manifest.obj_up, manifest.obj_scale)
+        shape_faces = (mesh.face_sizes, mesh.face_vertices)
+    else:
+        source = f"object {target.shape_object!r}"
+        obj = bpy.data.objects.get(target.shape_object)
+        if obj is None or obj.type != "MESH":
+            raise ImportFailure(f"{manifest.path}: target {target.name!r}: no mesh object named {target.shape_object!r} in this file")
+        positions = scene_data.vertex_positions(obj.data)
+        shape_faces = scene_data.face_topology(obj.data)
+    if len(positions) != vertex_count:
+        raise ImportFailure(f"{source}: target {target.name!r} has {len(positions)} vertices, "
+                            f"garment {garment.name!r} has {vertex_count}")
+    _check_faces(source, target.name, garment.name, shape_faces, faces)
+    return positions
+
+
+def _check_faces(source, target_name, garment_name, shape_faces, garment_faces):
+    sizes, corners = shape_faces
+    if len(sizes) == 0:
+        return  # a points-only OBJ: vertex order is all there is to check
+    garment_sizes, garment_corners = garment_faces
+    if len(sizes) != len(garment_sizes):
+        raise ImportFailure(f"{source}: target {target_name!r} has {len(sizes)} faces, garment {garment_name!r} has {len(garment_sizes)}")
+    if not (np.array_equal(sizes, garment_sizes) and np.array_equal(corners, garment_corners)):
+        face = _first_differing_face(sizes, corners, garment_sizes, garment_corners)
+        raise ImportFailure(f"{source}: target {target_name!r} does not share the garment {garment_name!r}'s "
+                            f"topology: face {face + 1} differs (vertex order must match the garment's)")
+
+
+def _first_differing_face(sizes, corners, other_sizes, other_corners):
+    if not np.array_equal(sizes, other_sizes):
+        return int(np.flatnonzero(sizes != other_sizes)[0])
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    corner = int(np.flatnonzero(corners != other_corners)[0])
+    return int(np.searchsorted(starts, corner, side="right") - 1)
+
+
+def _skinning_inverter(garment, modifier):
+    """A function (pose, posed positions) -> rest positions for the garment's Armature modifier."""
+    rig = modifier.object
+    names, parents, rest, deform = scene_data.bone_hierarchy(rig)
+    if modifier.use_deform_preserve_volume:
+        raise ImportFailure(f"garment {garment.name!r}: its Armature modifier uses Preserve Volume (dual quaternions); "
+                            "posed targets can only be inverted for linear-blend skinning: turn it off")
+    deform_names = [n for n, d in zip(names, deform) if d]
+    weights = np.zeros((len(garment.data.vertices), len(names)))
+    weights[:, deform] = scene_data.group_weights(garment, deform_names)
+    to_armature = scene_data.matrix(rig.matrix_world.inverted() @ garment.matrix_world)
+    index = {n: i for i, n in enumerate(names)}
+
+    def posed_to_rest(pose, positions):
+        local = np.repeat(np.eye(4)[None], len(names), axis=0)
+        for bone, rotation in pose.items():
+            if bone in index:
+                local[index[bone]] = skinning.rotation_matrix4(rotation)
+        deformers = skinning.deform_matrices(rest, skinning.forward_kinematics(rest, parents, local), to_armature)
+        with np.errstate(all="ignore"):
+            try:
+                return skinning.unskin(positions, skinning.blend_matrices(weights, deformers))
+            except np.linalg.LinAlgError:
+                return np.full_like(positions, np.nan)
+
+    return posed_to_rest
+
+
+def _plan_regions(garment, manifest, armature):
+    names, generate = {}, {}
+    for joint in manifest.joints.values():
+        if joint.region:
+            if joint.region not in garment.vertex_groups:
+                raise ImportFailure(f"{manifest.path}: joint {joint.name}: region {joint.region!r} is not a vertex group "
+                                    f"of {garment.name!r}; name an existing group or leave 'region' out to generate one")
+            names[joint.name] = joint.region
+        elif joint.name in garment.vertex_groups:
+            names[joint.name] = joint.name  # generated earlier and maybe painted since: keep it
+        else:
+            names[joint.name] = joint.name
+            generate[joint.name] = joint.bone
+    generated = {}
+    if generate:
+        bone_names = [b.name for b in armature.data.bones]
+        parents = {b.name: (b.parent.name if b.parent else None) for b in armature.data.bones}
+        weights = scene_data.group_weights(garment, bone_names)
+        if not np.any(weights):
+            raise ImportFailure(f"{manifest.path}: joints {', '.join(generate)} have no region and garment {garment.name!r} "
+                                f"has no skin weights (vertex groups named after bones of {armature.name!r}) to generate one from")
+        # Nested regions share vertices: normalise over all joints, including those with given regions.
+        all_bones = {j.name: j.bone for j in manifest.joints.values()}
+        shares = regions.generate_regions(weights, bone_names, all_bones, parents)
+        generated = {names[joint]: shares[joint] for joint in generate}
+    return names, generated
+
+
+def apply_import(garment, plan):
+    """Write the planned keys, regions and settings. Re-imported targets replace their keys."""
+    mesh = garment.data
+    if mesh.shape_keys is None:
+        garment.shape_key_add(name="Basis", from_mix=False)
+    key = mesh.shape_keys
+    basis = key.reference_key
+    for group_name, weights in plan.generated.items():
+        scene_data.set_group_weights(garment, group_name, weights)
+    for target, positions in plan.shapes:
+        block = key.key_blocks.get(target.name) or garment.shape_key_add(name=target.name, from_mix=False)
+        block.data.foreach_set("co", positions.astype(np.float32).ravel())
+        block.relative_key = basis
+        block.vertex_group = plan.regions[target.joint]
+        block.slider_min, block.slider_max = 0.0, 1.0
+        block.value = 0.0
+    mesh.update()
+    _store_settings(garment, plan)
+    runtime.invalidate()
+
+
+def _store_settings(garment, plan):
+    settings = garment.kimono
+    settings.armature = plan.armature
+    if plan.manifest.mode:
+        settings.mode = plan.manifest.mode
+    if plan.manifest.fallback:
+        settings.fallback = plan.manifest.fallback
+    for spec in plan.manifest.joints.values():
+        joint = settings.joints.get(spec.name) or settings.joints.add()
+        joint.name, joint.bone, joint.threshold = spec.name, spec.bone, spec.threshold
+        joint.region = plan.regions[spec.name]
+    for spec, _ in plan.shapes:
+        target = settings.targets.get(spec.name) or settings.targets.add()
+        target.name, target.joint, target.rotation, target.space = spec.name, spec.joint, spec.rotation, spec.space
+        target.source = (os.path.relpath(spec.shape_file, os.path.dirname(plan.manifest.path))
+                         if spec.shape_file else f"object:{spec.shape_object}")
+    settings.enabled = True

@@ -1,0 +1,66 @@
+"""Fixtures for tests against the real bpy wheel: a fresh empty scene per test, the add-on
+registered once, and the built-in example garment with its posed target OBJs."""
+import os
+import shutil
+import sys
+
+import pytest
+
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+for path in (REPO_ROOT, os.path.join(REPO_ROOT, "scripts")):
+    if path not in sys.path:
+        sys.path.insert(0, path)
+
+import bpy  # noqa: E402
+
+import kimono_addon  # noqa: E402
+
+
+@pytest.fixture(scope="session", autouse=True)
+def addon():
+    kimono_addon.register()
+    yield kimono_addon
+    kimono_addon.unregister()
+
+
+@pytest.fixture
+def blank():
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    return bpy.context.scene
+
+
+@pytest.fixture(scope="session")
+def example_files(tmp_path_factory):
+    """The example's target OBJs and manifest, written once per session."""
+    import example_garment
+
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    rig, garment = example_garment.build_example_scene()
+    directory = str(tmp_path_factory.mktemp("example"))
+    return example_garment.write_example_targets(garment, rig, directory)
+
+
+@pytest.fixture
+def example(blank, example_files, tmp_path):
+    """A fresh example scene (armature + skinned garment, no targets yet) and a private copy of
+    its manifest directory that a test may damage."""
+    import example_garment
+
+    rig, garment = example_garment.build_example_scene()
+    directory = tmp_path / "delivery"
+    shutil.copytree(os.path.dirname(example_files), directory)
+    bpy.context.view_layer.objects.active = garment
+    garment.select_set(True)
+    return Example(rig, garment, str(directory / "manifest.json"))
+
+
+class Example:
+    def __init__(self, rig, garment, manifest):
+        self.rig, self.garment, self.manifest = rig, garment, manifest
+
+    def import_targets(self, path=None, **kwargs):
+        bpy.context.view_layer.objects.active = self.garment
+        return bpy.ops.kimono.import_targets(filepath=path or self.manifest, **kwargs)
+
+    def key_values(self):
+        return {k.name: k.value for k in self.garment.data.shape_keys.key_blocks}

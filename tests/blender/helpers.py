@@ -1,0 +1,52 @@
+"""Small utilities shared by the Blender tests."""
+import hashlib
+import json
+
+import bpy
+import numpy as np
+
+
+def evaluated_positions(obj):
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    mesh = evaluated.to_mesh()
+    co = np.empty(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", co)
+    evaluated.to_mesh_clear()
+    return co.reshape(-1, 3)
+
+
+def scene_fingerprint(garment):
+    """Everything an import may touch on the garment, as one hash: keys, coordinates, groups, settings."""
+    digest = hashlib.sha256()
+    key = garment.data.shape_keys
+    if key is not None:
+        for block in key.key_blocks:
+            co = np.empty(len(block.data) * 3, dtype=np.float32)
+            block.data.foreach_get("co", co)
+            digest.update(f"{block.name}|{block.value}|{block.vertex_group}".encode())
+            digest.update(co.tobytes())
+    for group in garment.vertex_groups:
+        digest.update(group.name.encode())
+        digest.update(np.array([group.weight(i) if any(g.group == group.index for g in v.groups) else -1.0
+                                for i, v in enumerate(garment.data.vertices)]).tobytes())
+    settings = garment.kimono
+    digest.update(json.dumps({
+        "enabled": settings.enabled, "armature": settings.armature.name if settings.armature else None,
+        "mode": settings.mode, "fallback": settings.fallback,
+        "joints": [(j.name, j.bone, j.threshold, j.region) for j in settings.joints],
+        "targets": [(t.name, t.joint, tuple(t.rotation)) for t in settings.targets],
+    }, sort_keys=True).encode())
+    digest.update(str(sorted(o.name for o in bpy.data.objects)).encode())
+    return digest.hexdigest()
+
+
+def set_local_rotation(rig, bone, quaternion):
+    rig.pose.bones[bone].rotation_quaternion = quaternion
+
+
+def animate(rig, bone, keys):
+    """Keyframe ``bone``'s quaternion at each (frame, quaternion)."""
+    pose_bone = rig.pose.bones[bone]
+    for frame, q in keys:
+        pose_bone.rotation_quaternion = q
+        pose_bone.keyframe_insert("rotation_quaternion", frame=frame)
