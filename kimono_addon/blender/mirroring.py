@@ -11,6 +11,13 @@ class MirrorFailure(ValueError):
     pass
 
 
+def _largest_gap(positions, unmatched, limit=2000):
+    """How far the worst unmatched vertex's mirror image is from any vertex (a sample when many)."""
+    mirrored = positions[unmatched[:limit]] * np.array([-1.0, 1.0, 1.0])
+    nearest = [np.min(np.linalg.norm(positions - p, axis=1)) for p in mirrored]
+    return float(max(nearest))
+
+
 def mirror_targets(garment, source_side="Right", tolerance=None):
     """Create or replace the mirror of every target whose joint is on ``source_side``.
 
@@ -25,12 +32,12 @@ def mirror_targets(garment, source_side="Right", tolerance=None):
     base = scene_data.key_positions(key.reference_key)
     if tolerance is None:
         tolerance = 1e-4 * float(np.linalg.norm(base.max(axis=0) - base.min(axis=0)))
-    partner, gap = mirror_correspondence(base, tolerance)
+    partner, _ = mirror_correspondence(base, tolerance)
     unmatched = np.flatnonzero(partner < 0)
     if unmatched.size:
         raise MirrorFailure(
             f"{garment.name!r} is not left-right symmetric: {unmatched.size} of {len(base)} vertices have no mirror "
-            f"partner within {tolerance:.3g} (largest gap {np.max(gap[np.isfinite(gap)], initial=np.inf):.3g}); "
+            f"partner within {tolerance:.3g} (largest gap {_largest_gap(base, unmatched):.3g}); "
             "raise the tolerance or symmetrize the mesh")
     sources = [t for t in settings.targets if source_side in t.joint]
     if not sources:

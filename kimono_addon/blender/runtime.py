@@ -21,6 +21,7 @@ _generation = 0
 _compiled = {}  # garment session_uid -> Compiled
 _status = {}  # garment name -> list of messages shown in the panel
 _logged = set()
+writes = 0  # key-value writes this session (each makes Blender evaluate the garment again)
 
 
 def invalidate():
@@ -116,6 +117,8 @@ def drive(garment, rotations):
         _widen_sliders(key, entry.key_indices, evaluation.ratios)
         key.key_blocks.foreach_set("value", wanted)
         key.update_tag()
+        global writes
+        writes += 1
     return evaluation
 
 

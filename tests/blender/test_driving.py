@@ -1,0 +1,245 @@
+"""Driving the keys every frame: same-frame correctness on both handler paths, posing by hand,
+rendering an animation, and playback surviving a broken setup."""
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+from example_garment import world_rotation_to_local
+from helpers import animate, evaluated_positions
+from kimono_addon.blender import handlers, pose_reading, runtime
+
+
+def _arm_down_keys(rig, frames=(1, 24), side="Right"):
+    sign = 1.0 if side == "Right" else -1.0
+    return [(frames[0], world_rotation_to_local(rig, f"{side}Arm", (0, sign, 0), 0)),
+            (frames[1], world_rotation_to_local(rig, f"{side}Arm", (0, sign, 0), -70))]
+
+
+def _expected(example, frame_rotations):
+    """Key values the method gives for these joint rotations, computed without Blender's handlers."""
+    database = runtime.database_of(example.garment)
+    evaluation = database.evaluate(frame_rotations)
+    return {t.name: r for t, r in zip(database.targets, evaluation.ratios)}
+
+
+def _evaluated_rotations(example):
+    rig = example.rig.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    return {j.name: pose_reading.local_rotation(rig, j.bone) for j in example.garment.kimono.joints}
+
+
+def _mesh_with_values(example, values):
+    """The evaluated garment with the keys set by hand (driving off), for comparison."""
+    garment = example.garment
+    garment.kimono.enabled = False
+    for name, value in values.items():
+        garment.data.shape_keys.key_blocks[name].value = value
+    bpy.context.view_layer.update()
+    positions = evaluated_positions(garment)
+    garment.kimono.enabled = True
+    return positions
+
+
+@pytest.fixture
+def animated(example):
+    example.import_targets()
+    example.rig.animation_data_create()
+    animate(example.rig, "RightArm", _arm_down_keys(example.rig))
+    animate(example.rig, "LeftForeArm", [(1, (1, 0, 0, 0)), (24, world_rotation_to_local(example.rig, "LeftForeArm", (0, 0, 1), 80))])
+    return example
+
+
+def _check_frames(example, frames):
+    scene = bpy.context.scene
+    seen = []
+    for frame in frames:
+        scene.frame_set(frame)
+        live = evaluated_positions(example.garment)
+        values = example.key_values()
+        expected = _expected(example, _evaluated_rotations(example))
+        for name, value in expected.items():
+            assert values[name] == pytest.approx(value, abs=1e-6), f"frame {frame}: {name}"
+        reference = _mesh_with_values(example, expected)
+        assert np.abs(live - reference).max() < 1e-6, f"frame {frame}: evaluated garment is not this frame's blend"
+        seen.append(live)
+    # Consecutive frames differ, so a garment one frame late would have failed above.
+    assert all(np.abs(a - b).max() > 1e-3 for a, b in zip(seen, seen[1:]))
+
+
+def test_same_frame_with_action_uses_the_pre_handler(animated):
+    assert pose_reading.predictable(animated.rig)
+    post_writes = []
+
+    def spy(scene, depsgraph=None):
+        before = runtime.writes
+        handlers.on_frame_change_post(scene, depsgraph)
+        post_writes.append(runtime.writes - before)
+
+    post = bpy.app.handlers.frame_change_post
+    index = post.index(handlers.on_frame_change_post)
+    post[index] = spy
+    try:
+        _check_frames(animated, [5, 6, 12, 13, 20, 3])
+    finally:
+        post[post.index(spy)] = handlers.on_frame_change_post
+    # The pre handler predicted every frame; the post handler found nothing left to write.
+    assert post_writes and not any(post_writes)
+
+
+def test_same_frame_with_constraints_uses_the_post_handler(animated):
+    rig = animated.rig
+    driver_empty = bpy.data.objects.new("ArmTarget", None)
+    bpy.context.scene.collection.objects.link(driver_empty)
+    driver_empty.rotation_mode = "XYZ"
+    for frame, degrees in ((1, 0.0), (24, 60.0)):
+        driver_empty.rotation_euler = (0.0, math.radians(degrees), 0.0)
+        driver_empty.keyframe_insert("rotation_euler", frame=frame)
+    constraint = rig.pose.bones["RightArm"].constraints.new("COPY_ROTATION")
+    constraint.target = driver_empty
+    constraint.mix_mode = "ADD"
+    constraint.target_space = constraint.owner_space = "LOCAL"
+    assert pose_reading.predicted_rotation(rig, "RightArm", 5) is None
+    _check_frames(animated, [4, 5, 11, 18])
+
+
+def test_posing_by_hand_updates_without_a_frame_change(animated):
+    rig = animated.rig
+    rig.animation_data.action = None
+    frame = bpy.context.scene.frame_current
+    writes = runtime.writes
+    rig.pose.bones["RightArm"].rotation_quaternion = world_rotation_to_local(rig, "RightArm", (0, 1, 0), -40)
+    bpy.context.view_layer.update()
+    assert bpy.context.scene.frame_current == frame
+    values = animated.key_values()
+    # Paper ratios at an example's own pose with its two neighbours similar: 1/(n-1) = 0.5.
+    assert values["ShoulderRight_40"] == pytest.approx(0.5)
+    assert values["ShoulderRight_20"] + values["ShoulderRight_60"] == pytest.approx(0.5)
+    assert runtime.writes == writes + 1  # one write, then the garment's own update wrote nothing
+    bpy.context.view_layer.update()
+    assert runtime.writes == writes + 1
+
+
+def test_render_animation_renders_each_frames_own_shape(animated, tmp_path):
+    scene = bpy.context.scene
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.render.resolution_x = scene.render.resolution_y = 64
+    scene.render.image_settings.file_format = "PNG"
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    camera.location = (0.0, -3.0, 1.2)
+    camera.rotation_euler = (math.radians(88), 0.0, 0.0)
+    scene.camera = camera
+    scene.frame_start, scene.frame_end = 6, 9
+
+    def render(folder):
+        scene.render.filepath = str(tmp_path / folder / "f_")
+        bpy.ops.render.render(animation=True)
+        images = []
+        for frame in range(6, 10):
+            image = bpy.data.images.load(str(tmp_path / folder / f"f_{frame:04d}.png"))
+            images.append(np.array(image.pixels[:]))
+            bpy.data.images.remove(image)
+        return images
+
+    live = render("live")
+    bpy.ops.kimono.bake(frame_start=6, frame_end=9)
+    assert not animated.garment.kimono.enabled
+    baked = render("baked")
+    for frame, a, b in zip(range(6, 10), live, baked):
+        assert np.abs(a - b).max() < 1e-6, f"frame {frame} rendered another frame's shape"
+    assert all(np.abs(a - b).max() > 0 for a, b in zip(live, live[1:]))
+
+
+def test_missing_bone_is_reported_once_and_playback_goes_on(animated, caplog):
+    animated.garment.kimono.joints["ElbowLeft"].bone = "NoSuchBone"
+    scene = bpy.context.scene
+    with caplog.at_level("WARNING", logger="kimono_addon"):
+        for frame in range(1, 8):
+            scene.frame_set(frame)
+    messages = [r.getMessage() for r in caplog.records if "NoSuchBone" in r.getMessage()]
+    assert len(messages) == 1
+    assert any("NoSuchBone" in m for m in runtime.status(animated.garment))
+    # The other joints still follow the pose.
+    assert animated.key_values()["ShoulderRight_00"] < 1.0
+
+
+def test_deleted_armature_is_reported_and_playback_goes_on(animated):
+    bpy.data.objects.remove(animated.rig)
+    scene = bpy.context.scene
+    for frame in range(1, 5):
+        scene.frame_set(frame)
+    assert any("no armature" in m for m in runtime.status(animated.garment))
+
+
+def test_bake_then_clear(animated):
+    scene = bpy.context.scene
+    live = {}
+    for frame in (1, 10, 24):
+        scene.frame_set(frame)
+        live[frame] = animated.key_values()
+    assert bpy.ops.kimono.bake(frame_start=1, frame_end=24) == {"FINISHED"}
+    garment = animated.garment
+    assert not garment.kimono.enabled
+    for frame in (1, 10, 24):
+        scene.frame_set(frame)
+        baked = animated.key_values()
+        for name in live[frame]:
+            assert baked[name] == pytest.approx(live[frame][name], abs=1e-6)
+    assert bpy.ops.kimono.clear_bake() == {"FINISHED"}
+    assert garment.kimono.enabled
+    from kimono_addon.blender import baking
+    assert baking.baked_fcurves(garment) == []
+
+
+def test_smooth_mode_and_rest_fallback(animated):
+    garment = animated.garment
+    garment.kimono.mode = "smooth"
+    rig = animated.rig
+    rig.animation_data.action = None
+    rig.pose.bones["RightArm"].rotation_quaternion = world_rotation_to_local(rig, "RightArm", (0, 1, 0), -20)
+    bpy.context.view_layer.update()
+    values = animated.key_values()
+    assert values["ShoulderRight_20"] == pytest.approx(1.0) and values["ShoulderRight_00"] == pytest.approx(0.0)
+    garment.kimono.fallback = "rest"
+    rig.pose.bones["RightArm"].rotation_quaternion = world_rotation_to_local(rig, "RightArm", (0, 1, 0), 80)  # arm up: no example near
+    bpy.context.view_layer.update()
+    assert all(v == 0.0 for k, v in animated.key_values().items() if k.startswith("ShoulderRight"))
+
+
+def test_go_to_target_pose(animated):
+    rig = animated.rig
+    rig.animation_data.action = None
+    rig.pose.bones["LeftArm"].rotation_mode = "XZY"
+    animated.garment.kimono.mode = "smooth"  # exactly 1 at an example's own pose
+    assert bpy.ops.kimono.go_to_target_pose(target="ShoulderLeft_40") == {"FINISHED"}
+    bpy.context.view_layer.update()
+    assert animated.key_values()["ShoulderLeft_40"] == pytest.approx(1.0, abs=1e-5)
+    with pytest.raises(RuntimeError, match="no target named"):
+        bpy.ops.kimono.go_to_target_pose(target="Nope")
+
+
+def test_mirror_targets_match_the_other_sides_authored_ones(example):
+    """The example garment is symmetric: Right -> Left mirrors reproduce the authored left targets."""
+    from kimono_addon.blender import scene_data
+
+    example.import_targets()
+    garment = example.garment
+    authored = {t.name: (tuple(t.rotation), scene_data.key_positions(garment.data.shape_keys.key_blocks[t.name]))
+                for t in garment.kimono.targets if "Left" in t.joint}
+    assert bpy.ops.kimono.mirror_targets(source="Right") == {"FINISHED"}
+    for name, (rotation, positions) in authored.items():
+        target = garment.kimono.targets[name]
+        assert target.source == f"mirror:{name.replace('Left', 'Right')}"
+        d = np.dot(rotation, tuple(target.rotation))
+        assert abs(d) == pytest.approx(1.0, abs=1e-5), name
+        mirrored = scene_data.key_positions(garment.data.shape_keys.key_blocks[name])
+        assert np.abs(mirrored - positions).max() < 1e-4, name
+
+
+def test_mirror_reports_an_asymmetric_mesh(example):
+    example.import_targets()
+    garment = example.garment
+    garment.data.shape_keys.key_blocks["Basis"].data[7].co.x += 0.01
+    with pytest.raises(RuntimeError, match="not left-right symmetric: 2 of 1248 vertices have no mirror partner within [0-9.e-]+ \\(largest gap 0.01"):
+        bpy.ops.kimono.mirror_targets(source="Right")
