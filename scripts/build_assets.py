@@ -55,6 +55,7 @@ def gz_write(path, data: bytes):
 
 def reset_scene():
     bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.context.preferences.filepaths.save_version = 0  # no .blend1 backups
     sc = bpy.context.scene
     sc.render.fps = FPS
     sc.frame_start = 1

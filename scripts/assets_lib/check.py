@@ -104,5 +104,17 @@ def render_all(bpy, asset_dir, out_dir, log, res=480):
         made.append(sheet(bpy, pair, 4, os.path.join(out_dir, f"sheet_{g}.png"), scale=2))
         with open(os.path.join(out_dir, f"sheet_{g}.txt"), "w") as fh:
             fh.write("row-major, 4 per row, each front|side:\n" + "\n".join(names) + "\n")
+    # small preview for the repository: front views of a few shapes
+    pick = [n for n in PREVIEW if n in tiles]
+    if pick:
+        pv = os.path.join(out_dir, "preview.png")
+        sheet(bpy, [tiles[n][0] for n in pick], 5, pv, scale=3)
+        made.append(pv)
+        with open(os.path.join(out_dir, "preview.txt"), "w") as fh:
+            fh.write("row-major, 5 per row, front views:\n" + "\n".join(pick) + "\n")
     log("contact sheets: " + ", ".join(made))
     return made
+
+
+PREVIEW = ["Rest", "ShoulderLeft_39", "ShoulderLeft_65", "ShoulderRight_52", "ElbowLeft_80",
+           "ElbowRight_40", "V3_A45", "V4_A45_E30", "V6_L30E50_R50", "V9_A62_E45"]

@@ -477,6 +477,15 @@ def skin_weights(km, body_obj, bones, body_W):
     W = (1 - t) * W + t * Wh
     rows, cols = _adjacency(n, km.faces)
     W = _smooth_weights(W, rows, cols, 12)
+    # the garment never follows the head; the pinned collar and obi never follow the arms
+    # (they are held by the spine, a pinned vertex moving with an arm would tear the cloth)
+    W[:, bones.index("Neck1")] += W[:, bones.index("Head")]
+    W[:, bones.index("Head")] = 0
+    arm_cols = [bones.index(b) for side in ARM_CHAIN.values() for b in side]
+    pinned = km.pin > 0
+    moved = W[np.ix_(pinned, arm_cols)].sum(1)
+    W[np.ix_(pinned, arm_cols)] = 0
+    W[pinned, bones.index("Spine1")] += moved
     # keep 4 largest influences, normalise
     order = np.argsort(-W, axis=1)
     keep = np.zeros_like(W, dtype=bool)
