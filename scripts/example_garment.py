@@ -195,3 +195,33 @@ def build_example_scene():
     rig = build_armature()
     garment = build_garment(rig)
     return rig, garment
+
+
+def animate_t_to_a(rig, frame_start=1, frame_end=48, degrees=60.0, elbow_degrees=30.0):
+    """Both arms from the T rest pose down towards an A-pose, elbows bending a little on the way."""
+    rig.animation_data_create()
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = frame_start, frame_end
+    for side, sign in (("Right", 1.0), ("Left", -1.0)):
+        arm, fore = rig.pose.bones[f"{side}Arm"], rig.pose.bones[f"{side}ForeArm"]
+        for frame, share in ((frame_start, 0.0), (frame_end, 1.0)):
+            arm.rotation_quaternion = world_rotation_to_local(rig, f"{side}Arm", (0.0, sign, 0.0), -degrees * share)
+            fore.rotation_quaternion = world_rotation_to_local(rig, f"{side}ForeArm", (0.0, 0.0, -sign), elbow_degrees * share)
+            arm.keyframe_insert("rotation_quaternion", frame=frame)
+            fore.keyframe_insert("rotation_quaternion", frame=frame)
+    for pose_bone in rig.pose.bones:
+        pose_bone.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+
+
+def write_example_delivery(directory):
+    """Everything the demo and the CLI tests start from: the rig .blend (armature with a T->A
+    action and the skinned garment), the garment as a plain OBJ, and the posed targets + manifest."""
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    rig, garment = build_example_scene()
+    manifest = write_example_targets(garment, rig, directory)
+    animate_t_to_a(rig)
+    write_obj(os.path.join(directory, "garment_rest.obj"), np.array([v.co for v in garment.data.vertices]),
+              [tuple(p.vertices) for p in garment.data.polygons])
+    blend = os.path.join(directory, "example_rig.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=blend)
+    return manifest, blend

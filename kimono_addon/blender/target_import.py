@@ -169,13 +169,22 @@ def _plan_regions(garment, manifest, armature):
         parents = {b.name: (b.parent.name if b.parent else None) for b in armature.data.bones}
         weights = scene_data.group_weights(garment, bone_names)
         if not np.any(weights):
-            raise ImportFailure(f"{manifest.path}: joints {', '.join(generate)} have no region and garment {garment.name!r} "
-                                f"has no skin weights (vertex groups named after bones of {armature.name!r}) to generate one from")
+            # Unskinned (the method's original setup): lean each vertex on its nearest bones.
+            weights = _proximity_weights(garment, armature)
         # Nested regions share vertices: normalise over all joints, including those with given regions.
         all_bones = {j.name: j.bone for j in manifest.joints.values()}
         shares = regions.generate_regions(weights, bone_names, all_bones, parents)
         generated = {names[joint]: shares[joint] for joint in generate}
     return names, generated
+
+
+def _proximity_weights(garment, armature):
+    to_armature = scene_data.matrix(armature.matrix_world.inverted() @ garment.matrix_world)
+    positions = scene_data.vertex_positions(garment.data) @ to_armature[:3, :3].T + to_armature[:3, 3]
+    bones = armature.data.bones
+    heads = np.array([tuple(b.head_local) for b in bones])
+    tails = np.array([tuple(b.tail_local) for b in bones])
+    return regions.proximity_weights(positions, heads, tails)
 
 
 def apply_import(garment, plan):

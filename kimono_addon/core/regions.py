@@ -34,3 +34,22 @@ def generate_regions(weights, bone_names, joint_bones, parents):
         raw[joint] = np.clip(np.where(total > 0, share, 0.0), 0.0, 1.0)
     overlap = np.maximum(1.0, np.sum(list(raw.values()), axis=0)) if raw else 1.0
     return {joint: share / overlap for joint, share in raw.items()}
+
+
+def proximity_weights(positions, heads, tails, sharpness=8.0):
+    """Stand-in skin weights for an unskinned garment: each vertex leans on the bones nearest to
+    it (inverse distance to each bone segment to the power ``sharpness``, normalised).
+
+    ``positions`` (V, 3) and bone ``heads`` / ``tails`` (B, 3) in one space. Returns (V, B).
+    """
+    positions = np.asarray(positions, dtype=float)
+    heads, tails = np.asarray(heads, dtype=float), np.asarray(tails, dtype=float)
+    axis = tails - heads
+    length2 = np.maximum(np.sum(axis * axis, axis=1), 1e-12)
+    along = np.einsum("vbk,bk->vb", positions[:, None, :] - heads[None], axis) / length2
+    nearest = heads[None] + np.clip(along, 0.0, 1.0)[..., None] * axis[None]
+    distance = np.linalg.norm(positions[:, None, :] - nearest, axis=2)
+    # Scale by the closest distance first so the power cannot underflow or overflow.
+    closest = np.maximum(distance.min(axis=1, keepdims=True), 1e-9)
+    weights = (closest / np.maximum(distance, 1e-9)) ** sharpness
+    return weights / weights.sum(axis=1, keepdims=True)

@@ -1,0 +1,489 @@
+"""Kimono shape keys from the command line: build a scene, evaluate, render and bake.
+
+Runs the same way inside Blender and with the bpy wheel:
+
+    blender --background [SCENE.blend] --python scripts/kimono_cli.py -- COMMAND ARGS
+    python scripts/kimono_cli.py COMMAND ARGS
+
+Commands:
+    build     garment + manifest + armature (BVH or .blend) -> a driven scene (.blend)
+    evaluate  per-frame joint rotations, distances, ratios and key values as JSON lines
+    render    PNG frames (and an MP4) with Cycles (CPU), Workbench or EEVEE
+    bake      keyframe the ratios so the .blend plays without the add-on
+"""
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+class CliError(Exception):
+    """Bad input: printed as one line, exit status 2."""
+
+
+def main(argv=None):
+    argv = _own_arguments(sys.argv if argv is None else argv)
+    args = _parser().parse_args(argv)
+    try:
+        _load_addon()
+        return args.handler(args) or 0
+    except CliError as error:
+        print(f"kimono_cli: error: {error}", file=sys.stderr)
+        return 2
+
+
+def _own_arguments(argv):
+    # Inside Blender, our arguments follow '--'; with the bpy wheel they are argv[1:].
+    if "--" in argv:
+        return argv[argv.index("--") + 1:]
+    return argv[1:]
+
+
+def _load_addon():
+    import bpy
+
+    if hasattr(bpy.types.Object, "kimono"):
+        return  # enabled as an installed extension already
+    if REPO not in sys.path:
+        sys.path.insert(0, REPO)
+    import kimono_addon
+
+    kimono_addon.register()
+
+
+# ---------------------------------------------------------------------------------------------
+# Shared steps
+
+
+def _open(path):
+    import bpy
+
+    if path:
+        if not os.path.isfile(path):
+            raise CliError(f"{path}: no such .blend file")
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(path))
+    elif not bpy.data.filepath:
+        raise CliError("give a .blend file (or open one: blender --background SCENE.blend --python ...)")
+
+
+def _garments(name=None):
+    import bpy
+
+    found = [o for o in bpy.context.scene.objects if o.type == "MESH" and len(o.kimono.targets)]
+    if name:
+        found = [o for o in found if o.name == name]
+        if not found:
+            raise CliError(f"no driven garment named {name!r} in the scene")
+    if not found:
+        raise CliError("the scene has no garment with kimono targets: run 'build' or import targets first")
+    return found
+
+
+def _frame_range(text, scene):
+    if not text:
+        return scene.frame_start, scene.frame_end
+    try:
+        start, end = (int(v) for v in text.split(":"))
+    except ValueError:
+        raise CliError(f"--frames must look like A:B (e.g. 1:48), got {text!r}") from None
+    if end < start:
+        raise CliError(f"--frames {text}: the end is before the start")
+    return start, end
+
+
+def _check_writable(path, overwrite):
+    if os.path.exists(path) and not overwrite:
+        raise CliError(f"{path} exists: pass --overwrite to replace it")
+    os.makedirs(os.path.dirname(os.path.abspath(path)) or ".", exist_ok=True)
+
+
+class Progress:
+    """One line per step with the rate and the time left, to stderr."""
+
+    def __init__(self, label, total):
+        self.label, self.total, self.start = label, total, time.perf_counter()
+
+    def __call__(self, done, total=None, note=""):
+        elapsed = time.perf_counter() - self.start
+        left = elapsed / done * (self.total - done) if done else 0.0
+        print(f"{self.label} {done}/{self.total}  {elapsed:6.1f} s  ETA {left:6.1f} s {note}", file=sys.stderr, flush=True)
+
+
+def _import_bvh(path, scale):
+    import addon_utils
+    import bpy
+
+    if not os.path.isfile(path):
+        raise CliError(f"{path}: no such BVH file")
+    addon_utils.enable("io_anim_bvh", default_set=False)
+    before = set(bpy.data.objects)
+    try:
+        bpy.ops.import_anim.bvh(filepath=os.path.abspath(path), global_scale=scale, use_fps_scale=True,
+                                update_scene_fps=False, update_scene_duration=True, rotate_mode="QUATERNION")
+    except RuntimeError as error:
+        raise CliError(f"{path}: Blender's BVH importer failed: {error}") from None
+    created = [o for o in bpy.data.objects if o not in before and o.type == "ARMATURE"]
+    if not created:
+        raise CliError(f"{path}: the BVH importer made no armature")
+    return created[0]
+
+
+def _retarget_bvh(path, scale, garments):
+    """Import a clip and make each garment's armature follow it by bone name."""
+    import bpy
+
+    from kimono_addon.blender import retargeting
+
+    scene = bpy.context.scene
+    source = _import_bvh(path, scale)
+    done = set()
+    for garment in garments:
+        target = garment.kimono.armature
+        if target is None or target.name in done:
+            continue
+        start, end = scene.frame_start, scene.frame_end
+        try:
+            bones = retargeting.bake_retarget(scene, source, target, start, end, Progress("retarget frame", end - start + 1))
+        except ValueError as error:
+            raise CliError(f"{path}: {error}") from None
+        print(f"retargeted {len(bones)} bones of {source.name!r} onto {target.name!r} by name", file=sys.stderr)
+        done.add(target.name)
+    source.hide_render = source.hide_viewport = True
+    return source
+
+
+# ---------------------------------------------------------------------------------------------
+# Commands
+
+
+def cmd_build(args):
+    import bpy
+
+    _check_writable(args.out, args.overwrite)
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    _load_addon()  # a factory start-up drops add-ons loaded before it
+    armature = _load_armature(args)
+    garment = _load_garment(args)
+    bpy.ops.object.select_all(action="DESELECT")
+    bpy.context.view_layer.objects.active = garment
+    garment.select_set(True)
+    try:
+        bpy.ops.kimono.import_targets(filepath=os.path.abspath(args.manifest), armature_name=armature.name)
+    except RuntimeError as error:
+        raise CliError(str(error).removeprefix("Error: ").strip()) from None
+    _frame_range_from_action(bpy.context.scene, armature)
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.out))
+    print(f"wrote {args.out}: garment {garment.name!r} with {len(garment.kimono.targets)} targets, "
+          f"armature {armature.name!r}, frames {bpy.context.scene.frame_start}-{bpy.context.scene.frame_end}")
+
+
+def _frame_range_from_action(scene, armature):
+    data = armature.animation_data
+    if data is not None and data.action is not None:
+        start, end = data.action.frame_range
+        scene.frame_start, scene.frame_end = int(math.floor(start)), int(math.ceil(end))
+
+
+def _load_armature(args):
+    import bpy
+
+    path = args.armature
+    if path.lower().endswith(".bvh"):
+        return _import_bvh(path, args.bvh_scale)
+    if not path.lower().endswith(".blend") or not os.path.isfile(path):
+        raise CliError(f"--armature {path}: give an existing .bvh or .blend file")
+    with bpy.data.libraries.load(os.path.abspath(path), link=False) as (source, into):
+        into.objects = list(source.objects)
+    for obj in into.objects:
+        if obj is not None and obj.name not in bpy.context.scene.objects:
+            bpy.context.scene.collection.objects.link(obj)
+    armatures = [o for o in into.objects if o is not None and o.type == "ARMATURE"]
+    if args.armature_object:
+        armatures = [o for o in armatures if o.name == args.armature_object]
+    if len(armatures) != 1:
+        names = ", ".join(o.name for o in armatures) or "none"
+        raise CliError(f"--armature {path}: expected one armature object (found: {names}); choose with --armature-object")
+    return armatures[0]
+
+
+def _load_garment(args):
+    import bpy
+
+    from kimono_addon.core import manifest as manifest_io
+
+    if args.garment.lower().endswith((".obj", ".obj.gz")) or os.path.sep in args.garment:
+        if not os.path.isfile(args.garment):
+            raise CliError(f"--garment {args.garment}: no such file")
+        try:
+            up = manifest_io.load(args.manifest).obj_up
+        except manifest_io.ManifestError as error:
+            raise CliError(str(error)) from None
+        before = set(bpy.data.objects)
+        bpy.ops.wm.obj_import(filepath=os.path.abspath(args.garment), up_axis=up,
+                              forward_axis="NEGATIVE_Z" if up == "Y" else "Y",
+                              use_split_objects=False, use_split_groups=False)
+        made = [o for o in bpy.data.objects if o not in before and o.type == "MESH"]
+        if len(made) != 1:
+            raise CliError(f"--garment {args.garment}: expected one mesh, the OBJ importer made {len(made)}")
+        return made[0]
+    garment = bpy.data.objects.get(args.garment)
+    if garment is None or garment.type != "MESH":
+        raise CliError(f"--garment {args.garment}: not an OBJ file nor a mesh object in {args.armature}")
+    return garment
+
+
+def cmd_evaluate(args):
+    import bpy
+
+    from kimono_addon.blender import pose_reading, runtime
+
+    _open(args.blend)
+    garments = _garments(args.garment)
+    scene = bpy.context.scene
+    if args.bvh:
+        _retarget_bvh(args.bvh, args.bvh_scale, garments)
+    start, end = _frame_range(args.frames, scene)
+    out = open(args.out, "w") if args.out else sys.stdout
+    try:
+        for garment in garments:
+            database = runtime.database_of(garment)
+            out.write(json.dumps({"garment": garment.name, "frames": [start, end], "database": database.describe()}) + "\n")
+        for frame in range(start, end + 1):
+            scene.frame_set(frame)
+            depsgraph = bpy.context.evaluated_depsgraph_get()
+            for garment in garments:
+                out.write(json.dumps(_frame_record(garment, frame, depsgraph, runtime, pose_reading)) + "\n")
+    finally:
+        if out is not sys.stdout:
+            out.close()
+
+
+def _frame_record(garment, frame, depsgraph, runtime, pose_reading):
+    database = runtime.database_of(garment)
+    rig = garment.kimono.armature
+    evaluated = rig.evaluated_get(depsgraph) if rig else None
+    rotations = {j.name: (pose_reading.local_rotation(evaluated, j.bone) if evaluated else None) for j in database.joints}
+    known = {k: v for k, v in rotations.items() if v is not None}
+    evaluation = database.evaluate({j.name: known.get(j.name, (1.0, 0.0, 0.0, 0.0)) for j in database.joints})
+    keys = garment.data.shape_keys.key_blocks
+    return {
+        "garment": garment.name,
+        "frame": frame,
+        "joints": {j.name: {"bone": j.bone, "rotation_wxyz": list(rotations[j.name]) if rotations[j.name] else None}
+                   for j in database.joints},
+        "targets": {t.name: {"joint": t.joint, "distance": float(d), "ratio": float(r)}
+                    for t, d, r in zip(database.targets, evaluation.distances, evaluation.ratios)},
+        "keys": {t.name: keys[t.name].value for t in database.targets},
+        "warnings": runtime.status(garment),
+    }
+
+
+def cmd_render(args):
+    import bpy
+
+    _open(args.blend)
+    garments = _garments(args.garment)
+    scene = bpy.context.scene
+    if args.bvh:
+        _retarget_bvh(args.bvh, args.bvh_scale, garments)
+    start, end = _frame_range(args.frames, scene)
+    _configure_render(scene, args)
+    _ensure_camera_and_light(scene, garments)
+    os.makedirs(args.out_dir, exist_ok=True)
+    frames = []
+    for frame in range(start, end + 1):
+        path = os.path.join(args.out_dir, f"{args.prefix}{frame:04d}.png")
+        _check_writable(path, args.overwrite)
+        frames.append((frame, path))
+    progress = Progress("render frame", len(frames))
+    for done, (frame, path) in enumerate(frames):
+        scene.frame_set(frame)
+        scene.render.filepath = path
+        bpy.ops.render.render(write_still=True)
+        progress(done + 1, note=os.path.basename(path))
+    if args.mp4:
+        _check_writable(args.mp4, args.overwrite)
+        encode_mp4([p for _, p in frames], args.mp4, scene.render.fps)
+        print(f"wrote {args.mp4}", file=sys.stderr)
+
+
+# EEVEE's identifier is BLENDER_EEVEE_NEXT in Blender 4.2-4.5 and BLENDER_EEVEE again from 5.0.
+ENGINE_IDS = {"CYCLES": ("CYCLES",), "WORKBENCH": ("BLENDER_WORKBENCH",), "EEVEE": ("BLENDER_EEVEE_NEXT", "BLENDER_EEVEE")}
+
+
+def set_engine(scene, name):
+    for identifier in ENGINE_IDS[name]:
+        try:
+            scene.render.engine = identifier
+            return identifier
+        except TypeError:
+            continue
+    raise CliError(f"render engine {name} is not available in this Blender")
+
+
+def _configure_render(scene, args):
+    set_engine(scene, args.engine)
+    scene.render.resolution_x, scene.render.resolution_y = args.resolution
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.film_transparent = False
+    if args.engine == "CYCLES":
+        scene.cycles.device = "CPU"
+        scene.cycles.samples = args.samples
+        scene.cycles.use_denoising = args.samples < 64 and _denoiser_available()
+        scene.cycles.max_bounces = 4
+    elif args.engine == "EEVEE":
+        scene.eevee.taa_render_samples = args.samples
+
+
+def _denoiser_available():
+    import bpy
+
+    return bool(getattr(bpy.app.build_options, "openimagedenoise", False))
+
+
+def _ensure_camera_and_light(scene, garments):
+    """A scene without a camera gets one framing the garments from the front, and a light."""
+    import bpy
+    from mathutils import Vector
+
+    if scene.camera is None:
+        corners = [garment.matrix_world @ Vector(c) for garment in garments for c in garment.bound_box]
+        low = Vector([min(c[i] for c in corners) for i in range(3)])
+        high = Vector([max(c[i] for c in corners) for i in range(3)])
+        centre, size = (low + high) / 2, max((high - low).length, 0.1)
+        camera = bpy.data.objects.new("KimonoCamera", bpy.data.cameras.new("KimonoCamera"))
+        scene.collection.objects.link(camera)
+        camera.data.lens = 50
+        camera.location = centre + Vector((0.35 * size, -1.9 * size, 0.15 * size))
+        camera.rotation_euler = (centre - camera.location).to_track_quat("-Z", "Y").to_euler()
+        scene.camera = camera
+    if not any(o.type == "LIGHT" for o in scene.objects):
+        light = bpy.data.objects.new("KimonoLight", bpy.data.lights.new("KimonoLight", "SUN"))
+        light.data.energy = 3.0
+        light.rotation_euler = (math.radians(50), math.radians(10), math.radians(30))
+        scene.collection.objects.link(light)
+    if scene.world is None:
+        scene.world = bpy.data.worlds.new("KimonoWorld")
+    scene.world.color = (0.05, 0.05, 0.06)
+
+
+def encode_mp4(frame_paths, out_path, fps):
+    """Join PNG frames into an H.264 MP4 with Blender's own sequencer and FFmpeg."""
+    import bpy
+
+    scene = bpy.data.scenes.new("KimonoEncode")
+    try:
+        scene.render.fps = fps
+        editor = scene.sequence_editor_create()
+        strips = getattr(editor, "strips", None) or editor.sequences
+        strip = strips.new_image("frames", frame_paths[0], channel=1, frame_start=1)
+        for path in frame_paths[1:]:
+            strip.elements.append(os.path.basename(path))
+        image = bpy.data.images.load(frame_paths[0])
+        scene.render.resolution_x, scene.render.resolution_y = image.size
+        bpy.data.images.remove(image)
+        scene.frame_start, scene.frame_end = 1, len(frame_paths)
+        settings = scene.render.image_settings
+        if hasattr(settings, "media_type"):
+            settings.media_type = "VIDEO"  # Blender 5.0 asks for the kind of output first
+        settings.file_format = "FFMPEG"
+        scene.render.ffmpeg.format = "MPEG4"
+        scene.render.ffmpeg.codec = "H264"
+        scene.render.ffmpeg.constant_rate_factor = "HIGH"
+        scene.render.filepath = os.path.abspath(out_path)
+        scene.render.use_file_extension = False
+        bpy.ops.render.render(animation=True, scene=scene.name)
+    finally:
+        bpy.data.scenes.remove(scene)
+
+
+def cmd_bake(args):
+    import bpy
+
+    from kimono_addon.blender import baking
+
+    _open(args.blend)
+    garments = _garments(args.garment)
+    scene = bpy.context.scene
+    if args.bvh:
+        _retarget_bvh(args.bvh, args.bvh_scale, garments)
+    start, end = _frame_range(args.frames, scene)
+    out = args.out or bpy.data.filepath
+    if out == bpy.data.filepath and not args.overwrite:
+        raise CliError("give --out for the baked file, or --overwrite to bake into the open file")
+    _check_writable(out, args.overwrite)
+    for garment in garments:
+        count = baking.bake(bpy.context, garment, start, end, progress=Progress(f"bake {garment.name}", end - start + 1))
+        print(f"baked {count} frames of {garment.name!r}", file=sys.stderr)
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(out))
+    print(f"wrote {out}")
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def _resolution(text):
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+        if width < 4 or height < 4:
+            raise ValueError
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"resolution must look like 640x480, got {text!r}") from None
+    return width, height
+
+
+def _parser():
+    parser = argparse.ArgumentParser(prog="kimono_cli.py", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    build = commands.add_parser("build", help="make a driven scene from a garment, a manifest and an armature")
+    build.add_argument("--garment", required=True, help="garment OBJ (unskinned), or a mesh object in the --armature .blend")
+    build.add_argument("--manifest", required=True, help="target manifest (JSON)")
+    build.add_argument("--armature", required=True, help="a BVH clip (imported with its motion) or a .blend with the armature")
+    build.add_argument("--armature-object", help="which armature of the .blend, if it has several")
+    build.add_argument("--out", required=True, help="the .blend to write")
+    build.set_defaults(handler=cmd_build)
+
+    def scene_arguments(sub):
+        sub.add_argument("blend", nargs="?", help="the scene (.blend); omit when Blender opened it already")
+        sub.add_argument("--garment", help="only this garment (default: every driven garment)")
+        sub.add_argument("--bvh", help="a BVH clip to drive the armature with, retargeted by bone name")
+        sub.add_argument("--frames", help="frame range A:B (default: the scene's)")
+        sub.add_argument("--overwrite", action="store_true", help="replace existing output files")
+        sub.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to BVH clips (CMU clips: 0.056 for metres)")
+
+    build.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    build.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to a BVH armature")
+
+    evaluate = commands.add_parser("evaluate", help="write per-frame rotations, distances, ratios and key values (JSON lines)")
+    scene_arguments(evaluate)
+    evaluate.add_argument("--out", help="JSON-lines file (default: standard output)")
+    evaluate.set_defaults(handler=cmd_evaluate)
+
+    render = commands.add_parser("render", help="render PNG frames and optionally an MP4")
+    scene_arguments(render)
+    render.add_argument("--out-dir", required=True, help="folder for the PNG frames")
+    render.add_argument("--prefix", default="frame_", help="file name prefix of the frames")
+    render.add_argument("--mp4", help="also write this MP4")
+    render.add_argument("--engine", choices=["CYCLES", "WORKBENCH", "EEVEE"], default="CYCLES")
+    render.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
+    render.add_argument("--samples", type=int, default=16, help="samples per pixel (Cycles, EEVEE)")
+    render.set_defaults(handler=cmd_render)
+
+    bake = commands.add_parser("bake", help="keyframe the ratios so the file plays without the add-on")
+    scene_arguments(bake)
+    bake.add_argument("--out", help="the baked .blend to write")
+    bake.set_defaults(handler=cmd_bake)
+    return parser
+
+
+if __name__ == "__main__":
+    code = main()
+    if code:
+        sys.exit(code)

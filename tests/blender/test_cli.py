@@ -1,0 +1,151 @@
+"""scripts/kimono_cli.py as a user runs it: a new process per command, files in, files out."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from test_lifecycle import run_blender_python
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CLI = os.path.join(REPO, "scripts", "kimono_cli.py")
+
+
+def cli(*args, expect=0):
+    done = subprocess.run([sys.executable, CLI, *map(str, args)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == expect, done.stdout[-2000:] + done.stderr[-2000:]
+    return done
+
+
+@pytest.fixture(scope="module")
+def delivery(tmp_path_factory):
+    directory = tmp_path_factory.mktemp("delivery")
+    code = f"""
+        import json, example_garment
+        manifest, blend = example_garment.write_example_delivery({str(directory)!r})
+        print("RESULT " + json.dumps([manifest, blend]))
+    """
+    manifest, blend = run_blender_python(code, directory)
+    return directory, manifest, blend
+
+
+@pytest.fixture(scope="module")
+def scene(delivery, tmp_path_factory):
+    directory, manifest, blend = delivery
+    out = tmp_path_factory.mktemp("scene") / "scene.blend"
+    done = cli("build", "--garment", "Garment", "--manifest", manifest, "--armature", blend, "--out", out)
+    assert "14 targets" in done.stdout and "frames 1-48" in done.stdout
+    return out
+
+
+def _read_jsonl(path):
+    return [json.loads(line) for line in open(path)]
+
+
+def test_evaluate_writes_the_database_then_one_line_per_frame(scene, tmp_path):
+    out = tmp_path / "e.jsonl"
+    cli("evaluate", scene, "--frames", "1:12", "--out", out)
+    lines = _read_jsonl(out)
+    header, frames = lines[0], lines[1:]
+    assert header["database"]["mode"] == "paper" and len(header["database"]["targets"]) == 14
+    assert set(header["database"]["joints"]["ShoulderRight"]) == {"bone", "threshold", "region"}
+    assert [f["frame"] for f in frames] == list(range(1, 13))
+    for record in frames:
+        for name, target in record["targets"].items():
+            assert record["keys"][name] == pytest.approx(target["ratio"], abs=1e-6)
+        for joint in ("ShoulderRight", "ShoulderLeft", "ElbowRight", "ElbowLeft"):
+            ratios = [t["ratio"] for t in record["targets"].values() if t["joint"] == joint]
+            assert sum(ratios) == pytest.approx(1.0)
+        assert len(record["joints"]["ElbowLeft"]["rotation_wxyz"]) == 4
+    assert frames[0]["keys"]["ShoulderRight_00"] == pytest.approx(1.0)
+    assert frames[-1]["keys"]["ShoulderRight_00"] < 1.0
+
+
+def test_bake_plays_back_without_the_addon(scene, tmp_path):
+    baked = tmp_path / "baked.blend"
+    cli("bake", scene, "--frames", "1:48", "--out", baked)
+    evaluated = tmp_path / "e.jsonl"
+    cli("evaluate", scene, "--frames", "1:48", "--out", evaluated)
+    expected = {r["frame"]: r["keys"] for r in _read_jsonl(evaluated)[1:]}
+    code = f"""
+        import json, bpy
+        bpy.ops.wm.open_mainfile(filepath={str(baked)!r})
+        assert not hasattr(bpy.types.Object, "kimono")
+        garment = bpy.data.objects["Garment"]
+        values = {{}}
+        for frame in (1, 13, 30, 48):
+            bpy.context.scene.frame_set(frame)
+            values[frame] = {{k.name: k.value for k in garment.data.shape_keys.key_blocks}}
+        print("RESULT " + json.dumps(values))
+    """
+    played = run_blender_python(code.replace("import json, bpy", "import json, bpy, sys; sys.path[:] = [p for p in sys.path if 'kimono' not in p]"), tmp_path)
+    for frame, values in played.items():
+        for name, value in expected[int(frame)].items():
+            assert values[name] == pytest.approx(value, abs=1e-6), (frame, name)
+
+
+def test_render_writes_frames_and_mp4_and_refuses_to_overwrite(scene, tmp_path):
+    frames = tmp_path / "frames"
+    done = cli("render", scene, "--frames", "1:3", "--engine", "WORKBENCH", "--resolution", "64x48",
+               "--out-dir", frames, "--mp4", frames / "clip.mp4")
+    assert sorted(os.listdir(frames)) == ["clip.mp4", "frame_0001.png", "frame_0002.png", "frame_0003.png"]
+    assert "render frame 3/3" in done.stderr and "ETA" in done.stderr
+    assert os.path.getsize(frames / "clip.mp4") > 1000
+    again = cli("render", scene, "--frames", "1:3", "--engine", "WORKBENCH", "--resolution", "64x48", "--out-dir", frames, expect=2)
+    assert "exists: pass --overwrite" in again.stderr
+
+
+def test_build_from_obj_garment_and_bvh_armature(delivery, tmp_path):
+    """The method's original setup: an unskinned OBJ garment, the motion from a BVH clip."""
+    directory, manifest, blend = delivery
+    bvh, obj = tmp_path / "clip.bvh", tmp_path / "garment.obj"
+    code = f"""
+        import json, bpy, addon_utils
+        bpy.ops.wm.open_mainfile(filepath={blend!r})
+        addon_utils.enable("io_anim_bvh", default_set=False)
+        rig = bpy.data.objects["Armature"]
+        bpy.context.view_layer.objects.active = rig
+        rig.select_set(True)
+        bpy.ops.export_anim.bvh(filepath={str(bvh)!r}, frame_start=1, frame_end=48, rotate_mode="NATIVE", root_transform_only=True)
+        garment = bpy.data.objects["Garment"]
+        bpy.ops.object.select_all(action="DESELECT")
+        garment.select_set(True)
+        bpy.ops.wm.obj_export(filepath={str(obj)!r}, export_selected_objects=True, apply_modifiers=False,
+                              export_uv=False, export_normals=False, export_materials=False)
+        print("RESULT " + json.dumps(len(garment.data.vertices)))
+    """
+    run_blender_python(code, tmp_path)
+    out = tmp_path / "bvh_scene.blend"
+    cli("build", "--garment", obj, "--manifest", manifest, "--armature", bvh, "--out", out)
+    evaluated = tmp_path / "e.jsonl"
+    cli("evaluate", out, "--frames", "1:48", "--out", evaluated)
+    frames = _read_jsonl(evaluated)[1:]
+    assert frames[0]["keys"]["ShoulderRight_00"] == pytest.approx(1.0, abs=1e-3)
+    # The arms come down from T towards A: by the end the 60-degree shoulder examples lead.
+    last = frames[-1]["keys"]
+    assert last["ShoulderRight_60"] > 0.4 and last["ShoulderLeft_60"] > 0.4
+
+
+@pytest.mark.parametrize("args, message", [
+    (["build", "--garment", "Garment", "--manifest", "missing.json", "--armature", "{blend}", "--out", "{tmp}/x.blend"], "manifest file not found"),
+    (["build", "--garment", "Garment", "--manifest", "{manifest}", "--armature", "nothing.bvh", "--out", "{tmp}/x.blend"], "no such BVH file"),
+    (["build", "--garment", "NoSuchObject", "--manifest", "{manifest}", "--armature", "{blend}", "--out", "{tmp}/x.blend"], "not an OBJ file nor a mesh object"),
+    (["evaluate", "{tmp}/absent.blend"], "no such .blend file"),
+    (["evaluate", "{blend}"], "no garment with kimono targets"),
+    (["render", "{blend}", "--out-dir", "{tmp}/r", "--resolution", "big"], "resolution must look like 640x480"),
+])
+def test_bad_input_gives_a_clear_message_and_nonzero_exit(delivery, tmp_path, args, message):
+    directory, manifest, blend = delivery
+    args = [a.format(blend=blend, manifest=manifest, tmp=tmp_path) for a in args]
+    done = cli(*args, expect=2)
+    assert message in done.stderr
+    assert not os.path.exists(tmp_path / "x.blend")
+
+
+def test_build_refuses_to_overwrite(delivery, tmp_path):
+    directory, manifest, blend = delivery
+    out = tmp_path / "mine.blend"
+    out.write_bytes(b"user's file")
+    done = cli("build", "--garment", "Garment", "--manifest", manifest, "--armature", blend, "--out", out, expect=2)
+    assert "exists: pass --overwrite" in done.stderr and out.read_bytes() == b"user's file"
