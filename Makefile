@@ -1,10 +1,11 @@
-# Everything a new machine needs is set up from here: `make test` builds the venvs on first use.
+# Everything a new machine needs is set up from here: the first `make test` builds the venvs.
 PYTHON ?= python3.11
 VENV_DIR := .venv
+# Blender versions the tests run on (4.5 LTS and 5.0); the first one runs the demo and the CLI.
 BLENDER_VERSIONS := 4.5 5.0
-# The default Blender for demo, extension and CLI runs.
 BPY := 4.5
 PY := $(VENV_DIR)/bpy-$(BPY)/bin/python
+DEMO_ARGS ?=
 
 .PHONY: venv test test-core test-blender extension demo clean
 venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.installed)
@@ -17,13 +18,22 @@ $(VENV_DIR)/bpy-%/.installed: requirements-bpy-%.txt
 # Pure math first (fast, no Blender), then the Blender tests on every supported version.
 test: venv
 	$(PY) -m pytest -q tests/core
-	$(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/bin/python -m pytest -q tests/blender || exit 1;)
+	@set -e; for v in $(BLENDER_VERSIONS); do \
+		echo "== Blender $$v"; \
+		$(VENV_DIR)/bpy-$$v/bin/python -m pytest -q tests/blender; \
+	done
 
 test-core: $(VENV_DIR)/bpy-$(BPY)/.installed
 	$(PY) -m pytest -q tests/core
 
 test-blender: $(VENV_DIR)/bpy-$(BPY)/.installed
 	$(PY) -m pytest -q tests/blender
+
+extension: $(VENV_DIR)/bpy-$(BPY)/.installed
+	$(PY) scripts/build_extension.py --output-dir dist
+
+demo: $(VENV_DIR)/bpy-$(BPY)/.installed
+	$(PY) scripts/demo.py $(DEMO_ARGS)
 
 clean:
 	rm -rf $(VENV_DIR) dist

@@ -68,8 +68,10 @@ def _body(rings=20, segments=24):
     return np.array(verts), faces
 
 
-def build_garment(rig, name="Garment"):
-    parts = [_body(), _sleeve(-1.0), _sleeve(1.0)]
+def build_garment(rig, name="Garment", density=1):
+    """``density`` multiplies the rings and segments of every part (1: 1,248 vertices; 4: 19,968)."""
+    parts = [_body(20 * density, 24 * density), _sleeve(-1.0, 24 * density, 16 * density),
+             _sleeve(1.0, 24 * density, 16 * density)]
     verts, faces, offset = [], [], 0
     for v, f in parts:
         verts.append(v)
@@ -81,14 +83,14 @@ def build_garment(rig, name="Garment"):
     mesh.update()
     garment = bpy.data.objects.new(name, mesh)
     bpy.context.scene.collection.objects.link(garment)
-    _skin(garment, rig, verts)
+    _skin(garment, rig, verts, sleeve_vertices=len(parts[1][0]) + len(parts[2][0]))
     return garment
 
 
-def _skin(garment, rig, verts):
+def _skin(garment, rig, verts, sleeve_vertices):
     """Weights by distance along the arm, blended across shoulder and elbow."""
     ax = np.abs(verts[:, 0])
-    on_sleeve = np.arange(len(verts)) >= len(verts) - 2 * 24 * 16
+    on_sleeve = np.arange(len(verts)) >= len(verts) - sleeve_vertices
     def ramp(x, a, b):
         return np.clip((x - a) / (b - a), 0.0, 1.0)
     arm = np.where(on_sleeve, ramp(ax, 0.14, 0.26), 0.0)
@@ -191,9 +193,9 @@ def write_example_targets(garment, rig, directory, threshold=0.05, with_faces=Tr
     return path
 
 
-def build_example_scene():
+def build_example_scene(density=1):
     rig = build_armature()
-    garment = build_garment(rig)
+    garment = build_garment(rig, density=density)
     return rig, garment
 
 

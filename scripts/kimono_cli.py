@@ -291,6 +291,8 @@ def cmd_render(args):
     if args.bvh:
         _retarget_bvh(args.bvh, args.bvh_scale, garments)
     start, end = _frame_range(args.frames, scene)
+    if args.skinning_only:
+        _drive_nothing(garments)
     _configure_render(scene, args)
     _ensure_camera_and_light(scene, garments)
     os.makedirs(args.out_dir, exist_ok=True)
@@ -309,6 +311,14 @@ def cmd_render(args):
         _check_writable(args.mp4, args.overwrite)
         encode_mp4([p for _, p in frames], args.mp4, scene.render.fps)
         print(f"wrote {args.mp4}", file=sys.stderr)
+
+
+def _drive_nothing(garments):
+    """Skinning alone, for comparison: live driving off and every target at 0."""
+    for garment in garments:
+        garment.kimono.enabled = False
+        for target in garment.kimono.targets:
+            garment.data.shape_keys.key_blocks[target.name].value = 0.0
 
 
 # EEVEE's identifier is BLENDER_EEVEE_NEXT in Blender 4.2-4.5 and BLENDER_EEVEE again from 5.0.
@@ -474,6 +484,7 @@ def _parser():
     render.add_argument("--engine", choices=["CYCLES", "WORKBENCH", "EEVEE"], default="CYCLES")
     render.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
     render.add_argument("--samples", type=int, default=16, help="samples per pixel (Cycles, EEVEE)")
+    render.add_argument("--skinning-only", action="store_true", help="render with the targets off, for comparison")
     render.set_defaults(handler=cmd_render)
 
     bake = commands.add_parser("bake", help="keyframe the ratios so the file plays without the add-on")

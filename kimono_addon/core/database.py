@@ -34,6 +34,13 @@ class Evaluation:
 
 
 class Database:
+    """The examples of every joint, compiled for evaluation all at once.
+
+    Targets are kept sorted by joint, so each joint's examples form one contiguous segment and
+    a frame costs a fixed handful of numpy operations whatever the number of joints. The
+    per-joint functions in ``ratios`` are the readable reference this is tested against.
+    """
+
     def __init__(self, joints, targets, mode="paper", fallback="nearest"):
         if mode not in ratios.MODES:
             raise ValueError(f"mode {mode!r} is not one of {ratios.MODES}")
@@ -47,22 +54,36 @@ class Database:
         unknown = sorted({t.joint for t in self.targets} - set(joint_index))
         if unknown:
             raise ValueError(f"targets name joints that are not in the database: {', '.join(unknown)}")
+        bad = [j.name for j in self.joints if not (j.threshold > 0 and np.isfinite(j.threshold))]
+        if bad:
+            raise ValueError(f"joints {', '.join(bad)} need a positive threshold")
         self._examples = quaternion.as_unit(np.array([t.rotation for t in self.targets], dtype=float).reshape(-1, 4))
-        self._target_joint = np.array([joint_index[t.joint] for t in self.targets], dtype=int)
-        # Per joint: the slice of targets it drives (indices into the target list).
-        self._members = [np.flatnonzero(self._target_joint == j) for j in range(len(self.joints))]
+        target_joint = np.array([joint_index[t.joint] for t in self.targets], dtype=int)
+        # Sorted copy: ``_order[k]`` is the database index of the k-th sorted target.
+        self._order = np.argsort(target_joint, kind="stable")
+        self._segment = target_joint[self._order]
+        self._sorted_examples = self._examples[self._order]
+        self._thresholds = np.array([self.joints[j].threshold for j in self._segment], dtype=float)
+        used = np.unique(self._segment)
+        self._starts = np.searchsorted(self._segment, used)
+        self._segment_of_used = np.searchsorted(used, self._segment)  # 0..len(used)-1 per sorted target
+        self._used_count = len(used)
+        self._used = set(used.tolist())  # joints that drive at least one target
 
     def evaluate(self, rotations):
         """``rotations`` maps joint name to its current quaternion ``wxyz`` (any length but 0)."""
         n = len(self.targets)
-        distances = np.zeros(n)
-        result = np.zeros(n)
-        for joint, members in zip(self.joints, self._members):
-            if members.size == 0:
-                continue
-            d = quaternion.pose_distance(rotations[joint.name], self._examples[members])
-            distances[members] = d
-            result[members] = ratios.blend_ratios(d, joint.threshold, self.mode, self.fallback)
+        if n == 0:
+            return Evaluation(np.zeros(0), np.zeros(0))
+        inputs = quaternion.as_unit(np.array(
+            [rotations[j.name] if i in self._used else quaternion.IDENTITY for i, j in enumerate(self.joints)], dtype=float))
+        d_sorted = quaternion.unit_pose_distance(inputs[self._segment], self._sorted_examples)
+        r_sorted = _segment_ratios(d_sorted, self._thresholds, self._segment_of_used, self._starts,
+                                   self._used_count, self.mode, self.fallback)
+        distances = np.empty(n)
+        result = np.empty(n)
+        distances[self._order] = d_sorted
+        result[self._order] = r_sorted
         return Evaluation(distances, result)
 
     def describe(self):
@@ -76,3 +97,30 @@ class Database:
                 for i, t in enumerate(self.targets)
             ],
         }
+
+
+def _segment_ratios(d, c, segment, starts, count, mode, fallback):
+    """``ratios.blend_ratios`` for every joint at once; ``segment`` numbers each target's joint."""
+    similar = d <= c
+    n = np.bincount(segment, similar, count)[segment]
+    if mode == "paper":
+        total = np.bincount(segment, np.where(similar, d, 0.0), count)[segment]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            spread = np.where(total > 0, (total - d) / ((n - 1) * total), 1.0 / n)
+        r = np.where(similar, np.where(n == 1, 1.0, spread), 0.0)
+    else:
+        exact = similar & (d <= 0.0)
+        n_exact = np.bincount(segment, exact, count)[segment]
+        nearest = np.minimum.reduceat(np.where(similar, d, np.inf), starts)[segment]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w = np.where(similar & (n_exact == 0), ((c - d) * (nearest / d)) ** 2, 0.0)
+            total = np.bincount(segment, w, count)[segment]
+            shared = np.where(n_exact > 0, exact / n_exact, 1.0 / n)
+            r = np.where(similar, np.where((n_exact == 0) & (total > 0), w / total, shared), 0.0)
+    empty = n == 0
+    if fallback == "nearest" and np.any(empty):
+        closest = np.minimum.reduceat(d, starts)[segment]
+        index = np.arange(len(d))
+        first = np.minimum.reduceat(np.where(d == closest, index, len(d)), starts)
+        r[first[segment[empty]]] = 1.0
+    return r

@@ -16,10 +16,11 @@ def as_unit(q):
     q = np.asarray(q, dtype=float)
     if q.shape[-1:] != (4,):
         raise QuaternionError(f"a quaternion has 4 numbers (w, x, y, z), got shape {q.shape}")
-    if not np.all(np.isfinite(q)):
-        raise QuaternionError(f"quaternion {q.tolist()} is not finite")
-    norm = np.linalg.norm(q, axis=-1, keepdims=True)
-    if np.any(norm < 1e-12):
+    norm = np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
+    # One test covers both: a NaN or inf anywhere makes its norm fail ``>= 1e-12`` or be inf.
+    if not (np.all(norm >= 1e-12) and np.all(norm < np.inf)):
+        if not np.all(np.isfinite(q)):
+            raise QuaternionError(f"quaternion {q.tolist()} is not finite")
         raise QuaternionError(f"quaternion {q.tolist()} has zero length")
     return q / norm
 
@@ -134,8 +135,25 @@ def pose_distance(qa, qb):
 
     ``qa`` is one quaternion, ``qb`` one or a stack; inputs need not be unit length.
     """
-    relative = multiply(conjugate(as_unit(qa)), as_unit(qb))
-    return np.sum(log(relative) ** 2, axis=-1)
+    qa, qb = np.broadcast_arrays(as_unit(qa), as_unit(qb))
+    flat = unit_pose_distance(qa.reshape(-1, 4), qb.reshape(-1, 4))
+    return flat.reshape(qa.shape[:-1]) if qa.ndim > 1 else flat[0]
+
+
+def unit_pose_distance(a, b):
+    """``pose_distance`` row by row for stacks (N, 4) already of unit length (the per-frame path).
+
+    The relative rotation ``a^-1 b`` is written out: its w is ``a . b`` and its vector part
+    ``w_a v_b - w_b v_a - v_a x v_b``; the half angle is atan2(|v|, |w|), exact also near 0.
+    """
+    aw, ax, ay, az = a.T
+    bw, bx, by, bz = b.T
+    w = aw * bw + ax * bx + ay * by + az * bz
+    vx = aw * bx - bw * ax - (ay * bz - az * by)
+    vy = aw * by - bw * ay - (az * bx - ax * bz)
+    vz = aw * bz - bw * az - (ax * by - ay * bx)
+    half_angle = np.arctan2(np.sqrt(vx * vx + vy * vy + vz * vz), np.abs(w))
+    return half_angle * half_angle
 
 
 def mirror_local_rotation(q, rest_source, rest_mirror):

@@ -100,10 +100,14 @@ def render_all(bpy, asset_dir, out_dir, log, res=480):
         if not names:
             continue
         # each pose: front | side next to each other; 4 poses per row
-        pair = [np.concatenate(tiles[n], axis=1) for n in names]
-        made.append(sheet(bpy, pair, 4, os.path.join(out_dir, f"sheet_{g}.png"), scale=2))
+        pair = []  # front | side (side cropped to its middle half)
+        for n in names:
+            fr, sd = tiles[n]
+            w = sd.shape[1]
+            pair.append(np.concatenate([fr, sd[:, w // 4: 3 * w // 4]], axis=1))
+        made.append(sheet(bpy, pair, 5, os.path.join(out_dir, f"sheet_{g}.png"), scale=2))
         with open(os.path.join(out_dir, f"sheet_{g}.txt"), "w") as fh:
-            fh.write("row-major, 4 per row, each front|side:\n" + "\n".join(names) + "\n")
+            fh.write("row-major, 5 per row, each front|side (cropped):\n" + "\n".join(names) + "\n")
     # small preview for the repository: front views of a few shapes
     pick = [n for n in PREVIEW if n in tiles]
     if pick:
