@@ -40,6 +40,8 @@ class KIMONO_OT_import_targets(bpy.types.Operator, ImportHelper):
             return {"CANCELLED"}
         target_import.apply_import(garment, plan)
         runtime.drive_from_pose(garment, context.evaluated_depsgraph_get())
+        for warning in plan.warnings:
+            self.report({"WARNING"}, warning)
         generated = f", generated regions {', '.join(plan.generated)}" if plan.generated else ""
         self.report({"INFO"}, f"imported {len(plan.shapes)} targets onto {garment.name!r}{generated}")
         return {"FINISHED"}

@@ -23,6 +23,7 @@ class ImportPlan:
     regions: dict  # joint -> vertex group name
     generated: dict  # vertex group name -> (V,) weights to write
     skinned: bool
+    warnings: list
 
 
 def plan_import(garment, manifest_path, armature=None):
@@ -50,7 +51,24 @@ def plan_import(garment, manifest_path, armature=None):
                                     "brought to rest space: its vertices' skinning is singular at this pose")
         shapes.append((target, positions))
     region_names, generated = _plan_regions(garment, manifest, armature)
-    return ImportPlan(manifest, armature, shapes, region_names, generated, modifier is not None)
+    warnings = _overlap_warnings(garment, region_names, generated)
+    return ImportPlan(manifest, armature, shapes, region_names, generated, modifier is not None, warnings)
+
+
+def _overlap_warnings(garment, region_names, generated):
+    """Regions of different joints should not count a vertex twice: say so where they do."""
+    groups = sorted(set(region_names.values()))
+    given = [g for g in groups if g not in generated]
+    total = np.zeros(len(garment.data.vertices))
+    if given:
+        total += scene_data.group_weights(garment, given).sum(axis=1)
+    for weights in generated.values():
+        total += weights
+    over = np.flatnonzero(total > 1.0 + 1e-4)
+    if over.size == 0:
+        return []
+    return [f"regions {', '.join(groups)} overlap: at {over.size} vertices their weights sum to more than 1 "
+            f"(up to {total.max():.2f}), so those vertices get more than one joint's full correction"]
 
 
 def _only_armature():

@@ -221,3 +221,19 @@ def test_eighteen_targets_of_15k_vertices_import_quickly(blank, tmp_path):
     print(f"import of 18 posed targets x 15,000 vertices: {elapsed:.2f} s")
     assert len(garment.data.shape_keys.key_blocks) == 19
     assert elapsed < 2.0, f"import took {elapsed:.2f} s"
+
+
+def test_overlapping_given_regions_are_reported(example):
+    garment = example.garment
+    for name in ("ShoulderRight", "ElbowRight"):
+        garment.vertex_groups.new(name=name).add(list(range(len(garment.data.vertices))), 0.8, "REPLACE")
+    manifest = json.load(open(example.manifest))
+    manifest["joints"]["ShoulderRight"]["region"] = "ShoulderRight"
+    manifest["joints"]["ElbowRight"]["region"] = "ElbowRight"
+    path = os.path.join(os.path.dirname(example.manifest), "overlap.json")
+    json.dump(manifest, open(path, "w"))
+    from kimono_addon.blender import target_import
+
+    plan = target_import.plan_import(garment, path)
+    assert len(plan.warnings) == 1 and "overlap: at 1248 vertices" in plan.warnings[0]
+    assert example.import_targets(path) == {"FINISHED"}  # a warning, not an error
