@@ -390,7 +390,7 @@ def encode_mp4(frame_paths, out_path, fps):
     try:
         scene.render.fps = fps
         editor = scene.sequence_editor_create()
-        strips = getattr(editor, "strips", None) or editor.sequences
+        strips = editor.strips if hasattr(editor, "strips") else editor.sequences  # 5.0 renamed it
         strip = strips.new_image("frames", frame_paths[0], channel=1, frame_start=1)
         for path in frame_paths[1:]:
             strip.elements.append(os.path.basename(path))

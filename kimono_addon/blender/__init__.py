@@ -1,21 +1,26 @@
-"""Blender glue: properties, operators, panel and handlers, registered together."""
+"""Blender glue: properties, operators, panel and handlers, registered together.
+
+Each module in ``MODULES`` may define ``classes`` (registered in order) and ``register_extra``
+/ ``unregister_extra`` for what is not a class (properties on Blender types, menus, handlers).
+"""
 import atexit
 
 import bpy
 
 from . import handlers, operators, panel, properties, runtime
 
+MODULES = (properties, operators, panel, handlers)
+
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(
-    properties.classes + operators.classes + panel.classes
+    tuple(cls for module in MODULES for cls in getattr(module, "classes", ()))
 )
 
 
 def register():
     _register_classes()
-    properties.register_properties()
-    panel.register_ui()
-    operators.register_menus()
-    handlers.register_handlers()
+    for module in MODULES:
+        if hasattr(module, "register_extra"):
+            module.register_extra()
     runtime.invalidate()
     if _running_as_python_module():
         atexit.register(_unregister_at_exit)
@@ -23,10 +28,9 @@ def register():
 
 def unregister():
     atexit.unregister(_unregister_at_exit)
-    handlers.unregister_handlers()
-    operators.unregister_menus()
-    panel.unregister_ui()
-    properties.unregister_properties()
+    for module in reversed(MODULES):
+        if hasattr(module, "unregister_extra"):
+            module.unregister_extra()
     _unregister_classes()
     runtime.invalidate()
 

@@ -63,13 +63,13 @@ _HANDLERS = (
 )
 
 
-def register_handlers():
+def register_extra():
     for handler_list, function in _HANDLERS:
         _remove(handler_list, function)
         handler_list.append(function)
 
 
-def unregister_handlers():
+def unregister_extra():
     for handler_list, function in _HANDLERS:
         _remove(handler_list, function)
 

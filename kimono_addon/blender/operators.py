@@ -186,9 +186,9 @@ classes = (
 )
 
 
-def register_menus():
+def register_extra():
     bpy.types.TOPBAR_MT_file_import.append(_menu_import)
 
 
-def unregister_menus():
+def unregister_extra():
     bpy.types.TOPBAR_MT_file_import.remove(_menu_import)

@@ -72,9 +72,9 @@ class KIMONO_PT_garment(bpy.types.Panel):
 classes = (KimonoUIState, KIMONO_PT_garment)
 
 
-def register_ui():
+def register_extra():
     bpy.types.WindowManager.kimono_ui = PointerProperty(type=KimonoUIState)
 
 
-def unregister_ui():
+def unregister_extra():
     del bpy.types.WindowManager.kimono_ui

@@ -77,9 +77,9 @@ class KimonoSettings(bpy.types.PropertyGroup):
 classes = (KimonoJoint, KimonoTarget, KimonoSettings)
 
 
-def register_properties():
+def register_extra():
     bpy.types.Object.kimono = PointerProperty(type=KimonoSettings)
 
 
-def unregister_properties():
+def unregister_extra():
     del bpy.types.Object.kimono

@@ -149,3 +149,18 @@ def test_build_refuses_to_overwrite(delivery, tmp_path):
     out.write_bytes(b"user's file")
     done = cli("build", "--garment", "Garment", "--manifest", manifest, "--armature", blend, "--out", out, expect=2)
     assert "exists: pass --overwrite" in done.stderr and out.read_bytes() == b"user's file"
+
+
+def test_arguments_after_a_double_dash_as_inside_blender(scene, tmp_path):
+    """``blender --background SCENE.blend --python kimono_cli.py -- evaluate ...``: Blender has the
+    file open already and our arguments follow '--'."""
+    import bpy
+
+    import kimono_cli
+
+    bpy.ops.wm.open_mainfile(filepath=str(scene))
+    out = tmp_path / "inside.jsonl"
+    argv = ["blender", "--background", str(scene), "--python", CLI, "--", "evaluate", "--frames", "2:4", "--out", str(out)]
+    assert kimono_cli.main(argv) == 0
+    lines = _read_jsonl(out)
+    assert [line["frame"] for line in lines[1:]] == [2, 3, 4]

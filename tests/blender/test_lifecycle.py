@@ -45,7 +45,7 @@ def test_unregister_leaves_no_handler_or_property(addon):
 def test_handlers_do_not_stack_when_registered_again():
     from kimono_addon.blender import handlers
 
-    handlers.register_handlers()
+    handlers.register_extra()
     assert len(_our_handlers()) == 6
 
 
