@@ -494,7 +494,19 @@ def _parser():
     return parser
 
 
-if __name__ == "__main__":
-    code = main()
+def exit_process(code):
+    """End the process. With the bpy wheel, skip Python's own shutdown: the 4.2 wheel crashes and
+    the 4.5 wheel can hang in it once add-on classes or handlers were registered, after our work
+    is done and written. Inside Blender, leave exiting to Blender."""
+    import bpy
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if not bpy.app.binary_path:
+        os._exit(code)
     if code:
         sys.exit(code)
+
+
+if __name__ == "__main__":
+    exit_process(main())

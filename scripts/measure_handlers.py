@@ -108,6 +108,8 @@ def main():
     for label, ms, wrong in rows:
         print(f"{label:10} {ms:9.3f} {ms / baked_ms:9.2f} {wrong:12.0%}")
     kimono_addon.unregister()
+    sys.stdout.flush()
+    os._exit(0)  # the bpy 4.2 wheel can crash in Python's own shutdown
 
 
 if __name__ == "__main__":

@@ -16,6 +16,22 @@ import bpy  # noqa: E402
 import kimono_addon  # noqa: E402
 
 
+_exit_status = 0
+
+
+def pytest_sessionfinish(session, exitstatus):
+    global _exit_status
+    _exit_status = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    # After pytest's summary: leave without Python's shutdown, which the bpy 4.2 wheel crashes in
+    # (and the 4.5 wheel can hang in) once add-on classes were registered.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_exit_status)
+
+
 @pytest.fixture(scope="session", autouse=True)
 def addon():
     kimono_addon.register()

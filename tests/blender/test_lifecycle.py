@@ -16,7 +16,8 @@ def run_blender_python(code, tmp_path, env_extra=None):
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"), PYTHONPATH=os.pathsep.join([REPO, os.path.join(REPO, "scripts")]))
     env.update(env_extra or {})
     script = tmp_path / f"script_{abs(hash(code))}.py"
-    script.write_text(textwrap.dedent(code))
+    # os._exit: the bpy 4.2 wheel crashes in Python's shutdown once add-on classes were registered.
+    script.write_text(textwrap.dedent(code) + "\nimport os, sys\nsys.stdout.flush()\nos._exit(0)\n")
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=300)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     lines = [line for line in done.stdout.splitlines() if line.startswith("RESULT ")]
