@@ -84,15 +84,20 @@ def _garments(name=None):
 
 
 def _frame_range(text, scene):
+    """``A:B`` or ``A:B:STEP`` -> (start, end, step); the scene's range when not given."""
     if not text:
-        return scene.frame_start, scene.frame_end
+        return scene.frame_start, scene.frame_end, 1
     try:
-        start, end = (int(v) for v in text.split(":"))
+        parts = [int(v) for v in text.split(":")]
+        start, end = parts[:2]
+        step = parts[2] if len(parts) == 3 else 1
+        if len(parts) not in (2, 3) or step < 1:
+            raise ValueError
     except ValueError:
-        raise CliError(f"--frames must look like A:B (e.g. 1:48), got {text!r}") from None
+        raise CliError(f"--frames must look like A:B or A:B:STEP (e.g. 1:48), got {text!r}") from None
     if end < start:
         raise CliError(f"--frames {text}: the end is before the start")
-    return start, end
+    return start, end, step
 
 
 def _check_writable(path, overwrite):
@@ -246,13 +251,13 @@ def cmd_evaluate(args):
     scene = bpy.context.scene
     if args.bvh:
         _retarget_bvh(args.bvh, args.bvh_scale, garments)
-    start, end = _frame_range(args.frames, scene)
+    start, end, step = _frame_range(args.frames, scene)
     out = open(args.out, "w") if args.out else sys.stdout
     try:
         for garment in garments:
             database = runtime.database_of(garment)
             out.write(json.dumps({"garment": garment.name, "frames": [start, end], "database": database.describe()}) + "\n")
-        for frame in range(start, end + 1):
+        for frame in range(start, end + 1, step):
             scene.frame_set(frame)
             depsgraph = bpy.context.evaluated_depsgraph_get()
             for garment in garments:
@@ -290,17 +295,18 @@ def cmd_render(args):
     scene = bpy.context.scene
     if args.bvh:
         _retarget_bvh(args.bvh, args.bvh_scale, garments)
-    start, end = _frame_range(args.frames, scene)
+    start, end, step = _frame_range(args.frames, scene)
     if args.skinning_only:
         _drive_nothing(garments)
     _configure_render(scene, args)
     _ensure_camera_and_light(scene, garments)
     os.makedirs(args.out_dir, exist_ok=True)
     frames = []
-    for frame in range(start, end + 1):
+    for frame in range(start, end + 1, step):
         path = os.path.join(args.out_dir, f"{args.prefix}{frame:04d}.png")
         _check_writable(path, args.overwrite)
         frames.append((frame, path))
+    _simulate_physics(scene, end)
     progress = Progress("render frame", len(frames))
     for done, (frame, path) in enumerate(frames):
         scene.frame_set(frame)
@@ -311,6 +317,18 @@ def cmd_render(args):
         _check_writable(args.mp4, args.overwrite)
         encode_mp4([p for _, p in frames], args.mp4, scene.render.fps)
         print(f"wrote {args.mp4}", file=sys.stderr)
+
+
+def _simulate_physics(scene, end):
+    """Cloth needs every frame in order: run the simulation up to ``end`` before rendering."""
+    caches = [m.point_cache for o in scene.objects for m in o.modifiers if m.type in {"CLOTH", "SOFT_BODY"}]
+    if not caches:
+        return
+    start = min(c.frame_start for c in caches)
+    progress = Progress("simulate frame", end - start + 1)
+    for done, frame in enumerate(range(start, end + 1)):
+        scene.frame_set(frame)
+        progress(done + 1)
 
 
 def _drive_nothing(garments):
@@ -422,13 +440,13 @@ def cmd_bake(args):
     scene = bpy.context.scene
     if args.bvh:
         _retarget_bvh(args.bvh, args.bvh_scale, garments)
-    start, end = _frame_range(args.frames, scene)
+    start, end, step = _frame_range(args.frames, scene)
     out = args.out or bpy.data.filepath
     if out == bpy.data.filepath and not args.overwrite:
         raise CliError("give --out for the baked file, or --overwrite to bake into the open file")
     _check_writable(out, args.overwrite)
     for garment in garments:
-        count = baking.bake(bpy.context, garment, start, end, progress=Progress(f"bake {garment.name}", end - start + 1))
+        count = baking.bake(bpy.context, garment, start, end, step, progress=Progress(f"bake {garment.name}", end - start + 1))
         print(f"baked {count} frames of {garment.name!r}", file=sys.stderr)
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(out))
     print(f"wrote {out}")

@@ -1,0 +1,126 @@
+"""Scene steps of the sample-kimono demo, each run in its own Blender process by demo.py:
+
+    python scripts/demo_scene.py animate SCENE.blend OUT.blend [--frames 48]
+    python scripts/demo_scene.py cloth SCENE.blend OUT.blend
+    python scripts/demo_scene.py stage SCENE.blend OUT.blend
+
+``animate`` gives the armature the T-pose -> A-pose motion (both shoulders down to the
+database's lowest example, elbows bending a little), ``cloth`` swaps the shape keys for
+Blender's cloth simulation of the same garment (the method's comparison), ``stage`` adds the
+demo's camera and lights.
+"""
+import argparse
+import math
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:0] = [os.path.dirname(HERE), HERE]
+
+import bpy  # noqa: E402
+from mathutils import Quaternion, Vector  # noqa: E402
+
+import kimono_cli  # noqa: E402
+
+SHOULDER_DOWN_DEG = 65.0
+ELBOW_BEND_DEG = 25.0
+
+
+def _garment():
+    found = [o for o in bpy.context.scene.objects if o.type == "MESH" and len(o.kimono.targets)]
+    if not found:
+        sys.exit("demo_scene: the scene has no driven garment")
+    return found[0]
+
+
+def local_rotation(armature, bone, world_axis, degrees):
+    """Local rotation of a bone (its parent at rest) turning it about a world axis."""
+    rest = armature.data.bones[bone].matrix_local.to_quaternion()
+    q = rest.inverted() @ Quaternion(Vector(world_axis), math.radians(degrees)) @ rest
+    return q.normalized()
+
+
+def animate(frames):
+    garment = _garment()
+    rig = garment.kimono.armature
+    scene = bpy.context.scene
+    scene.render.fps = 24
+    scene.frame_start, scene.frame_end = 1, frames
+    rig.animation_data_create()
+    rig.animation_data.action = None
+    hold = max(1, frames // 8)  # a moment of T-pose, then the arms come down with ease-in/out
+    for side, sign in (("Left", 1.0), ("Right", -1.0)):
+        arm, fore = rig.pose.bones[f"{side}Arm"], rig.pose.bones[f"{side}ForeArm"]
+        arm.rotation_mode = fore.rotation_mode = "QUATERNION"
+        for frame, share in ((1, 0.0), (hold, 0.0), (frames - hold, 1.0), (frames, 1.0)):
+            arm.rotation_quaternion = local_rotation(rig, arm.name, (0.0, sign, 0.0), SHOULDER_DOWN_DEG * share)
+            fore.rotation_quaternion = local_rotation(rig, fore.name, (0.0, 0.0, -sign), ELBOW_BEND_DEG * share)
+            arm.keyframe_insert("rotation_quaternion", frame=frame)
+            fore.keyframe_insert("rotation_quaternion", frame=frame)
+    for pose_bone in rig.pose.bones:
+        pose_bone.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+
+
+def cloth(frames):
+    """The same garment under Blender's cloth simulation: keys off, body as collider, the
+    pinned collar and obi following the skinning."""
+    from assets_lib import sim
+
+    garment = _garment()
+    garment.kimono.enabled = False
+    for target in garment.kimono.targets:
+        garment.data.shape_keys.key_blocks[target.name].value = 0.0
+    body = bpy.data.objects.get("Body")
+    if body is not None:
+        sim.ensure_collision(body)
+    pin = "Pin" if "Pin" in garment.vertex_groups else ""
+    sim.add_cloth(garment, pin_group=pin, quality="draft", frame_end=bpy.context.scene.frame_end)
+
+
+def stage():
+    """A three-quarter front camera on the whole figure, a key light and a soft fill."""
+    scene = bpy.context.scene
+    garment = _garment()
+    objects = [garment] + [o for o in scene.objects if o.name == "Body"]
+    corners = [o.matrix_world @ Vector(c) for o in objects for c in o.bound_box]
+    low = Vector([min(c[i] for c in corners) for i in range(3)])
+    high = Vector([max(c[i] for c in corners) for i in range(3)])
+    centre, height = (low + high) / 2, high.z - low.z
+    camera = bpy.data.objects.new("DemoCamera", bpy.data.cameras.new("DemoCamera"))
+    scene.collection.objects.link(camera)
+    camera.data.lens = 50
+    camera.location = centre + Vector((0.9 * height, -2.4 * height, 0.1 * height))
+    camera.rotation_euler = (centre - camera.location).to_track_quat("-Z", "Y").to_euler()
+    scene.camera = camera
+    for name, kind, energy, rotation in (("Key", "SUN", 3.5, (50, 0, 35)), ("Fill", "SUN", 1.0, (70, 0, -120))):
+        light = bpy.data.objects.new(name, bpy.data.lights.new(name, kind))
+        light.data.energy = energy
+        light.data.angle = math.radians(8)
+        light.rotation_euler = [math.radians(a) for a in rotation]
+        scene.collection.objects.link(light)
+    world = scene.world or bpy.data.worlds.new("DemoWorld")
+    scene.world = world
+    world.color = (0.18, 0.18, 0.2)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("step", choices=["animate", "cloth", "stage"])
+    parser.add_argument("blend")
+    parser.add_argument("out")
+    parser.add_argument("--frames", type=int, default=48)
+    args = parser.parse_args()
+    kimono_cli._load_addon()
+    bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+    if args.step == "animate":
+        animate(args.frames)
+    elif args.step == "cloth":
+        cloth(args.frames)
+    else:
+        stage()
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.out))
+    kimono_cli.exit_process(0)
+
+
+if __name__ == "__main__":
+    main()
