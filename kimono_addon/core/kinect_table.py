@@ -1,0 +1,165 @@
+"""A Kinect v2 recording as a table: joint positions (and orientations) per timestamp.
+
+The table is a CSV file with a header row. Columns (any order; extra columns are ignored):
+
+- ``time``: seconds (any origin; rows in any order; irregular spacing is fine);
+- ``<Joint>.x``, ``<Joint>.y``, ``<Joint>.z``: the joint's position in Kinect camera space, in
+  metres (x to the sensor's left, y up, z from the sensor towards the person), for any of the 25
+  ``JointType`` names (``SpineBase`` ... ``ThumbRight``);
+- optional ``<Joint>.qw``, ``<Joint>.qx``, ``<Joint>.qy``, ``<Joint>.qz``: the joint's
+  ``JointOrientation`` (the bone ending at the joint, y along it);
+- optional ``<Joint>.state``: ``TrackingState`` (0 not tracked, 1 inferred, 2 tracked); a row
+  with state 0 counts as missing for that joint.
+
+An empty cell, ``nan`` or a not-tracked state is a missing sample: broken tracking is *held*
+(the joint keeps its last good value; before its first good sample, the first good one), never
+passed on as NaN. The held samples are then resampled at the scene's frame rate: positions
+linearly, orientations by normalised linear interpolation on the shorter arc.
+"""
+import csv
+
+import numpy as np
+
+JOINT_TYPES = (
+    "SpineBase", "SpineMid", "Neck", "Head",
+    "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
+    "ShoulderRight", "ElbowRight", "WristRight", "HandRight",
+    "HipLeft", "KneeLeft", "AnkleLeft", "FootLeft",
+    "HipRight", "KneeRight", "AnkleRight", "FootRight",
+    "SpineShoulder", "HandTipLeft", "ThumbLeft", "HandTipRight", "ThumbRight",
+)
+
+# The bone starting at each joint, as the child joint it points to (Kinect's own hierarchy).
+BONE_CHILD = {
+    "SpineBase": "SpineMid", "SpineMid": "SpineShoulder", "SpineShoulder": "Neck", "Neck": "Head",
+    "ShoulderLeft": "ElbowLeft", "ElbowLeft": "WristLeft", "WristLeft": "HandLeft",
+    "ShoulderRight": "ElbowRight", "ElbowRight": "WristRight", "WristRight": "HandRight",
+    "HipLeft": "KneeLeft", "KneeLeft": "AnkleLeft", "AnkleLeft": "FootLeft",
+    "HipRight": "KneeRight", "KneeRight": "AnkleRight", "AnkleRight": "FootRight",
+}
+
+# Kinect camera space (x sensor's left = the person's right, y up, z towards the person, who
+# faces -z) to Blender's world with the person facing -Y, their left at +X, Z up.
+KINECT_TO_BLENDER = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+
+
+class KinectTableError(ValueError):
+    pass
+
+
+class Recording:
+    """Samples of one recording: ``times`` (n,), ``positions`` joint -> (n, 3), ``orientations``
+    joint -> (n, 4) ``wxyz`` where the table has them. Missing samples are NaN until ``held``."""
+
+    def __init__(self, times, positions, orientations):
+        self.times, self.positions, self.orientations = times, positions, orientations
+
+    @property
+    def joints(self):
+        return tuple(j for j in JOINT_TYPES if j in self.positions)
+
+
+def read_csv(path):
+    with open(path, newline="") as handle:
+        rows = list(csv.reader(handle))
+    if not rows:
+        raise KinectTableError(f"{path}: empty table")
+    return parse_rows(rows[0], rows[1:], path)
+
+
+def parse_rows(header, rows, source="table"):
+    header = [h.strip() for h in header]
+    index = {name: i for i, name in enumerate(header)}
+    if "time" not in index:
+        raise KinectTableError(f"{source}: no 'time' column (columns: {', '.join(header[:8])}...)")
+    width = len(header)
+    table = np.full((len(rows), width), np.nan)
+    for r, row in enumerate(rows):  # parsing only; the per-frame work below is vectorised
+        for c, cell in enumerate(row[:width]):
+            cell = cell.strip()
+            if cell:
+                try:
+                    table[r, c] = float(cell)
+                except ValueError:
+                    raise KinectTableError(f"{source}: row {r + 2}, column {header[c]!r}: not a number: {cell!r}") from None
+    times = table[:, index["time"]]
+    keep = np.isfinite(times)
+    table, times = table[keep], times[keep]
+    order = np.argsort(times, kind="stable")
+    table, times = table[order], times[order]
+    positions, orientations = {}, {}
+    for joint in JOINT_TYPES:
+        axes = [f"{joint}.{a}" for a in "xyz"]
+        if not all(a in index for a in axes):
+            continue
+        values = table[:, [index[a] for a in axes]]
+        quat_cols = [f"{joint}.q{a}" for a in "wxyz"]
+        quat = table[:, [index[a] for a in quat_cols]] if all(a in index for a in quat_cols) else None
+        if f"{joint}.state" in index:
+            lost = table[:, index[f"{joint}.state"]] == 0
+            values[lost] = np.nan
+            if quat is not None:
+                quat[lost] = np.nan
+        positions[joint] = values
+        if quat is not None:
+            orientations[joint] = quat
+    if not positions:
+        raise KinectTableError(f"{source}: no joint columns: expected e.g. ShoulderRight.x, ShoulderRight.y, ShoulderRight.z")
+    if len(times) < 1:
+        raise KinectTableError(f"{source}: no row with a time")
+    return Recording(times, positions, orientations)
+
+
+def hold(values):
+    """Missing rows (any NaN or inf) take the last good row; leading ones the first good row.
+
+    Returns (held values, mask of rows that were missing). All-missing columns raise."""
+    values = np.array(values, dtype=float)
+    bad = ~np.all(np.isfinite(values), axis=-1)
+    if bad.all():
+        raise KinectTableError("a joint has no good sample at all")
+    idx = np.where(~bad, np.arange(len(values)), 0)
+    np.maximum.accumulate(idx, out=idx)
+    first = int(np.argmax(~bad))
+    idx[:first] = first
+    return values[idx], bad
+
+
+def resample(recording, fps, start_time=None):
+    """Frame times and joint samples at ``fps``: positions (frames, 3) and orientations
+    (frames, 4), missing samples held first. Frame k is at ``start_time + k / fps``."""
+    times = recording.times
+    start = times[0] if start_time is None else start_time
+    count = int(np.floor((times[-1] - start) * fps + 1e-9)) + 1
+    frame_times = start + np.arange(max(count, 1)) / fps
+    positions = {}
+    for joint, values in recording.positions.items():
+        held, _ = hold(values)
+        positions[joint] = np.stack([np.interp(frame_times, times, held[:, a]) for a in range(3)], axis=-1)
+    orientations = {}
+    for joint, values in recording.orientations.items():
+        held, _ = hold(values)
+        held = held / np.linalg.norm(held, axis=-1, keepdims=True)
+        signs = np.concatenate([[1.0], np.cumprod(np.where(np.sum(held[1:] * held[:-1], -1) < 0, -1.0, 1.0))])
+        held = held * signs[:, None]
+        q = np.stack([np.interp(frame_times, times, held[:, a]) for a in range(4)], axis=-1)
+        orientations[joint] = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return frame_times, positions, orientations
+
+
+def bone_directions(positions, to_blender=True):
+    """Role (the bone's head joint) -> unit direction per frame (frames, 3), in Blender's axes."""
+    directions = {}
+    for head, tail in BONE_CHILD.items():
+        if head in positions and tail in positions:
+            d = positions[tail] - positions[head]
+            if to_blender:
+                d = d @ KINECT_TO_BLENDER.T
+            length = np.linalg.norm(d, axis=-1, keepdims=True)
+            if np.any(length < 1e-9):
+                # Two joints on top of each other: hold the last usable direction.
+                d = np.where(length < 1e-9, np.nan, d)
+                d, _ = hold(d)
+                length = np.linalg.norm(d, axis=-1, keepdims=True)
+            directions[head] = d / length
+    return directions
