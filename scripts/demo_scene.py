@@ -81,17 +81,8 @@ def stage():
     """A three-quarter front camera on the whole figure, a key light and a soft fill."""
     scene = bpy.context.scene
     garment = _garment()
-    objects = [garment] + [o for o in scene.objects if o.name == "Body"]
-    corners = [o.matrix_world @ Vector(c) for o in objects for c in o.bound_box]
-    low = Vector([min(c[i] for c in corners) for i in range(3)])
-    high = Vector([max(c[i] for c in corners) for i in range(3)])
-    centre, height = (low + high) / 2, high.z - low.z
-    camera = bpy.data.objects.new("DemoCamera", bpy.data.cameras.new("DemoCamera"))
-    scene.collection.objects.link(camera)
-    camera.data.lens = 50
-    camera.location = centre + Vector((0.9 * height, -2.4 * height, 0.1 * height))
-    camera.rotation_euler = (centre - camera.location).to_track_quat("-Z", "Y").to_euler()
-    scene.camera = camera
+    figure = [garment] + [o for o in scene.objects if o.name == "Body"]
+    kimono_cli.add_framing_camera(scene, figure, "DemoCamera", offset=(0.55, -1.45, 0.05))
     for name, kind, energy, rotation in (("Key", "SUN", 3.5, (50, 0, 35)), ("Fill", "SUN", 1.0, (70, 0, -120))):
         light = bpy.data.objects.new(name, bpy.data.lights.new(name, kind))
         light.data.energy = energy

@@ -135,7 +135,12 @@ def posed_positions(garment, rig, pose):
     for pose_bone in rig.pose.bones:
         pose_bone.rotation_quaternion = pose.get(pose_bone.name, Quaternion())
     bpy.context.view_layer.update()
-    evaluated = garment.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    return evaluated_positions(garment)
+
+
+def evaluated_positions(obj):
+    """The object's evaluated (deformed) vertex positions, (V, 3)."""
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
     mesh = evaluated.to_mesh()
     co = np.empty(len(mesh.vertices) * 3)
     mesh.vertices.foreach_get("co", co)

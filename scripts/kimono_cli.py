@@ -374,22 +374,30 @@ def _denoiser_available():
     return bool(getattr(bpy.app.build_options, "openimagedenoise", False))
 
 
-def _ensure_camera_and_light(scene, garments):
-    """A scene without a camera gets one framing the garments from the front, and a light."""
+def add_framing_camera(scene, objects, name="KimonoCamera", offset=(0.35, -1.9, 0.15)):
+    """A 50 mm camera looking at the objects' bounding box from ``offset`` (in box diagonals)."""
     import bpy
     from mathutils import Vector
 
+    corners = [obj.matrix_world @ Vector(c) for obj in objects for c in obj.bound_box]
+    low = Vector([min(c[i] for c in corners) for i in range(3)])
+    high = Vector([max(c[i] for c in corners) for i in range(3)])
+    centre, size = (low + high) / 2, max((high - low).length, 0.1)
+    camera = bpy.data.objects.new(name, bpy.data.cameras.new(name))
+    scene.collection.objects.link(camera)
+    camera.data.lens = 50
+    camera.location = centre + Vector(offset) * size
+    camera.rotation_euler = (centre - camera.location).to_track_quat("-Z", "Y").to_euler()
+    scene.camera = camera
+    return camera
+
+
+def _ensure_camera_and_light(scene, garments):
+    """A scene without a camera gets one framing the garments from the front, and a light."""
+    import bpy
+
     if scene.camera is None:
-        corners = [garment.matrix_world @ Vector(c) for garment in garments for c in garment.bound_box]
-        low = Vector([min(c[i] for c in corners) for i in range(3)])
-        high = Vector([max(c[i] for c in corners) for i in range(3)])
-        centre, size = (low + high) / 2, max((high - low).length, 0.1)
-        camera = bpy.data.objects.new("KimonoCamera", bpy.data.cameras.new("KimonoCamera"))
-        scene.collection.objects.link(camera)
-        camera.data.lens = 50
-        camera.location = centre + Vector((0.35 * size, -1.9 * size, 0.15 * size))
-        camera.rotation_euler = (centre - camera.location).to_track_quat("-Z", "Y").to_euler()
-        scene.camera = camera
+        add_framing_camera(scene, garments)
     if not any(o.type == "LIGHT" for o in scene.objects):
         light = bpy.data.objects.new("KimonoLight", bpy.data.lights.new("KimonoLight", "SUN"))
         light.data.energy = 3.0

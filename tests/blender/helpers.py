@@ -6,13 +6,7 @@ import bpy
 import numpy as np
 
 
-def evaluated_positions(obj):
-    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
-    mesh = evaluated.to_mesh()
-    co = np.empty(len(mesh.vertices) * 3)
-    mesh.vertices.foreach_get("co", co)
-    evaluated.to_mesh_clear()
-    return co.reshape(-1, 3)
+from example_garment import evaluated_positions  # noqa: F401  (shared with the example's builder)
 
 
 def scene_fingerprint(garment):
