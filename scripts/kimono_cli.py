@@ -137,28 +137,90 @@ def _import_bvh(path, scale):
     return created[0]
 
 
-def _retarget_bvh(path, scale, garments):
-    """Import a clip and make each garment's armature follow it by bone name."""
+def _retarget_bvh(path, scale, garments, frames=None, mode="bake"):
+    """Import a clip and make each garment's armature follow it (bone map from presets)."""
+    source = _import_bvh(path, scale)
+    retarget(source, garments, frames, mode, label=path)
+    source.hide_render = source.hide_viewport = True
+    return source
+
+
+def retarget(source, garments, frames=None, mode="bake", label=None):
+    """Make each garment's armature follow ``source`` (an armature object) through the bone map
+    stored on the kimono armature or detected from both skeletons' presets: baked over ``frames``
+    (A:B text, default the scene's range) or live with constraints."""
     import bpy
 
     from kimono_addon.blender import retargeting
 
     scene = bpy.context.scene
-    source = _import_bvh(path, scale)
+    label = label or source.name
     done = set()
     for garment in garments:
         target = garment.kimono.armature
         if target is None or target.name in done:
             continue
-        start, end = scene.frame_start, scene.frame_end
         try:
-            bones = retargeting.bake_retarget(scene, source, target, start, end, Progress("retarget frame", end - start + 1))
+            mapping = retargeting.map_for(source, target)
+            if mode == "live":
+                bones = retargeting.constrain_live(source, target, mapping)
+            else:
+                start, end = _frame_range(frames, scene)[:2]
+                bones = retargeting.bake_retarget(scene, source, target, start, end,
+                                                  Progress("retarget frame", end - start + 1), bone_map=mapping)
         except ValueError as error:
-            raise CliError(f"{path}: {error}") from None
-        print(f"retargeted {len(bones)} bones of {source.name!r} onto {target.name!r} by name", file=sys.stderr)
+            raise CliError(f"{label}: {error}") from None
+        print(f"retargeted {len(bones)} bones of {source.name!r} onto {target.name!r} ({mode})", file=sys.stderr)
         done.add(target.name)
-    source.hide_render = source.hide_viewport = True
     return source
+
+
+def _retarget_kinect(path, garments, frames=None):
+    """Drive each garment's armature from a Kinect v2 table (joint positions per timestamp)."""
+    import bpy
+
+    from kimono_addon.blender import retargeting
+    from kimono_addon.core import kinect_table, presets
+
+    scene = bpy.context.scene
+    if not os.path.isfile(path):
+        raise CliError(f"{path}: no such Kinect table")
+    try:
+        recording = kinect_table.read_csv(path)
+        _, positions, _ = kinect_table.resample(recording, scene.render.fps / scene.render.fps_base)
+    except kinect_table.KinectTableError as error:
+        raise CliError(str(error)) from None
+    directions = kinect_table.bone_directions(positions)
+    start = _frame_range(frames, scene)[0]
+    for target in {g.kimono.armature for g in garments if g.kimono.armature is not None}:
+        found = presets.detect([b.name for b in target.data.bones])
+        if not found.preset:
+            raise CliError(f"{target.name}: {found.message}")
+        by_bone = {found.bones[role]: d for role, d in directions.items() if role in found.bones}
+        if not by_bone:
+            raise CliError(f"{path}: no bone of {target.name!r} has both its joints in the table")
+        retargeting.bake_directions(scene, target, by_bone, start)
+        count = len(next(iter(by_bone.values())))
+        scene.frame_start, scene.frame_end = start, start + count - 1
+        print(f"drove {len(by_bone)} bones of {target.name!r} from {path} ({count} frames)", file=sys.stderr)
+
+
+def _retarget_from_args(args, garments):
+    """--bvh, --source-armature or --kinect, if given."""
+    import bpy
+
+    given = [a for a in ("bvh", "source_armature", "kinect") if getattr(args, a, None)]
+    if len(given) > 1:
+        raise CliError("give only one of --bvh, --source-armature, --kinect")
+    if args.bvh:
+        _retarget_bvh(args.bvh, args.bvh_scale, garments, args.frames, args.retarget_mode)
+    elif args.source_armature:
+        source = bpy.data.objects.get(args.source_armature)
+        if source is None or source.type != "ARMATURE":
+            raise CliError(f"--source-armature {args.source_armature}: no armature object of that name in the scene")
+        retarget(source, garments, args.frames, args.retarget_mode)
+    elif args.kinect:
+        _retarget_kinect(args.kinect, garments, args.frames)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -249,8 +311,7 @@ def cmd_evaluate(args):
     _open(args.blend)
     garments = _garments(args.garment)
     scene = bpy.context.scene
-    if args.bvh:
-        _retarget_bvh(args.bvh, args.bvh_scale, garments)
+    _retarget_from_args(args, garments)
     start, end, step = _frame_range(args.frames, scene)
     out = open(args.out, "w") if args.out else sys.stdout
     try:
@@ -293,8 +354,7 @@ def cmd_render(args):
     _open(args.blend)
     garments = _garments(args.garment)
     scene = bpy.context.scene
-    if args.bvh:
-        _retarget_bvh(args.bvh, args.bvh_scale, garments)
+    _retarget_from_args(args, garments)
     start, end, step = _frame_range(args.frames, scene)
     if args.skinning_only:
         _drive_nothing(garments)
@@ -446,8 +506,7 @@ def cmd_bake(args):
     _open(args.blend)
     garments = _garments(args.garment)
     scene = bpy.context.scene
-    if args.bvh:
-        _retarget_bvh(args.bvh, args.bvh_scale, garments)
+    _retarget_from_args(args, garments)
     start, end, step = _frame_range(args.frames, scene)
     out = args.out or bpy.data.filepath
     if out == bpy.data.filepath and not args.overwrite:
@@ -489,7 +548,11 @@ def _parser():
     def scene_arguments(sub):
         sub.add_argument("blend", nargs="?", help="the scene (.blend); omit when Blender opened it already")
         sub.add_argument("--garment", help="only this garment (default: every driven garment)")
-        sub.add_argument("--bvh", help="a BVH clip to drive the armature with, retargeted by bone name")
+        sub.add_argument("--bvh", help="a BVH clip to drive the armature with (imported with Blender's BVH importer), retargeted")
+        sub.add_argument("--source-armature", help="an armature object in the scene to drive the armature with, retargeted")
+        sub.add_argument("--kinect", help="a Kinect v2 table (CSV of joint positions per timestamp) to drive the armature with")
+        sub.add_argument("--retarget-mode", choices=["bake", "live"], default="bake",
+                         help="bake the retargeted motion to an action (default) or keep it live with constraints")
         sub.add_argument("--frames", help="frame range A:B (default: the scene's)")
         sub.add_argument("--overwrite", action="store_true", help="replace existing output files")
         sub.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to BVH clips (CMU clips: 0.056 for metres)")

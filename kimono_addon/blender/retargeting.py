@@ -1,63 +1,197 @@
-"""Making one armature follow another's motion by bone name, baked to an action."""
+"""Making the kimono's armature follow another armature (or a Kinect recording) through a bone
+map, corrected for the difference of rest poses and bone rolls (``core.retarget``): baked to an
+action, or kept live with Copy Rotation constraints."""
 import numpy as np
 
-from ..core import quaternion
-from ..core.retarget import transfer_rotations
+from ..core import presets
+from ..core import retarget as rt
 from . import scene_data
 
-
-def _world_rotations(armature, pose=False):
-    world = scene_data.matrix(armature.matrix_world.to_3x3().normalized())
-    if pose:
-        return {pb.name: world @ scene_data.matrix(pb.matrix.to_3x3().normalized()) for pb in armature.pose.bones}
-    return {b.name: world @ scene_data.matrix(b.matrix_local.to_3x3().normalized()) for b in armature.data.bones}
+CONSTRAINT_NAME = "Kimono Retarget"
 
 
-def bake_retarget(scene, source, target, frame_start, frame_end, progress=None):
-    """Key the target's bone rotations so that every bone named as in ``source`` turns as it does.
+def world_rest(armature):
+    """Bone -> world rest frame (3x3, scale removed)."""
+    world = _rotation(armature.matrix_world)
+    return {b.name: rt.orthonormal(world @ _rotation(b.matrix_local)) for b in armature.data.bones}
 
-    Returns the names of the bones that follow the source.
-    """
+
+def world_pose(armature, bones):
+    """Bone -> world posed frame (3x3) of the evaluated pose, for ``bones``."""
+    world = _rotation(armature.matrix_world)
+    return {name: world @ _rotation(armature.pose.bones[name].matrix) for name in bones}
+
+
+def _rotation(m):
+    m = np.array(m, dtype=float)[:3, :3]
+    return m / np.maximum(np.linalg.norm(m, axis=0, keepdims=True), 1e-12)
+
+
+def stored_map(target):
+    """The bone map kept on the kimono armature (source bone -> target bone), or {}."""
+    settings = getattr(target, "kimono_retarget", None)
+    if settings is None:
+        return {}
+    return {pair.source: pair.target for pair in settings.bone_map if pair.source and pair.target}
+
+
+def detect_map(source, target):
+    """Source bone -> target bone from the skeletons' presets; ValueError naming missing bones."""
+    mapping, found_source, found_target = presets.bone_map([b.name for b in source.data.bones],
+                                                           [b.name for b in target.data.bones])
+    return mapping, found_source, found_target
+
+
+def store_map(target, mapping, source_preset="", target_preset=""):
+    settings = target.kimono_retarget
+    settings.bone_map.clear()
+    for source_bone, target_bone in mapping.items():
+        pair = settings.bone_map.add()
+        pair.source, pair.target = source_bone, target_bone
+    settings.source_preset, settings.target_preset = source_preset, target_preset
+
+
+def map_for(source, target):
+    """The stored map if there is one, checked against both armatures; else detected."""
+    mapping = stored_map(target)
+    if not mapping:
+        mapping, _, _ = detect_map(source, target)
+    missing = [b for b in mapping if b not in source.data.bones] + [b for b in mapping.values() if b not in target.data.bones]
+    if missing:
+        raise ValueError("bone map names bones that are not there: " + ", ".join(missing))
+    if not mapping:
+        raise ValueError(f"armatures {source.name!r} and {target.name!r}: the bone map is empty")
+    return mapping
+
+
+def _hierarchy(target):
     names, parents, _, _ = scene_data.bone_hierarchy(target)
-    target_rest_all = _world_rotations(target)
-    target_rest = {name: target_rest_all[name] for name in names}
-    parent_names = {name: (names[p] if p >= 0 else None) for name, p in zip(names, parents)}
-    source_rest = _world_rotations(source)
-    shared = sorted(set(source_rest) & set(target_rest))
-    if not shared:
-        raise ValueError(f"armatures {source.name!r} and {target.name!r} share no bone names")
-    target.animation_data_create()
-    for pose_bone in target.pose.bones:
-        pose_bone.rotation_mode = "QUATERNION"
-    frames = range(frame_start, frame_end + 1)
-    for done, frame in enumerate(frames):
+    return names, {name: (names[p] if p >= 0 else None) for name, p in zip(names, parents)}
+
+
+def sample_source(scene, source, bones, frames, progress=None):
+    """Bone -> (frames, 3, 3) world frames of the source, one ``frame_set`` per frame."""
+    out = {b: np.empty((len(frames), 3, 3)) for b in bones}
+    for i, frame in enumerate(frames):
         scene.frame_set(frame)
-        source_pose = _world_rotations(source, pose=True)
-        local = transfer_rotations(source_rest, {b: source_pose[b] for b in shared}, target_rest, parent_names)
-        for name in shared:
-            pose_bone = target.pose.bones[name]
-            pose_bone.rotation_quaternion = quaternion.from_matrix(local[name])
-            pose_bone.keyframe_insert("rotation_quaternion", frame=frame)
+        for bone, m in world_pose(source, bones).items():
+            out[bone][i] = m
         if progress:
-            progress(done + 1, len(frames))
-    _make_quaternion_curves_continuous(target, shared)
-    return shared
+            progress(i + 1, len(frames))
+    return out
 
 
-def _make_quaternion_curves_continuous(armature, bones):
-    # q and -q are the same rotation, but interpolating between them swings the long way round.
-    curves = scene_data.action_fcurves(armature.animation_data)
-    for bone in bones:
-        path = f'pose.bones["{bone}"].rotation_quaternion'
-        channels = [curves.find(path, index=i) for i in range(4)]
-        if any(c is None for c in channels):
-            continue
-        values = np.array([[p.co[1] for p in c.keyframe_points] for c in channels]).T
-        flips = np.cumprod(np.where(np.sum(values[1:] * values[:-1], axis=1) < 0, -1.0, 1.0))
-        signs = np.concatenate([[1.0], flips])
-        for c, column in zip(channels, (values * signs[:, None]).T):
-            co = np.empty(len(c.keyframe_points) * 2)
-            c.keyframe_points.foreach_get("co", co)
-            co[1::2] = column
-            c.keyframe_points.foreach_set("co", co)
-            c.update()
+def bake_retarget(scene, source, target, frame_start, frame_end, progress=None, bone_map=None):
+    """Key the target's bones so that each mapped bone follows its source bone's world pose.
+
+    Returns the target bones that follow the source.
+    """
+    mapping = bone_map or map_for(source, target)
+    remove_live(target)
+    names, parents = _hierarchy(target)
+    target_rest = world_rest(target)
+    frames = list(range(frame_start, frame_end + 1))
+    source_frames = sample_source(scene, source, list(mapping), frames, progress)
+    local = rt.retarget(world_rest(source), source_frames, {n: target_rest[n] for n in names}, parents, mapping)
+    followed = [mapping[s] for s in mapping]
+    key_rotations(target, {b: local[b] for b in followed}, frames, reset_others=True)
+    scene.frame_set(frame_start)
+    return followed
+
+
+def bake_directions(scene, target, directions, frame_start, progress=None):
+    """Key the target's bones to point along per-frame world ``directions`` (target bone ->
+    (frames, 3)), each swung from its rest without twist (a source with joint positions only)."""
+    remove_live(target)
+    names, parents = _hierarchy(target)
+    target_rest = world_rest(target)
+    posed = {b: rt.swing_onto(target_rest[b], d) for b, d in directions.items()}
+    local = rt.local_rotations({n: target_rest[n] for n in names}, parents, posed)
+    count = len(next(iter(directions.values())))
+    frames = list(range(frame_start, frame_start + count))
+    key_rotations(target, {b: local[b] for b in directions}, frames, reset_others=True)
+    scene.frame_set(frame_start)
+    return list(directions)
+
+
+def key_rotations(armature, local, frames, reset_others=False):
+    """Write ``local`` (bone -> (frames, 3, 3)) as quaternion keys into a new action."""
+    import bpy
+
+    data = armature.animation_data_create()
+    action = bpy.data.actions.new(f"{armature.name}_retarget")
+    data.action = action
+    for pose_bone in armature.pose.bones:
+        pose_bone.rotation_mode = "QUATERNION"
+        if reset_others and pose_bone.name not in local:
+            pose_bone.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+    for bone in local:
+        armature.pose.bones[bone].keyframe_insert("rotation_quaternion", frame=frames[0])
+    curves = scene_data.action_fcurves(data)
+    frame_numbers = np.asarray(frames, dtype=float)
+    for bone, matrices in local.items():
+        q = rt.continuous_quaternions(rt.matrices_to_quaternions(matrices))
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"retargeting gave a non-finite rotation for bone {bone!r}")
+        path = f'pose.bones["{_escape(bone)}"].rotation_quaternion'
+        for index in range(4):
+            curve = curves.find(path, index=index)
+            points = curve.keyframe_points
+            if len(points) < len(frames):
+                points.add(len(frames) - len(points))
+            co = np.empty(2 * len(frames))
+            co[0::2], co[1::2] = frame_numbers, q[:, index]
+            points.foreach_set("co", co)
+            curve.update()
+    return action
+
+
+def constrain_live(source, target, bone_map=None):
+    """Make the mapped target bones follow the source live, with one Copy Rotation constraint
+    per bone: *before original*, owner and target both in the space of the bone's parent (or of
+    the armature object for a root bone). With ``X`` that space's world frame, the constraint
+    gives ``world = T X^-1 world_before = T Orest L`` (``T`` the source bone's world frame,
+    ``Orest`` the bone's rest relative to ``X``, ``L`` its rotation channels), so the channels
+    hold the constant ``L = Orest^-1 C`` and the bone's world frame is ``T C`` as when baked.
+
+    The target's action is unassigned (its keys would override ``L``). Returns the bones."""
+    mapping = bone_map or map_for(source, target)
+    remove_live(target)
+    if target.animation_data is not None:
+        target.animation_data.action = None
+    source_rest, target_rest = world_rest(source), world_rest(target)
+    object_rotation = _rotation(target.matrix_world)
+    for source_bone, target_bone in mapping.items():
+        pose_bone = target.pose.bones[target_bone]
+        parent = pose_bone.parent
+        space_rest = target_rest[parent.name] if parent is not None else object_rotation
+        correction = rt.rest_corrections(source_rest[source_bone], target_rest[target_bone])
+        channels = target_rest[target_bone].T @ space_rest @ correction  # Orest^-1 C
+        pose_bone.rotation_mode = "QUATERNION"
+        pose_bone.rotation_quaternion = tuple(rt.matrices_to_quaternions(rt.orthonormal(channels)))
+        constraint = pose_bone.constraints.new("COPY_ROTATION")
+        constraint.name = CONSTRAINT_NAME
+        constraint.target = source
+        constraint.subtarget = source_bone
+        constraint.mix_mode = "BEFORE"
+        constraint.target_space = constraint.owner_space = "CUSTOM"
+        constraint.space_object = target
+        constraint.space_subtarget = parent.name if parent is not None else ""
+    target.kimono_retarget.source = source
+    target.kimono_retarget.live = True
+    return list(mapping.values())
+
+
+def remove_live(target):
+    """Remove the live constraints and put the bones they held back at rest."""
+    for pose_bone in target.pose.bones:
+        for constraint in [c for c in pose_bone.constraints if c.name.startswith(CONSTRAINT_NAME)]:
+            pose_bone.constraints.remove(constraint)
+            pose_bone.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+    settings = getattr(target, "kimono_retarget", None)
+    if settings is not None:
+        settings.live = False
+
+
+def _escape(name):
+    return name.replace("\\", "\\\\").replace('"', '\\"')

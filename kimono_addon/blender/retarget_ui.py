@@ -1,0 +1,210 @@
+"""Retargeting in the UI: settings on the kimono armature (``Object.kimono_retarget``), the
+Detect / Retarget / Stop Live operators and a "Retarget" sub-panel of the Kimono tab."""
+import bpy
+from bpy.props import BoolProperty, CollectionProperty, EnumProperty, IntProperty, PointerProperty, StringProperty
+
+from ..core import presets
+from . import retargeting
+
+
+def _is_armature(self, obj):
+    return obj.type == "ARMATURE" and obj != self.id_data
+
+
+class KimonoBonePair(bpy.types.PropertyGroup):
+    source: StringProperty(name="Source", description="Bone of the source armature")
+    target: StringProperty(name="Target", description="Bone of the kimono armature that follows it")
+
+
+class KimonoRetargetSettings(bpy.types.PropertyGroup):
+    """Owned by the kimono's armature: where its motion comes from."""
+
+    source: PointerProperty(name="Source", type=bpy.types.Object, poll=_is_armature,
+                            description="Armature whose world pose the kimono armature follows (mocap, Mixamo, Rigify...)")
+    bone_map: CollectionProperty(type=KimonoBonePair, name="Bone Map")
+    active_pair: IntProperty(name="Active Pair", default=0)
+    source_preset: StringProperty(name="Source Preset", description="Preset detected for the source skeleton")
+    target_preset: StringProperty(name="Target Preset", description="Preset detected for this skeleton")
+    method: EnumProperty(
+        name="Method",
+        items=[("BAKE", "Bake", "Key the followed bones into an action over the scene's frame range"),
+               ("LIVE", "Live", "Copy Rotation constraints: follows the source as it changes")],
+        default="BAKE",
+    )
+    live: BoolProperty(name="Live", description="Live retarget constraints are in place", default=False)
+
+
+class KimonoRetargetUIState(bpy.types.PropertyGroup):
+    """Panel-only state."""
+
+    show_map: BoolProperty(name="Show Bone Map", default=False)
+
+
+def kimono_armature(context):
+    """The armature to retarget onto: the active armature, or the active garment's armature."""
+    obj = context.object
+    if obj is None:
+        return None
+    if obj.type == "ARMATURE":
+        return obj
+    settings = getattr(obj, "kimono", None)
+    return getattr(settings, "armature", None) if settings is not None else None
+
+
+class KIMONO_OT_detect_bone_map(bpy.types.Operator):
+    """Fill the bone map from the skeleton presets detected in both armatures' bone names"""
+
+    bl_idname = "kimono.detect_bone_map"
+    bl_label = "Detect Bone Map"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        target = kimono_armature(context)
+        return target is not None and target.kimono_retarget.source is not None
+
+    def execute(self, context):
+        target = kimono_armature(context)
+        source = target.kimono_retarget.source
+        try:
+            mapping, found_source, found_target = retargeting.detect_map(source, target)
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        retargeting.store_map(target, mapping, found_source.preset, found_target.preset)
+        self.report({"INFO"}, f"{len(mapping)} bones: source {found_source.message}; target {found_target.message}")
+        return {"FINISHED"}
+
+
+class KIMONO_OT_bone_map_edit(bpy.types.Operator):
+    """Add a row to the bone map, or remove the active one"""
+
+    bl_idname = "kimono.bone_map_edit"
+    bl_label = "Edit Bone Map"
+    bl_options = {"REGISTER", "UNDO"}
+
+    action: EnumProperty(items=[("ADD", "Add", ""), ("REMOVE", "Remove", "")])
+    index: IntProperty(default=-1)
+
+    @classmethod
+    def poll(cls, context):
+        return kimono_armature(context) is not None
+
+    def execute(self, context):
+        settings = kimono_armature(context).kimono_retarget
+        if self.action == "ADD":
+            settings.bone_map.add()
+        elif 0 <= self.index < len(settings.bone_map):
+            settings.bone_map.remove(self.index)
+        return {"FINISHED"}
+
+
+class KIMONO_OT_retarget(bpy.types.Operator):
+    """Make the kimono armature follow the source armature's world pose through the bone map,
+    corrected for rest pose (T or A) and bone roll: baked to an action or live with constraints"""
+
+    bl_idname = "kimono.retarget"
+    bl_label = "Retarget"
+    bl_options = {"REGISTER", "UNDO"}
+
+    method: EnumProperty(items=[("SETTINGS", "As Set", "Use the armature's Method"), ("BAKE", "Bake", ""), ("LIVE", "Live", "")],
+                         default="SETTINGS")
+
+    @classmethod
+    def poll(cls, context):
+        target = kimono_armature(context)
+        return target is not None and target.kimono_retarget.source is not None
+
+    def execute(self, context):
+        target = kimono_armature(context)
+        settings = target.kimono_retarget
+        method = settings.method if self.method == "SETTINGS" else self.method
+        scene = context.scene
+        try:
+            mapping = retargeting.map_for(settings.source, target)
+            if not len(settings.bone_map):
+                retargeting.store_map(target, mapping)
+            if method == "LIVE":
+                bones = retargeting.constrain_live(settings.source, target, mapping)
+            else:
+                frame = scene.frame_current
+                bones = retargeting.bake_retarget(scene, settings.source, target, scene.frame_start, scene.frame_end, bone_map=mapping)
+                scene.frame_set(frame)
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"{len(bones)} bones of {target.name!r} follow {settings.source.name!r} ({method.lower()})")
+        return {"FINISHED"}
+
+
+class KIMONO_OT_retarget_stop_live(bpy.types.Operator):
+    """Remove the live retarget constraints; the bones go back to rest"""
+
+    bl_idname = "kimono.retarget_stop_live"
+    bl_label = "Stop Live Retarget"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        target = kimono_armature(context)
+        return target is not None and target.kimono_retarget.live
+
+    def execute(self, context):
+        retargeting.remove_live(kimono_armature(context))
+        return {"FINISHED"}
+
+
+class KIMONO_PT_retarget(bpy.types.Panel):
+    bl_label = "Retarget"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Kimono"
+    bl_parent_id = "KIMONO_PT_garment"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        target = kimono_armature(context)
+        if target is None:
+            layout.label(text="Select the garment (with an armature) or its armature", icon="INFO")
+            return
+        settings = target.kimono_retarget
+        layout.label(text=f"Onto {target.name}", icon="ARMATURE_DATA")
+        layout.prop(settings, "source")
+        if settings.source is None:
+            return
+        row = layout.row(align=True)
+        row.operator("kimono.detect_bone_map", icon="VIEWZOOM")
+        ui = context.window_manager.kimono_retarget_ui
+        row.prop(ui, "show_map", text="", icon="PREFERENCES")
+        found = presets.detect([b.name for b in settings.source.data.bones])
+        layout.label(text=f"Source: {found.message}"[:120], icon="CHECKMARK" if found.preset else "ERROR")
+        if ui.show_map:
+            box = layout.box()
+            for index, pair in enumerate(settings.bone_map):
+                row = box.row(align=True)
+                row.prop_search(pair, "source", settings.source.data, "bones", text="")
+                row.prop_search(pair, "target", target.data, "bones", text="")
+                op = row.operator("kimono.bone_map_edit", text="", icon="X")
+                op.action, op.index = "REMOVE", index
+            box.operator("kimono.bone_map_edit", text="Add", icon="ADD").action = "ADD"
+        row = layout.row(align=True)
+        row.prop(settings, "method", expand=True)
+        row = layout.row(align=True)
+        row.operator("kimono.retarget", icon="CON_ROTLIKE")
+        if settings.live:
+            row.operator("kimono.retarget_stop_live", text="Stop Live", icon="X")
+
+
+classes = (KimonoBonePair, KimonoRetargetSettings, KimonoRetargetUIState, KIMONO_OT_detect_bone_map,
+           KIMONO_OT_bone_map_edit, KIMONO_OT_retarget, KIMONO_OT_retarget_stop_live, KIMONO_PT_retarget)
+
+
+def register_extra():
+    bpy.types.Object.kimono_retarget = PointerProperty(type=KimonoRetargetSettings)
+    bpy.types.WindowManager.kimono_retarget_ui = PointerProperty(type=KimonoRetargetUIState)
+
+
+def unregister_extra():
+    del bpy.types.WindowManager.kimono_retarget_ui
+    del bpy.types.Object.kimono_retarget

@@ -1,0 +1,183 @@
+"""One motion on two source skeletons that differ in rest pose (T versus A), bone roll, bone names
+(Rigify versus Mixamo) and object transform, retargeted onto the example's armature: the joint
+rotations read for the ratios, and the ratios, agree on every frame; baked and live agree too."""
+import math
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Matrix, Vector
+
+from kimono_addon.blender import pose_reading, retargeting, runtime
+from kimono_addon.core import retarget as rt
+
+FRAMES = range(1, 25)
+SHOULDER = 1.4
+
+# role -> (Rigify name, Mixamo name, parent role, head, tail) in the T pose, world, facing -Y.
+BONES = {
+    "hips": ("spine", "mixamorig:Hips", None, (0, 0, 0.95), (0, 0, 1.1)),
+    "belly": ("spine.001", "mixamorig:Spine", "hips", (0, 0, 1.1), (0, 0, 1.2)),
+    "spine": ("spine.002", "mixamorig:Spine1", "belly", (0, 0, 1.2), (0, 0, 1.3)),
+    "chest": ("spine.003", "mixamorig:Spine2", "spine", (0, 0, 1.3), (0, 0, SHOULDER)),
+    "arm.L": ("upper_arm.L", "mixamorig:LeftArm", "chest", (0.18, 0, SHOULDER), (0.46, 0, SHOULDER)),
+    "fore.L": ("forearm.L", "mixamorig:LeftForeArm", "arm.L", (0.46, 0, SHOULDER), (0.72, 0, SHOULDER)),
+    "arm.R": ("upper_arm.R", "mixamorig:RightArm", "chest", (-0.18, 0, SHOULDER), (-0.46, 0, SHOULDER)),
+    "fore.R": ("forearm.R", "mixamorig:RightForeArm", "arm.R", (-0.46, 0, SHOULDER), (-0.72, 0, SHOULDER)),
+}
+ROLLS_A = {"hips": 0.4, "belly": -0.3, "spine": 2.0, "chest": -1.0, "arm.L": 0.9, "fore.L": -2.2, "arm.R": 1.7, "fore.R": 0.5}
+
+
+def _a_turn(role, degrees=45.0):
+    """The A rest: arms turned down about the forward axis."""
+    if not role.startswith(("arm", "fore")):
+        return Matrix.Identity(3)
+    sign = 1.0 if role.endswith(".L") else -1.0
+    return Matrix.Rotation(math.radians(sign * degrees), 3, "Y")
+
+
+def _build(name, column, a_pose, object_matrix):
+    data = bpy.data.armatures.new(name)
+    rig = bpy.data.objects.new(name, data)
+    bpy.context.scene.collection.objects.link(rig)
+    rig.matrix_world = object_matrix
+    bpy.context.view_layer.objects.active = rig
+    bpy.ops.object.mode_set(mode="EDIT")
+    inverse = object_matrix.inverted()
+    for role, (rigify, mixamo, parent, head, tail) in BONES.items():
+        bone = data.edit_bones.new((rigify, mixamo)[column])
+        turn = _a_turn(role) if a_pose else Matrix.Identity(3)
+        origin = Vector(BONES["arm.L" if role.endswith(".L") else "arm.R"][3]) if role[:3] in ("arm", "for") else Vector(head)
+        h, t = origin + turn @ (Vector(head) - origin), origin + turn @ (Vector(tail) - origin)
+        bone.head, bone.tail = inverse @ h, inverse @ t
+        bone.roll = ROLLS_A[role] if a_pose else 0.0
+        if parent:
+            bone.parent = data.edit_bones[BONES[parent][column]]
+    bpy.ops.object.mode_set(mode="OBJECT")
+    for pose_bone in rig.pose.bones:
+        pose_bone.rotation_mode = "QUATERNION"
+    return rig
+
+
+def _motion(role, frame):
+    """World rotation G(t) of each limb away from its T rest (the same motion for both skeletons)."""
+    s = (frame - 1) / (len(FRAMES) - 1)
+    hips = Matrix.Rotation(math.radians(35 * s), 3, "Z")
+    bend = hips @ Matrix.Rotation(math.radians(12 * s), 3, "X")
+    if role in ("hips", "belly"):
+        return hips
+    if role in ("spine", "chest"):
+        return bend
+    left = role.endswith(".L")
+    drop = Matrix.Rotation(math.radians((60 if left else -75) * s), 3, "Y")
+    forward = Matrix.Rotation(math.radians((20 if left else -10) * s), 3, "Z")
+    arm = bend @ forward @ drop
+    axis = Vector((1.0 if left else -1.0, 0.0, 0.0))
+    twist = Matrix.Rotation(math.radians(25 * s), 3, axis)
+    if role.startswith("arm"):
+        return arm @ twist
+    return arm @ twist @ Matrix.Rotation(math.radians((50 if left else 35) * s), 3, "Z")
+
+
+def _animate(rig, column, a_pose):
+    """Key every bone so its world frame is G(t) F_T_rest O (the skeleton's own roll and rest)."""
+    by_name = {BONES[role][column]: role for role in BONES}
+    world = rig.matrix_world.to_3x3().normalized()
+    for frame in FRAMES:
+        for role in BONES:  # parents first
+            name = BONES[role][column]
+            rest_world = world @ rig.data.bones[name].matrix_local.to_3x3()
+            # F_A_rest = turn F_T_rest, so G F_T_rest O = G turn^-1 R_rest.
+            turn = _a_turn(role) if a_pose else Matrix.Identity(3)
+            target = _motion(role, frame) @ turn.inverted() @ rest_world
+            pose_bone = rig.pose.bones[name]
+            m = (world.inverted() @ target).to_4x4()
+            m.translation = pose_bone.matrix.translation
+            pose_bone.matrix = m
+            bpy.context.view_layer.update()
+        for pose_bone in rig.pose.bones:
+            pose_bone.keyframe_insert("rotation_quaternion", frame=frame)
+    assert set(by_name) == set(rig.pose.bones.keys())
+
+
+@pytest.fixture
+def driven_example(example):
+    assert example.import_targets() == {"FINISHED"}
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = FRAMES[0], FRAMES[-1]
+    example.rig.animation_data_clear()
+    t_rig = _build("SourceT", 0, False, Matrix.Identity(4))
+    a_rig = _build("SourceA", 1, True, Matrix.Translation((2.0, 1.0, 0.0)) @ Matrix.Rotation(math.radians(90), 4, "Z"))
+    _animate(t_rig, 0, False)
+    _animate(a_rig, 1, True)
+    return example, t_rig, a_rig
+
+
+def _read(example):
+    scene = bpy.context.scene
+    database = runtime.database_of(example.garment)
+    rotations, ratios = [], []
+    for frame in FRAMES:
+        scene.frame_set(frame)
+        evaluated = example.rig.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        q = {j.name: pose_reading.local_rotation(evaluated, j.bone) for j in database.joints}
+        rotations.append(q)
+        ratios.append(np.array(database.evaluate(q).ratios, dtype=float))
+        keys = example.key_values()
+        assert all(math.isfinite(v) for v in keys.values())
+    return rotations, np.array(ratios)
+
+
+def _rotation_gap(a, b):
+    """Largest angle (degrees) between the same joint's rotations, from the chord (acos of a dot
+    product near 1 would turn float32 rounding into hundredths of a degree)."""
+    def angle(p, q):
+        p, q = np.asarray(p, float), np.asarray(q, float)
+        chord = min(np.linalg.norm(p - q), np.linalg.norm(p + q))
+        return math.degrees(4 * math.asin(min(1.0, chord / 2)))
+    return max(angle(x[j], y[j]) for x, y in zip(a, b) for j in x)
+
+
+def test_same_world_pose_on_t_and_a_rest_skeletons_gives_the_same_ratios(driven_example, capsys):
+    example, t_rig, a_rig = driven_example
+    scene = bpy.context.scene
+    bones_t = retargeting.bake_retarget(scene, t_rig, example.rig, FRAMES[0], FRAMES[-1])
+    assert {"LeftArm", "RightArm", "LeftForeArm", "RightForeArm", "Hips", "Spine"} <= set(bones_t)
+    rotations_t, ratios_t = _read(example)
+    retargeting.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
+    rotations_a, ratios_a = _read(example)
+    gap = np.max(np.abs(ratios_t - ratios_a))
+    with capsys.disabled():
+        print(f"\n  T vs A rest: largest ratio gap {gap:.2e}, largest joint rotation gap {_rotation_gap(rotations_t, rotations_a):.2e} deg")
+    assert gap < 1e-3
+    assert _rotation_gap(rotations_t, rotations_a) < 0.01
+    # The motion really moves the ratios: the arms come down from T.
+    assert np.max(np.abs(ratios_t[-1] - ratios_t[0])) > 0.5
+
+
+def test_live_constraints_follow_like_the_bake(driven_example):
+    example, t_rig, a_rig = driven_example
+    scene = bpy.context.scene
+    retargeting.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
+    baked, baked_ratios = _read(example)
+    bones = retargeting.constrain_live(a_rig, example.rig)
+    assert example.rig.animation_data.action is None and example.rig.kimono_retarget.live
+    assert all(example.rig.pose.bones[b].constraints[retargeting.CONSTRAINT_NAME] for b in bones)
+    live, live_ratios = _read(example)
+    assert _rotation_gap(baked, live) < 0.01
+    assert np.max(np.abs(baked_ratios - live_ratios)) < 1e-3
+    retargeting.remove_live(example.rig)
+    assert not any(len(pb.constraints) for pb in example.rig.pose.bones)
+
+
+def test_world_directions_match_the_source_on_every_frame(driven_example):
+    example, t_rig, a_rig = driven_example
+    scene = bpy.context.scene
+    retargeting.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
+    pairs = {"mixamorig:LeftArm": "LeftArm", "mixamorig:RightForeArm": "RightForeArm", "mixamorig:Spine1": "Spine"}
+    for frame in FRAMES[::5]:
+        scene.frame_set(frame)
+        source = retargeting.world_pose(a_rig, pairs)
+        target = retargeting.world_pose(example.rig, pairs.values())
+        for s, t in pairs.items():
+            np.testing.assert_allclose(target[t][:, 1], source[s][:, 1], atol=1e-4)
