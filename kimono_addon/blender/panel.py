@@ -29,6 +29,7 @@ class KIMONO_PT_garment(bpy.types.Panel):
         row = layout.row(align=True)
         row.prop(settings, "mode", text="")
         row.prop(settings, "fallback", text="")
+        layout.prop(settings, "backend", expand=True)
         for message in runtime.status(garment):
             layout.label(text=message, icon="ERROR")
         if settings.armature is None and settings.targets:

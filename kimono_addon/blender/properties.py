@@ -11,11 +11,17 @@ from bpy.props import (
 )
 
 from ..core.joints import DEFAULT_THRESHOLD
-from . import runtime
+from . import drivers_backend, runtime
 
 
 def _changed(self, context):
     runtime.invalidate()
+    drivers_backend.mark_stale(self.id_data)
+
+
+def _backend_changed(self, context):
+    runtime.invalidate()
+    drivers_backend.refresh(self.id_data)
 
 
 def _is_armature(self, obj):
@@ -69,6 +75,13 @@ class KimonoSettings(bpy.types.PropertyGroup):
         items=[("nearest", "Nearest", "The closest example gets the whole shape"),
                ("rest", "Rest", "All of the joint's targets go to 0")],
         default="nearest", update=_changed,
+    )
+    backend: EnumProperty(
+        name="Backend",
+        items=[("handler", "Handler", "Python frame handlers set the keys (works with any rig)"),
+               ("drivers", "Drivers", "Native Blender drivers with simple expressions: no Python per frame, "
+                                      "plays without the add-on")],
+        default="handler", update=_backend_changed,
     )
     joints: CollectionProperty(type=KimonoJoint)
     targets: CollectionProperty(type=KimonoTarget)

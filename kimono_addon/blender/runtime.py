@@ -56,7 +56,8 @@ def status(garment):
 
 
 def is_driven(obj):
-    return obj.type == "MESH" and obj.kimono.enabled and len(obj.kimono.targets) > 0
+    settings = obj.kimono
+    return obj.type == "MESH" and settings.enabled and settings.backend == "handler" and len(settings.targets) > 0
 
 
 def database_of(garment):
