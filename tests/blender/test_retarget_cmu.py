@@ -1,0 +1,150 @@
+"""Real capture: CMU clip 01_01 (assets/mocap) drives the sample kimono through Blender's BVH
+importer and the CMU preset; the actor's right arm moves the right sleeve (x < 0), not the left,
+and no NaN reaches a key value."""
+import json
+import math
+import os
+import subprocess
+import sys
+
+import bpy
+import numpy as np
+import pytest
+
+from kimono_addon.blender import retargeting
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
+KIMONO = os.path.join(REPO, "assets", "kimono")
+CLI = os.path.join(REPO, "scripts", "kimono_cli.py")
+FRAMES = range(1, 25)  # the first second at 24 fps: the arms drop from the T-pose
+
+
+def _available_manifest(directory):
+    """The sample manifest with only the targets whose files are there (the assets may be in
+    progress), shape paths made absolute; None when there is nothing to drive the shoulders."""
+    path = os.path.join(KIMONO, "manifest.json")
+    if not (os.path.isfile(path) and os.path.isfile(os.path.join(KIMONO, "base.blend"))):
+        return None
+    manifest = json.load(open(path))
+    targets = [dict(t, shape=os.path.join(KIMONO, t["shape"])) for t in manifest["targets"]
+               if isinstance(t["shape"], str) and os.path.isfile(os.path.join(KIMONO, t["shape"]))]
+    joints = {t["joint"] for t in targets}
+    if not {"ShoulderRight", "ShoulderLeft"} <= joints:
+        return None
+    manifest["targets"] = targets
+    manifest["joints"] = {k: v for k, v in manifest["joints"].items() if k in joints}
+    out = os.path.join(directory, "manifest.json")
+    json.dump(manifest, open(out, "w"))
+    return out
+
+
+@pytest.fixture(scope="module")
+def kimono_scene(tmp_path_factory):
+    directory = str(tmp_path_factory.mktemp("kimono"))
+    manifest = _available_manifest(directory)
+    if manifest is None:
+        pytest.skip("the sample kimono's assets (base.blend, manifest, shoulder targets) are not there")
+    out = os.path.join(directory, "scene.blend")
+    done = subprocess.run([sys.executable, CLI, "build", "--garment", "Kimono", "--manifest", manifest,
+                           "--armature", os.path.join(KIMONO, "base.blend"), "--out", out],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return out
+
+
+@pytest.fixture(scope="module")
+def driven(kimono_scene):
+    """Open the scene, import the clip, retarget by the detected presets, and record each frame."""
+    import kimono_cli
+
+    bpy.ops.wm.open_mainfile(filepath=kimono_scene)
+    scene = bpy.context.scene
+    garment = bpy.data.objects["Kimono"]
+    rig = garment.kimono.armature
+    source = kimono_cli._import_bvh(CLIP, 0.056)
+    mapping = retargeting.map_for(source, rig)
+    bones = retargeting.bake_retarget(scene, source, rig, FRAMES[0], FRAMES[-1], bone_map=mapping)
+    rest = np.empty(len(garment.data.vertices) * 3)
+    garment.data.vertices.foreach_get("co", rest)
+    record = {"rest": rest.reshape(-1, 3), "keys": [], "positions": [], "source": [], "target": []}
+    names = [t.name for t in garment.kimono.targets]
+    arms = {"RightArm": "RightArm", "LeftArm": "LeftArm"}
+    for frame in FRAMES:
+        scene.frame_set(frame)
+        blocks = garment.data.shape_keys.key_blocks
+        record["keys"].append({n: blocks[n].value for n in names})
+        evaluated = garment.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        co = np.empty(len(evaluated.data.vertices) * 3)
+        evaluated.data.vertices.foreach_get("co", co)
+        record["positions"].append(co.reshape(-1, 3))
+        record["source"].append({b: m[:, 1] for b, m in retargeting.world_pose(source, arms).items()})
+        record["target"].append({b: m[:, 1] for b, m in retargeting.world_pose(rig, arms.values()).items()})
+    record.update(mapping=mapping, bones=bones, source=record["source"], rig=rig, source_obj=source)
+    return record
+
+
+def test_cmu_preset_maps_the_arms_by_side(driven):
+    mapping = driven["mapping"]
+    for side in ("Left", "Right"):
+        assert mapping[f"{side}Arm"] == f"{side}Arm" and mapping[f"{side}ForeArm"] == f"{side}ForeArm"
+    # The actor's right is Blender's -X after the importer's axis conversion, as on the kimono.
+    source, rig = driven["source_obj"], driven["rig"]
+    head = lambda obj, bone: (obj.matrix_world @ obj.data.bones[bone].head_local).x
+    assert head(source, "RightArm") < 0 < head(source, "LeftArm")
+    assert head(rig, "RightArm") < 0 < head(rig, "LeftArm")
+
+
+def test_kimono_arms_point_where_the_actors_arms_point_on_every_frame(driven):
+    for source, target in zip(driven["source"], driven["target"]):
+        for bone in ("RightArm", "LeftArm"):
+            np.testing.assert_allclose(target[bone], source[bone], atol=1e-3)
+    # The arms drop within the first second.
+    assert driven["source"][-1]["RightArm"][2] < driven["source"][0]["RightArm"][2] - 0.3
+
+
+def test_right_arm_drop_moves_the_right_sleeve_and_the_shoulder_right_ratios(driven):
+    keys = driven["keys"]
+    right = [k for k in keys[0] if k.startswith("ShoulderRight")]
+    change = max(abs(keys[-1][k] - keys[0][k]) for k in right)
+    assert change > 0.5, (keys[0], keys[-1])
+    rest, positions = driven["rest"], np.array(driven["positions"])
+    right_sleeve = rest[:, 0] < -0.35  # beyond the right shoulder (x = -0.168) and elbow area
+    left_sleeve = rest[:, 0] > 0.35
+    moved = np.linalg.norm(positions[-1] - positions[0], axis=-1)
+    assert moved[right_sleeve].mean() > 0.05
+    # In 01_01 the right arm is down by the second frame while the left comes down over half a
+    # second: each sleeve's height follows its own side's arm, not the other one mirrored.
+    right_arm = np.array([s["RightArm"][2] for s in driven["source"]])
+    left_arm = np.array([s["LeftArm"][2] for s in driven["source"]])
+    right_height = positions[:, right_sleeve, 2].mean(axis=1)
+    left_height = positions[:, left_sleeve, 2].mean(axis=1)
+    widest = int(np.argmax(np.abs(right_arm - left_arm)))
+    assert right_arm[widest] < left_arm[widest] - 0.2
+    assert right_height[widest] < left_height[widest] - 0.05
+    settle = int(np.argmin(left_arm[:14]))  # the left arm reaches down
+    assert left_arm[settle] < left_arm[widest] - 0.2
+    assert left_height[widest] - left_height[settle] > 0.05
+    assert abs(right_height[widest] - right_height[settle]) < 0.03
+    assert positions[:, right_sleeve, 0].mean() < 0 < positions[:, left_sleeve, 0].mean()
+
+
+def test_no_nan_reaches_a_key_value(driven):
+    values = np.array([list(k.values()) for k in driven["keys"]])
+    assert np.all(np.isfinite(values))
+    assert np.all(np.isfinite(np.array(driven["positions"])))
+
+
+def test_cli_evaluate_with_bvh_retargets_and_writes_finite_keys(kimono_scene, tmp_path):
+    out = tmp_path / "e.jsonl"
+    done = subprocess.run([sys.executable, CLI, "evaluate", kimono_scene, "--bvh", CLIP, "--frames", "1:12", "--out", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "retargeted" in done.stderr and "(bake)" in done.stderr
+    frames = [json.loads(line) for line in open(out)][1:]
+    assert [f["frame"] for f in frames] == list(range(1, 13))
+    for record in frames:
+        assert all(math.isfinite(v) for v in record["keys"].values())
+    shoulder = [n for n in frames[0]["keys"] if n.startswith("ShoulderRight")]
+    assert max(abs(frames[-1]["keys"][n] - frames[0]["keys"][n]) for n in shoulder) > 0.5
+
