@@ -1,0 +1,141 @@
+"""Retarget operators, the Retarget sub-panel, the settings on the kimono armature, and Kinect v2
+tables driving the example armature (irregular timestamps, broken tracking held)."""
+import math
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Matrix
+
+from kimono_addon.blender import retarget_ui, retargeting
+from test_panel import RecordingLayout, _labels
+from test_retarget_rest import FRAMES, _animate, _build
+
+
+@pytest.fixture
+def with_source(example):
+    assert example.import_targets() == {"FINISHED"}
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = FRAMES[0], FRAMES[-1]
+    example.rig.animation_data_clear()
+    source = _build("Mixamo", 1, True, Matrix.Identity(4))
+    _animate(source, 1, True)
+    example.rig.kimono_retarget.source = source
+    bpy.context.view_layer.objects.active = example.garment
+    return example, source
+
+
+def _draw(context):
+    log = []
+    fake = type("FakePanel", (), {"layout": RecordingLayout(log)})()
+    retarget_ui.KIMONO_PT_retarget.draw(fake, context)
+    return log
+
+
+def test_detect_fills_the_bone_map_on_the_armature_and_retarget_bakes(with_source):
+    example, source = with_source
+    assert bpy.ops.kimono.detect_bone_map() == {"FINISHED"}
+    settings = example.rig.kimono_retarget
+    pairs = {p.source: p.target for p in settings.bone_map}
+    assert pairs["mixamorig:RightArm"] == "RightArm" and pairs["mixamorig:Spine1"] == "Spine"
+    assert settings.source_preset == "MIXAMO" and settings.target_preset == "CMU"
+    # Edited in the panel: the spine follows nothing.
+    index = [p.source for p in settings.bone_map].index("mixamorig:Spine1")
+    assert bpy.ops.kimono.bone_map_edit(action="REMOVE", index=index) == {"FINISHED"}
+    assert bpy.ops.kimono.retarget(method="BAKE") == {"FINISHED"}
+    curves = {c.data_path for c in retargeting.scene_data.action_fcurves(example.rig.animation_data)}
+    assert 'pose.bones["RightArm"].rotation_quaternion' in curves
+    assert 'pose.bones["Spine"].rotation_quaternion' not in curves
+    assert bpy.ops.kimono.retarget(method="LIVE") == {"FINISHED"}
+    assert settings.live and len(example.rig.pose.bones["RightArm"].constraints) == 1
+    assert bpy.ops.kimono.retarget_stop_live() == {"FINISHED"}
+    assert not settings.live and not example.rig.pose.bones["RightArm"].constraints
+
+
+def test_unknown_skeleton_is_reported_with_the_missing_bones(with_source):
+    example, source = with_source
+    for bone in source.data.bones:
+        bone.name = bone.name.replace("mixamorig:", "x_")
+    with pytest.raises(RuntimeError, match="unknown skeleton.*LeftArm"):
+        bpy.ops.kimono.detect_bone_map()
+    log = _draw(bpy.context)
+    assert any("unknown skeleton" in text for text in _labels(log))
+
+
+def test_panel_shows_source_preset_map_and_operators(with_source):
+    example, source = with_source
+    bpy.ops.kimono.detect_bone_map()
+    bpy.context.window_manager.kimono_retarget_ui.show_map = True
+    log = _draw(bpy.context)
+    assert any(text.startswith("Source: Mixamo") for text in _labels(log))
+    ops = [args[0] for name, args, kwargs in log if name == "operator"]
+    assert "kimono.retarget" in ops and "kimono.detect_bone_map" in ops
+    searches = [args for name, args, kwargs in log if name == "prop_search"]
+    assert len(searches) == 2 * len(example.rig.kimono_retarget.bone_map)
+
+
+def test_settings_live_on_the_armature_and_are_saved(with_source, tmp_path):
+    example, source = with_source
+    bpy.ops.kimono.detect_bone_map()
+    path = str(tmp_path / "saved.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    settings = bpy.data.objects["Armature"].kimono_retarget
+    assert settings.source.name == "Mixamo" and len(settings.bone_map) >= 4
+
+
+def _kinect_csv(path, frames=40, hz=30.0):
+    """The person facing the sensor, right arm (Kinect +x) dropping from T to 60 degrees down,
+    irregular timestamps, a NaN sample and a not-tracked one."""
+    rng = np.random.default_rng(4)
+    times = np.cumsum(rng.uniform(0.6, 1.4, frames) / hz)
+    times -= times[0]
+    joints = ["SpineBase", "SpineMid", "SpineShoulder", "ShoulderRight", "ElbowRight", "WristRight",
+              "ShoulderLeft", "ElbowLeft", "WristLeft"]
+    header = ["time"] + [f"{j}.{a}" for j in joints for a in "xyz"] + ["ElbowRight.state"]
+    lines = [",".join(header)]
+    angles = []
+    for i, t in enumerate(times):
+        angle = math.radians(60.0) * min(1.0, t / times[-1])
+        angles.append(angle)
+        p = {"SpineBase": (0, 0.9, 2.0), "SpineMid": (0, 1.15, 2.0), "SpineShoulder": (0, 1.4, 2.0),
+             "ShoulderRight": (0.18, 1.4, 2.0), "ShoulderLeft": (-0.18, 1.4, 2.0)}
+        d = (math.cos(angle), -math.sin(angle), 0.0)
+        p["ElbowRight"] = tuple(a + 0.3 * b for a, b in zip(p["ShoulderRight"], d))
+        p["WristRight"] = tuple(a + 0.27 * b for a, b in zip(p["ElbowRight"], d))
+        p["ElbowLeft"] = (-0.48, 1.4, 2.0)
+        p["WristLeft"] = (-0.75, 1.4, 2.0)
+        row = [f"{t:.5f}"] + [f"{v:.6f}" for j in joints for v in p[j]] + ["2"]
+        if i == 10:
+            row[1 + 3 * joints.index("ElbowRight")] = "nan"
+        if i == 20:
+            row[-1] = "0"
+            row[1 + 3 * joints.index("ElbowRight")] = "99"
+        lines.append(",".join(row))
+    path.write_text("\n".join(lines) + "\n")
+    return times
+
+
+def test_kinect_table_drives_the_armature_with_broken_tracking_held(example, tmp_path):
+    import kimono_cli
+
+    assert example.import_targets() == {"FINISHED"}
+    scene = bpy.context.scene
+    scene.render.fps, scene.render.fps_base = 24, 1.0
+    times = _kinect_csv(tmp_path / "kinect.csv")
+    kimono_cli._retarget_kinect(str(tmp_path / "kinect.csv"), [example.garment], "1:1")
+    expected_frames = int(math.floor(times[-1] * 24 + 1e-9)) + 1
+    assert (scene.frame_start, scene.frame_end) == (1, expected_frames)
+    lowest = 0.0
+    for frame in range(1, expected_frames + 1):
+        scene.frame_set(frame)
+        direction = retargeting.world_pose(example.rig, ["RightArm", "LeftArm"])
+        right = direction["RightArm"][:, 1]
+        assert np.all(np.isfinite(right))
+        assert right[0] < 0  # the person's right arm is Blender's -X: not mirrored
+        assert abs(right[1]) < 1e-4
+        lowest = min(lowest, right[2])
+        np.testing.assert_allclose(direction["LeftArm"][:, 1], [1.0, 0.0, 0.0], atol=1e-4)
+        assert all(math.isfinite(v) for v in example.key_values().values())
+    assert lowest == pytest.approx(-math.sin(math.radians(60.0)), abs=0.02)
+    assert example.key_values()["ShoulderRight_00"] < 0.5
