@@ -148,3 +148,16 @@ def test_cli_evaluate_with_bvh_retargets_and_writes_finite_keys(kimono_scene, tm
     shoulder = [n for n in frames[0]["keys"] if n.startswith("ShoulderRight")]
     assert max(abs(frames[-1]["keys"][n] - frames[0]["keys"][n]) for n in shoulder) > 0.5
 
+
+
+def test_cli_live_retarget_gives_the_keys_of_the_bake(kimono_scene, tmp_path):
+    keys = {}
+    for mode in ("bake", "live"):
+        out = tmp_path / f"{mode}.jsonl"
+        done = subprocess.run([sys.executable, CLI, "evaluate", kimono_scene, "--bvh", CLIP, "--retarget-mode", mode,
+                               "--frames", "1:8", "--out", str(out)], capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        keys[mode] = [json.loads(line)["keys"] for line in list(open(out))[1:]]
+    for baked, live in zip(keys["bake"], keys["live"]):
+        for name, value in baked.items():
+            assert live[name] == pytest.approx(value, abs=1e-3), name
