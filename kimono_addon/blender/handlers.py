@@ -9,7 +9,7 @@ Blender evaluates, so the post handler then finds nothing to change.
 import bpy
 from bpy.app.handlers import persistent
 
-from . import pose_reading, runtime
+from . import pose_reading, runtime, scene_data
 
 
 def _garments(scene):
@@ -24,8 +24,11 @@ def on_frame_change_pre(scene, depsgraph=None):
         entry = runtime.compiled(garment)
         if armature is None or entry is None or not pose_reading.predictable(armature):
             continue
+        fcurves = scene_data.action_fcurves(armature.animation_data)
+        if fcurves is None:
+            continue
         rotations = {
-            joint: pose_reading.predicted_rotation(armature, bone, frame)
+            joint: pose_reading.predicted_rotation(armature, bone, frame, entry.below(armature, bone), fcurves)
             for joint, bone in entry.joint_bones.items()
         }
         runtime.drive(garment, rotations)
@@ -44,6 +47,8 @@ def on_depsgraph_update_post(scene, depsgraph=None):
     # changed, so the garment's own update does not call back into a loop.
     if depsgraph is None or not depsgraph.id_type_updated("OBJECT"):
         return
+    if depsgraph.id_type_updated("ARMATURE"):
+        runtime.invalidate()  # bones added or re-parented: the cached bone hierarchy is stale
     for garment in _garments(scene):
         runtime.drive_from_pose(garment, depsgraph)
 

@@ -16,6 +16,7 @@ log = logging.getLogger("kimono_addon")
 # Ratios that differ from the key values by no more than this are not written: a write makes
 # Blender evaluate the garment again, and float32 key values cannot hold finer steps anyway.
 WRITE_TOLERANCE = 1e-7
+SMALL_DATABASE = 48  # targets up to which the per-frame evaluation runs in plain Python
 
 _generation = 0
 _compiled = {}  # garment session_uid -> Compiled
@@ -39,6 +40,14 @@ class Compiled:
     key_count: int
     joint_bones: dict  # joint name -> bone name
     problems: list = field(default_factory=list)
+    descendants: dict = field(default_factory=dict)  # bone name -> names of the bones below it
+    last: tuple = None  # (rotations, key values) of the last drive, to skip an unchanged frame
+
+    def below(self, armature, bone):
+        names = self.descendants.get(bone)
+        if names is None:
+            names = self.descendants[bone] = pose_reading.descendant_names(armature, bone)
+        return names
 
 
 def report(garment, message):
@@ -106,20 +115,31 @@ def drive(garment, rotations):
     known = {name: q for name, q in rotations.items() if q is not None}
     if not known:
         return None
-    full = {j.name: known.get(j.name, (1.0, 0.0, 0.0, 0.0)) for j in entry.database.joints}
-    evaluation = entry.database.evaluate(full)
     key = garment.data.shape_keys
     values = np.empty(len(key.key_blocks), dtype=np.float32)
     key.key_blocks.foreach_get("value", values)
+    # The post handler after a correct prediction: same rotations, keys as written. Nothing to do.
+    last = entry.last
+    if last is not None and last[0] == known and np.array_equal(last[1], values):
+        return last[2]
+    full = {j.name: known.get(j.name, (1.0, 0.0, 0.0, 0.0)) for j in entry.database.joints}
+    database = entry.database
+    # Plain Python beats numpy's per-call overhead on small databases (tests/core/test_core_database_small.py).
+    evaluation = (database.evaluate_small if len(database.targets) <= SMALL_DATABASE else database.evaluate)(full)
     wanted = values.copy()
-    use = np.array([t.joint in known for t in entry.database.targets])
-    wanted[entry.key_indices[use]] = evaluation.ratios[use]
+    if len(known) == len(entry.joint_bones):
+        wanted[entry.key_indices] = evaluation.ratios
+    else:
+        use = np.array([t.joint in known for t in entry.database.targets])
+        wanted[entry.key_indices[use]] = evaluation.ratios[use]
     if np.max(np.abs(wanted - values), initial=0.0) > WRITE_TOLERANCE:
         _widen_sliders(key, entry.key_indices, evaluation.ratios)
         key.key_blocks.foreach_set("value", wanted)
         key.update_tag()
         global writes
         writes += 1
+        key.key_blocks.foreach_get("value", wanted)  # as stored (float32, slider limits)
+    entry.last = (known, wanted, evaluation)
     return evaluation
 
 
@@ -145,7 +165,7 @@ def drive_from_pose(garment, depsgraph):
     rotations = {}
     evaluated = armature.evaluated_get(depsgraph)
     for joint, bone in entry.joint_bones.items():
-        rotation = pose_reading.local_rotation(evaluated, bone)
+        rotation = pose_reading.local_rotation(evaluated, bone, entry.below(armature, bone))
         if rotation is None:
             report(garment, f"bone {bone!r} of joint {joint} is not in armature {armature.name!r}")
         rotations[joint] = rotation

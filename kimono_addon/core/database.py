@@ -3,6 +3,7 @@
 A ``Database`` is compiled once from the garment's settings; ``evaluate`` turns the driving
 joints' current rotations into every target's pose difference and blend ratio.
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,6 +70,12 @@ class Database:
         self._segment_of_used = np.searchsorted(used, self._segment)  # 0..len(used)-1 per sorted target
         self._used_count = len(used)
         self._used = set(used.tolist())  # joints that drive at least one target
+        # For ``evaluate_small``: per used joint its name, threshold and (database index, example).
+        self._plain = [
+            (self.joints[j].name, float(self.joints[j].threshold),
+             [(int(k), tuple(float(v) for v in self._examples[k])) for k in self._order[self._segment == j]])
+            for j in used.tolist()
+        ]
 
     def evaluate(self, rotations):
         """``rotations`` maps joint name to its current quaternion ``wxyz`` (any length but 0)."""
@@ -85,6 +92,33 @@ class Database:
         distances[self._order] = d_sorted
         result[self._order] = r_sorted
         return Evaluation(distances, result)
+
+    def evaluate_small(self, rotations):
+        """``evaluate`` in plain Python floats, operation for operation the same (so the same
+        numbers): for small databases, where numpy's per-call overhead is most of the cost."""
+        n = len(self.targets)
+        distances = [0.0] * n
+        result = [0.0] * n
+        for name, c, examples in self._plain:
+            q = rotations[name]
+            aw, ax, ay, az = (float(v) for v in q)
+            norm = math.sqrt(aw * aw + ax * ax + ay * ay + az * az)
+            if not (1e-12 <= norm < math.inf):
+                return self.evaluate(rotations)  # raises the QuaternionError
+            aw, ax, ay, az = aw / norm, ax / norm, ay / norm, az / norm
+            d = []
+            for _, (bw, bx, by, bz) in examples:
+                w = aw * bw + ax * bx + ay * by + az * bz
+                vx = aw * bx - bw * ax - (ay * bz - az * by)
+                vy = aw * by - bw * ay - (az * bx - ax * bz)
+                vz = aw * bz - bw * az - (ax * by - ay * bx)
+                half = math.atan2(math.sqrt(vx * vx + vy * vy + vz * vz), abs(w))
+                d.append(half * half)
+            r = _plain_ratios(d, c, self.mode, self.fallback)
+            for (k, _), dk, rk in zip(examples, d, r):
+                distances[k] = dk
+                result[k] = rk
+        return Evaluation(np.array(distances), np.array(result))
 
     def describe(self):
         """Plain data describing the database (the first line of ``kimono_cli.py evaluate``)."""
@@ -123,4 +157,42 @@ def _segment_ratios(d, c, segment, starts, count, mode, fallback):
         index = np.arange(len(d))
         first = np.minimum.reduceat(np.where(d == closest, index, len(d)), starts)
         r[first[segment[empty]]] = 1.0
+    return r
+
+
+def _plain_ratios(d, c, mode, fallback):
+    """``_segment_ratios`` for one joint's distances ``d`` (a list), in plain Python."""
+    similar = [x <= c for x in d]
+    n = sum(similar)
+    if mode == "paper":
+        total = 0.0
+        for x, s in zip(d, similar):
+            total += x if s else 0.0
+        if n == 1:
+            r = [1.0 if s else 0.0 for s in similar]
+        elif total > 0:
+            r = [(total - x) / ((n - 1) * total) if s else 0.0 for x, s in zip(d, similar)]
+        else:
+            r = [1.0 / n if s else 0.0 for s in similar]
+    else:
+        exact = [s and x <= 0.0 for x, s in zip(d, similar)]
+        n_exact = sum(exact)
+        if n_exact:
+            r = [1.0 / n_exact if e else 0.0 for e in exact]
+        elif n:
+            nearest = min(x for x, s in zip(d, similar) if s)
+            w = [((c - x) * (nearest / x)) ** 2 if s else 0.0 for x, s in zip(d, similar)]
+            total = 0.0
+            for x in w:
+                total += x
+            if total > 0:
+                r = [x / total if s else 0.0 for x, s in zip(w, similar)]
+            else:
+                r = [1.0 / n if s else 0.0 for s in similar]
+        else:
+            r = [0.0] * len(d)
+    if n == 0:
+        r = [0.0] * len(d)
+        if fallback == "nearest" and d:
+            r[d.index(min(d))] = 1.0
     return r
