@@ -6,8 +6,9 @@ BLENDER_VERSIONS := 4.5 5.0
 BPY := 4.5
 PY := $(VENV_DIR)/bpy-$(BPY)/bin/python
 DEMO_ARGS ?=
+BENCH_ARGS ?=
 
-.PHONY: venv test test-core test-blender extension demo clean
+.PHONY: venv test test-core test-blender extension demo bench clean
 venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.installed)
 
 $(VENV_DIR)/bpy-%/.installed: requirements-bpy-%.txt
@@ -34,6 +35,10 @@ extension: $(VENV_DIR)/bpy-$(BPY)/.installed
 
 demo: $(VENV_DIR)/bpy-$(BPY)/.installed
 	$(PY) scripts/demo.py $(DEMO_ARGS)
+
+# Not part of `make test`: about 5 minutes on 2 cores; writes bench/results.json.
+bench: $(VENV_DIR)/bpy-$(BPY)/.installed
+	$(PY) scripts/bench.py $(BENCH_ARGS)
 
 clean:
 	rm -rf $(VENV_DIR) dist
