@@ -205,6 +205,27 @@ def _retarget_kinect(path, garments, frames=None):
         print(f"drove {len(by_bone)} bones of {target.name!r} from {path} ({count} frames)", file=sys.stderr)
 
 
+def _source_armature(text):
+    """``NAME`` (an armature in the scene) or ``FILE.blend:NAME`` (appended from that file)."""
+    import bpy
+
+    path, _, name = text.rpartition(":") if ".blend:" in text else ("", "", text)
+    if path:
+        if not os.path.isfile(path):
+            raise CliError(f"--source-armature {text}: no such .blend file")
+        with bpy.data.libraries.load(os.path.abspath(path), link=False) as (available, into):
+            if name not in available.objects:
+                raise CliError(f"--source-armature {text}: {path} has no object {name!r}")
+            into.objects = [name]
+        source = into.objects[0]
+        bpy.context.scene.collection.objects.link(source)
+    else:
+        source = bpy.data.objects.get(name)
+    if source is None or source.type != "ARMATURE":
+        raise CliError(f"--source-armature {text}: no armature object of that name")
+    return source
+
+
 def _retarget_from_args(args, garments):
     """--bvh, --source-armature or --kinect, if given."""
     import bpy
@@ -215,10 +236,7 @@ def _retarget_from_args(args, garments):
     if args.bvh:
         _retarget_bvh(args.bvh, args.bvh_scale, garments, args.frames, args.retarget_mode)
     elif args.source_armature:
-        source = bpy.data.objects.get(args.source_armature)
-        if source is None or source.type != "ARMATURE":
-            raise CliError(f"--source-armature {args.source_armature}: no armature object of that name in the scene")
-        retarget(source, garments, args.frames, args.retarget_mode)
+        retarget(_source_armature(args.source_armature), garments, args.frames, args.retarget_mode)
     elif args.kinect:
         _retarget_kinect(args.kinect, garments, args.frames)
 
@@ -549,7 +567,7 @@ def _parser():
         sub.add_argument("blend", nargs="?", help="the scene (.blend); omit when Blender opened it already")
         sub.add_argument("--garment", help="only this garment (default: every driven garment)")
         sub.add_argument("--bvh", help="a BVH clip to drive the armature with (imported with Blender's BVH importer), retargeted")
-        sub.add_argument("--source-armature", help="an armature object in the scene to drive the armature with, retargeted")
+        sub.add_argument("--source-armature", help="an armature to drive the armature with, retargeted: NAME in the scene or FILE.blend:NAME")
         sub.add_argument("--kinect", help="a Kinect v2 table (CSV of joint positions per timestamp) to drive the armature with")
         sub.add_argument("--retarget-mode", choices=["bake", "live"], default="bake",
                          help="bake the retargeted motion to an action (default) or keep it live with constraints")

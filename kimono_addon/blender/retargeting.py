@@ -3,7 +3,7 @@ map, corrected for the difference of rest poses and bone rolls (``core.retarget`
 action, or kept live with Copy Rotation constraints."""
 import numpy as np
 
-from ..core import presets
+from ..core import kinect_table, presets
 from ..core import retarget as rt
 from . import scene_data
 
@@ -70,7 +70,10 @@ def _hierarchy(target):
 
 
 def sample_source(scene, source, bones, frames, progress=None):
-    """Bone -> (frames, 3, 3) world frames of the source, one ``frame_set`` per frame."""
+    """Bone -> (frames, 3, 3) world frames of the source, one ``frame_set`` per frame.
+
+    A frame where a bone's pose is not finite (broken tracking in the source) holds the bone's
+    last good frame (its first good one before it): it is not passed on."""
     out = {b: np.empty((len(frames), 3, 3)) for b in bones}
     for i, frame in enumerate(frames):
         scene.frame_set(frame)
@@ -78,6 +81,14 @@ def sample_source(scene, source, bones, frames, progress=None):
             out[bone][i] = m
         if progress:
             progress(i + 1, len(frames))
+    for bone, matrices in out.items():
+        flat = matrices.reshape(len(frames), 9)
+        if not np.all(np.isfinite(flat)):
+            try:
+                held, _ = kinect_table.hold(flat)
+            except kinect_table.KinectTableError:
+                raise ValueError(f"source bone {bone!r} has no finite pose on any frame") from None
+            out[bone] = held.reshape(-1, 3, 3)
     return out
 
 

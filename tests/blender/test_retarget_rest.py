@@ -181,3 +181,22 @@ def test_world_directions_match_the_source_on_every_frame(driven_example):
         target = retargeting.world_pose(example.rig, pairs.values())
         for s, t in pairs.items():
             np.testing.assert_allclose(target[t][:, 1], source[s][:, 1], atol=1e-4)
+
+
+def test_a_broken_source_frame_is_held_not_passed_on(driven_example):
+    example, t_rig, a_rig = driven_example
+    scene = bpy.context.scene
+    curves = retargeting.scene_data.action_fcurves(a_rig.animation_data)
+    w = curves.find('pose.bones["mixamorig:LeftArm"].rotation_quaternion', index=0)
+    point = [p for p in w.keyframe_points if p.co[0] == 5][0]
+    point.co[1] = float("nan")
+    w.update()
+    scene.frame_set(5)
+    assert not np.all(np.isfinite(np.array(a_rig.pose.bones["mixamorig:LeftArm"].matrix)))
+    retargeting.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
+    held = {}
+    for frame in (4, 5):
+        scene.frame_set(frame)
+        held[frame] = retargeting.world_pose(example.rig, ["LeftArm"])["LeftArm"]  # the world frame is held
+        assert all(math.isfinite(v) for v in example.key_values().values())
+    np.testing.assert_allclose(held[5], held[4], atol=1e-5)

@@ -139,3 +139,32 @@ def test_kinect_table_drives_the_armature_with_broken_tracking_held(example, tmp
         assert all(math.isfinite(v) for v in example.key_values().values())
     assert lowest == pytest.approx(-math.sin(math.radians(60.0)), abs=0.02)
     assert example.key_values()["ShoulderRight_00"] < 0.5
+
+
+def test_cli_source_armature_from_another_blend_and_clear_errors(with_source, tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    from test_cli import CLI
+
+    example, source = with_source
+    scene_path, source_path = str(tmp_path / "scene.blend"), str(tmp_path / "source.blend")
+    bpy.data.libraries.write(source_path, {source})
+    bpy.data.objects.remove(source)
+    bpy.ops.wm.save_as_mainfile(filepath=scene_path)
+    out = tmp_path / "e.jsonl"
+
+    def run(*args):
+        return subprocess.run([sys.executable, CLI, "evaluate", scene_path, *args], capture_output=True, text=True, timeout=300)
+
+    done = run("--source-armature", f"{source_path}:Mixamo", "--frames", "1:24", "--out", str(out))
+    assert done.returncode == 0, done.stderr[-2000:]
+    frames = [json.loads(line) for line in list(open(out))[1:]]
+    assert frames[0]["keys"]["ShoulderRight_00"] == pytest.approx(1.0, abs=1e-3)
+    assert frames[-1]["keys"]["ShoulderRight_00"] < 0.5
+    for args, message in [(["--source-armature", "Nobody"], "no armature object of that name"),
+                          (["--kinect", str(tmp_path / "none.csv")], "no such Kinect table"),
+                          (["--bvh", "x.bvh", "--kinect", "y.csv"], "give only one of")]:
+        done = run(*args)
+        assert done.returncode == 2 and message in done.stderr, done.stderr[-500:]
