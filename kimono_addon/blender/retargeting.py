@@ -130,7 +130,14 @@ def key_rotations(armature, local, frames, reset_others=False):
     import bpy
 
     data = armature.animation_data_create()
-    action = bpy.data.actions.new(f"{armature.name}_retarget")
+    name = f"{armature.name}_retarget"
+    previous = bpy.data.actions.get(name)
+    if previous is not None:  # retargeting again replaces the last retarget's keys
+        if data.action == previous:
+            data.action = None
+        if previous.users == 0:
+            bpy.data.actions.remove(previous)
+    action = bpy.data.actions.new(name)
     data.action = action
     for pose_bone in armature.pose.bones:
         pose_bone.rotation_mode = "QUATERNION"

@@ -168,3 +168,13 @@ def test_cli_source_armature_from_another_blend_and_clear_errors(with_source, tm
                           (["--bvh", "x.bvh", "--kinect", "y.csv"], "give only one of")]:
         done = run(*args)
         assert done.returncode == 2 and message in done.stderr, done.stderr[-500:]
+
+
+def test_retargeting_again_replaces_the_last_retarget_action(with_source):
+    example, source = with_source
+    scene = bpy.context.scene
+    for _ in range(3):
+        retargeting.bake_retarget(scene, source, example.rig, FRAMES[0], FRAMES[-1])
+    names = [a.name for a in bpy.data.actions if a.name.startswith(example.rig.name + "_retarget")]
+    assert names == [example.rig.name + "_retarget"]
+    assert example.rig.animation_data.action.name == names[0]
