@@ -175,8 +175,9 @@ def retarget(source, garments, frames=None, mode="bake", label=None):
     return source
 
 
-def _retarget_kinect(path, garments, frames=None):
-    """Drive each garment's armature from a Kinect v2 table (joint positions per timestamp)."""
+def _retarget_kinect(path, garments, frames=None, rest_frame=0):
+    """Drive each garment's armature from a Kinect v2 table (joint positions per timestamp, and
+    orientations where present: their twist is taken relative to the table's ``rest_frame``)."""
     import bpy
 
     from kimono_addon.blender import retargeting
@@ -187,10 +188,14 @@ def _retarget_kinect(path, garments, frames=None):
         raise CliError(f"{path}: no such Kinect table")
     try:
         recording = kinect_table.read_csv(path)
-        _, positions, _ = kinect_table.resample(recording, scene.render.fps / scene.render.fps_base)
+        _, positions, orientations = kinect_table.resample(recording, scene.render.fps / scene.render.fps_base)
     except kinect_table.KinectTableError as error:
         raise CliError(str(error)) from None
     directions = kinect_table.bone_directions(positions)
+    oriented = kinect_table.bone_frames(positions, orientations)
+    count = len(next(iter(positions.values())))
+    if oriented and not 0 <= rest_frame < count:
+        raise CliError(f"--kinect-rest-frame {rest_frame}: the table has {count} frames at the scene's rate")
     start = _frame_range(frames, scene)[0]
     for target in {g.kimono.armature for g in garments if g.kimono.armature is not None}:
         found = presets.detect([b.name for b in target.data.bones])
@@ -199,10 +204,11 @@ def _retarget_kinect(path, garments, frames=None):
         by_bone = {found.bones[role]: d for role, d in directions.items() if role in found.bones}
         if not by_bone:
             raise CliError(f"{path}: no bone of {target.name!r} has both its joints in the table")
-        retargeting.bake_directions(scene, target, by_bone, start)
-        count = len(next(iter(by_bone.values())))
+        with_twist = {found.bones[role]: f for role, f in oriented.items() if role in found.bones}
+        retargeting.bake_directions(scene, target, by_bone, start, frames=with_twist, rest_index=rest_frame)
         scene.frame_start, scene.frame_end = start, start + count - 1
-        print(f"drove {len(by_bone)} bones of {target.name!r} from {path} ({count} frames)", file=sys.stderr)
+        print(f"drove {len(by_bone)} bones of {target.name!r} from {path} ({count} frames, "
+              f"{len(with_twist)} with twist from orientations)", file=sys.stderr)
 
 
 def _source_armature(text):
@@ -238,7 +244,7 @@ def _retarget_from_args(args, garments):
     elif args.source_armature:
         retarget(_source_armature(args.source_armature), garments, args.frames, args.retarget_mode)
     elif args.kinect:
-        _retarget_kinect(args.kinect, garments, args.frames)
+        _retarget_kinect(args.kinect, garments, args.frames, args.kinect_rest_frame)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -569,6 +575,8 @@ def _parser():
         sub.add_argument("--bvh", help="a BVH clip to drive the armature with (imported with Blender's BVH importer), retargeted")
         sub.add_argument("--source-armature", help="an armature to drive the armature with, retargeted: NAME in the scene or FILE.blend:NAME")
         sub.add_argument("--kinect", help="a Kinect v2 table (CSV of joint positions per timestamp) to drive the armature with")
+        sub.add_argument("--kinect-rest-frame", type=int, default=0,
+                         help="with --kinect orientations: the table's frame (at the scene's rate) whose twist counts as rest")
         sub.add_argument("--retarget-mode", choices=["bake", "live"], default="bake",
                          help="bake the retargeted motion to an action (default) or keep it live with constraints")
         sub.add_argument("--frames", help="frame range A:B (default: the scene's)")

@@ -110,19 +110,27 @@ def bake_retarget(scene, source, target, frame_start, frame_end, progress=None, 
     return followed
 
 
-def bake_directions(scene, target, directions, frame_start, progress=None):
+def bake_directions(scene, target, directions, frame_start, progress=None, frames=None, rest_index=0):
     """Key the target's bones to point along per-frame world ``directions`` (target bone ->
-    (frames, 3)), each swung from its rest without twist (a source with joint positions only)."""
+    (frames, 3)), each swung from its rest without twist (a source with joint positions only).
+
+    ``frames`` (target bone -> (frames, 3, 3) world frames, e.g. from Kinect orientations) adds
+    the twist: those bones follow the frames through the rest correction, the frame at
+    ``rest_index`` standing for the source's rest (only the twist depends on that choice: the
+    directions are followed exactly whatever it is)."""
     remove_live(target)
     names, parents = _hierarchy(target)
     target_rest = world_rest(target)
     posed = {b: rt.swing_onto(target_rest[b], d) for b, d in directions.items()}
+    for bone, source in (frames or {}).items():
+        correction = rt.rest_corrections(source[rest_index], target_rest[bone])
+        posed[bone] = source @ correction
     local = rt.local_rotations({n: target_rest[n] for n in names}, parents, posed)
-    count = len(next(iter(directions.values())))
-    frames = list(range(frame_start, frame_start + count))
-    key_rotations(target, {b: local[b] for b in directions}, frames, reset_others=True)
+    count = len(next(iter(posed.values())))
+    frame_numbers = list(range(frame_start, frame_start + count))
+    key_rotations(target, {b: local[b] for b in posed}, frame_numbers, reset_others=True)
     scene.frame_set(frame_start)
-    return list(directions)
+    return list(posed)
 
 
 def key_rotations(armature, local, frames, reset_others=False):

@@ -20,6 +20,9 @@ import csv
 
 import numpy as np
 
+from . import quaternion
+from .retarget import swing_onto
+
 JOINT_TYPES = (
     "SpineBase", "SpineMid", "Neck", "Head",
     "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
@@ -163,3 +166,20 @@ def bone_directions(positions, to_blender=True):
                 length = np.linalg.norm(d, axis=-1, keepdims=True)
             directions[head] = d / length
     return directions
+
+
+def bone_frames(positions, orientations, to_blender=True):
+    """Role -> world frames (frames, 3, 3) of the bones whose child joint has orientations: the
+    child's ``JointOrientation`` (the bone ending at it, y along it) in Blender's axes, turned by
+    the shortest rotation so that its y axis is the direction between the two joints' positions."""
+    directions = bone_directions(positions, to_blender)
+    frames = {}
+    for head, direction in directions.items():
+        child = BONE_CHILD[head]
+        if child not in orientations:
+            continue
+        m = quaternion.to_matrix(orientations[child])
+        if to_blender:
+            m = KINECT_TO_BLENDER @ m
+        frames[head] = swing_onto(m, direction)
+    return frames

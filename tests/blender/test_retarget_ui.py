@@ -178,3 +178,36 @@ def test_retargeting_again_replaces_the_last_retarget_action(with_source):
     names = [a.name for a in bpy.data.actions if a.name.startswith(example.rig.name + "_retarget")]
     assert names == [example.rig.name + "_retarget"]
     assert example.rig.animation_data.action.name == names[0]
+
+
+def test_kinect_orientations_add_the_arms_twist_relative_to_the_rest_frame(example, tmp_path):
+    import kimono_cli
+    from kimono_addon.core import quaternion as qn
+    from kimono_addon.core import retarget as rt
+
+    assert example.import_targets() == {"FINISHED"}
+    scene = bpy.context.scene
+    scene.render.fps, scene.render.fps_base = 24, 1.0
+    times = np.linspace(0.0, 1.0, 31)
+    base = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # y along Kinect +x
+    header = ["time"] + [f"{j}.{a}" for j in ("ShoulderRight", "ElbowRight") for a in "xyz"] + [f"ElbowRight.q{a}" for a in "wxyz"]
+    lines = [",".join(header)]
+    for t in times:
+        drop, twist = math.radians(50.0) * t, math.radians(40.0) * t
+        d = np.array([math.cos(drop), -math.sin(drop), 0.0])
+        m = qn.to_matrix(qn.from_axis_angle([0, 0, 1], -drop)) @ qn.to_matrix(qn.from_axis_angle([1, 0, 0], twist)) @ base
+        elbow = np.array([0.18, 1.4, 2.0]) + 0.3 * d
+        lines.append(",".join(f"{v:.7f}" for v in [t, 0.18, 1.4, 2.0, *elbow, *qn.from_matrix(m)]))
+    (tmp_path / "k.csv").write_text("\n".join(lines) + "\n")
+    kimono_cli._retarget_kinect(str(tmp_path / "k.csv"), [example.garment], "1:1", 0)
+    rest = retargeting.world_rest(example.rig)["RightArm"]
+    for frame in (1, 12, 25):
+        scene.frame_set(frame)
+        posed = retargeting.world_pose(example.rig, ["RightArm"])["RightArm"]
+        t = (frame - 1) / 24
+        drop = math.radians(50.0) * t
+        expected_direction = [-math.cos(drop), 0.0, -math.sin(drop)]
+        np.testing.assert_allclose(posed[:, 1], expected_direction, atol=1e-4)
+        untwisted = rt.swing_onto(rest, posed[:, 1])
+        twist = math.degrees(math.acos(np.clip(posed[:, 0] @ untwisted[:, 0], -1, 1)))
+        assert twist == pytest.approx(40.0 * t, abs=0.2)

@@ -85,3 +85,19 @@ def test_bad_tables_are_clear_errors(tmp_path):
     rec = kt.read_csv(_write(tmp_path / "d.csv", _header(["Head"]), [[0, "", "", ""], [1, "nan", 1, 1]]))
     with pytest.raises(kt.KinectTableError, match="no good sample"):
         kt.resample(rec, 24)
+
+
+def test_bone_frames_take_the_childs_orientation_along_the_joints_direction():
+    from kimono_addon.core import quaternion as qn
+
+    positions = {"ShoulderRight": np.array([[0.2, 1.4, 2.0], [0.2, 1.4, 2.0]]),
+                 "ElbowRight": np.array([[0.5, 1.4, 2.0], [0.2 + 0.3 * math.cos(0.5), 1.4 - 0.3 * math.sin(0.5), 2.0]])}
+    # Orientation frames with y along Kinect +x, the second one a little off the positions' direction.
+    base = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    q = np.stack([qn.from_matrix(base), qn.from_matrix(qn.to_matrix(qn.from_axis_angle([0, 0, 1], -0.45)) @ base)])
+    frames = kt.bone_frames(positions, {"ElbowRight": q})
+    assert set(frames) == {"ShoulderRight"}
+    m = frames["ShoulderRight"]
+    np.testing.assert_allclose(m[..., :, 1], kt.bone_directions(positions)["ShoulderRight"], atol=1e-12)
+    np.testing.assert_allclose(m @ np.swapaxes(m, -1, -2), np.broadcast_to(np.eye(3), m.shape), atol=1e-12)
+    assert np.allclose(np.linalg.det(m), 1.0)
