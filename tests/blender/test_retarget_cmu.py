@@ -161,3 +161,92 @@ def test_cli_live_retarget_gives_the_keys_of_the_bake(kimono_scene, tmp_path):
     for baked, live in zip(keys["bake"], keys["live"]):
         for name, value in baked.items():
             assert live[name] == pytest.approx(value, abs=1e-3), name
+
+
+def _a_rest_copy(source, degrees=40.0, roll=0.7):
+    """The clip's skeleton with an A rest (each arm chain turned down about the forward axis at
+    the shoulder) and other bone rolls, without motion. Returns it and each bone's world turn."""
+    from mathutils import Matrix
+
+    copy = source.copy()
+    copy.data = source.data.copy()
+    copy.animation_data_clear()
+    copy.name = copy.data.name = "CMU_A_rest"
+    bpy.context.scene.collection.objects.link(copy)
+    world = copy.matrix_world.to_3x3().normalized()
+    turns = {}
+    bpy.context.view_layer.objects.active = copy
+    bpy.ops.object.mode_set(mode="EDIT")
+    bones = copy.data.edit_bones
+    for bone in bones:
+        bone.use_connect = False
+    for side, sign in (("Left", 1.0), ("Right", -1.0)):
+        turn = Matrix.Rotation(math.radians(sign * degrees), 3, "Y")
+        local = world.inverted() @ turn @ world
+        pivot = bones[f"{side}Arm"].head.copy()
+        chain = [bones[f"{side}Arm"]] + list(bones[f"{side}Arm"].children_recursive)
+        for bone in chain:
+            head, tail, r = bone.head.copy(), bone.tail.copy(), bone.roll
+            bone.head, bone.tail = pivot + local @ (head - pivot), pivot + local @ (tail - pivot)
+            turns[bone.name] = turn
+    for i, bone in enumerate(bones):
+        bone.roll += roll * (1 + i % 3)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    for pose_bone in copy.pose.bones:
+        pose_bone.rotation_mode = "QUATERNION"
+    return copy, turns
+
+
+def test_the_clip_on_an_a_rest_skeleton_with_other_rolls_gives_the_same_ratios(kimono_scene, capsys):
+    """The same world motion (CMU 01_01) carried by the clip's T-rest skeleton and by an A-rest
+    copy with other rolls: the kimono's ratios agree on every frame."""
+    import kimono_cli
+    from mathutils import Matrix
+
+    from kimono_addon.blender import runtime
+
+    bpy.ops.wm.open_mainfile(filepath=kimono_scene)
+    scene = bpy.context.scene
+    garment = bpy.data.objects["Kimono"]
+    rig = garment.kimono.armature
+    source = kimono_cli._import_bvh(CLIP, 0.056)
+    frames = range(1, 13)
+    names = [b.name for b in sorted(source.data.bones, key=lambda b: len(b.parent_recursive))]
+    poses = {}
+    for frame in frames:
+        scene.frame_set(frame)
+        poses[frame] = {n: (source.matrix_world.to_3x3().normalized() @ source.pose.bones[n].matrix.to_3x3()) for n in names}
+    copy, turns = _a_rest_copy(source)
+    world = copy.matrix_world.to_3x3().normalized()
+    for side in ("Left", "Right"):
+        rest_direction = world @ copy.data.bones[f"{side}Arm"].matrix_local.to_3x3().col[1]
+        t_direction = source.matrix_world.to_3x3().normalized() @ source.data.bones[f"{side}Arm"].matrix_local.to_3x3().col[1]
+        assert rest_direction.z < t_direction.z - 0.5  # arms down: an A rest
+        assert abs(copy.data.bones[f"{side}Arm"].matrix_local.to_3x3().col[0].dot(
+            source.data.bones[f"{side}Arm"].matrix_local.to_3x3().col[0])) < 0.99  # another roll
+    rest_t = {n: source.matrix_world.to_3x3().normalized() @ source.data.bones[n].matrix_local.to_3x3() for n in names}
+    for frame in frames:
+        for n in names:  # parents first: world = G(t) turn^-1 R_A_rest, G(t) = R_T(t) R_T_rest^-1
+            rest_a = world @ copy.data.bones[n].matrix_local.to_3x3()
+            target = poses[frame][n] @ rest_t[n].inverted() @ turns.get(n, Matrix.Identity(3)).inverted() @ rest_a
+            pose_bone = copy.pose.bones[n]
+            m = (world.inverted() @ target).to_4x4()
+            m.translation = pose_bone.matrix.translation
+            pose_bone.matrix = m
+            bpy.context.view_layer.update()
+        for pose_bone in copy.pose.bones:
+            pose_bone.keyframe_insert("rotation_quaternion", frame=frame)
+    database = runtime.database_of(garment)
+    ratios = {}
+    for skeleton in (source, copy):
+        retargeting.bake_retarget(scene, skeleton, rig, frames[0], frames[-1])
+        rows = []
+        for frame in frames:
+            scene.frame_set(frame)
+            rows.append([garment.data.shape_keys.key_blocks[t.name].value for t in database.targets])
+        ratios[skeleton.name] = np.array(rows)
+    gap = float(np.max(np.abs(ratios[source.name] - ratios[copy.name])))
+    with capsys.disabled():
+        print(f"\n  CMU 01_01 on T rest vs A rest + rolls: largest key value gap {gap:.2e} over {len(frames)} frames")
+    assert gap < 1e-3
+    assert np.max(np.abs(ratios[source.name][-1] - ratios[source.name][0])) > 0.5
