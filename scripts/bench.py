@@ -7,6 +7,9 @@ Every scene runs in a fresh process (the bpy wheel), so peak memory is per scene
 
   handler_us   the add-on's own Python time per frame (its frame_change_pre + frame_change_post
                handlers), median and p95 in microseconds, handler backend;
+  writes       where the handler's extra time goes: the same values written by a pre handler
+               that computes nothing, into the original Key with an update tag (as the handler
+               does) and into the evaluated Key (no tag);
   full frames  ``scene.frame_set(f)`` plus the evaluated garment's vertices read back with
                ``foreach_get``, for: the handler backend, the drivers backend, the same values
                baked as F-curves on the keys (Blender's own cost: the limit), skinning only (the
@@ -209,12 +212,14 @@ def measure(config):
     names = [t.name for t in garment.kimono.targets]
 
     # The handler's values on every frame: baked as F-curves on a copy of the garment.
-    values = {}
+    values, all_values = {}, {}
     for frame in range(1, frames + 1):
         scene.frame_set(frame)
         values[frame] = [key.key_blocks[n].value for n in names]
+        all_values[frame] = np.empty(len(key.key_blocks), dtype=np.float32)
+        key.key_blocks.foreach_get("value", all_values[frame])
     copies = {}
-    for label in ("baked", "skinning", "cloth"):
+    for label in ("baked", "skinning", "cloth", "writes"):
         copy = garment.copy()
         copy.data = garment.data.copy()
         copy.name = f"{garment.name}_{label}"
@@ -235,9 +240,28 @@ def measure(config):
     else:
         scene.collection.objects.unlink(copies.pop("cloth"))
 
+    # Where the handler's frame goes: the same values written from a pre handler without any
+    # evaluation, into the original Key with an update tag (what the handler does: Blender then
+    # copies the whole Key, every key block's coordinates, to its evaluated copy) or straight
+    # into the evaluated Key (no tag, no copy; the original is left behind).
+    writes_key = copies["writes"].data.shape_keys
+    writing = {"mode": None}
+
+    def write_values(scene, depsgraph=None):
+        wanted = all_values.get(scene.frame_current)
+        if writing["mode"] is None or wanted is None:
+            return
+        if writing["mode"] == "write_tagged":
+            writes_key.key_blocks.foreach_set("value", wanted)
+            writes_key.update_tag()
+        else:
+            writes_key.evaluated_get(scene.view_layers[0].depsgraph).key_blocks.foreach_set("value", wanted)
+
+    bpy.app.handlers.frame_change_pre.append(write_values)
     handler_samples = []
     _timed_handlers(handler_samples)
     objects = {"handler": garment, "drivers": garment, **copies}
+    objects["write_tagged"] = objects["write_evaluated"] = objects.pop("writes")
     buffers = {label: np.empty(len(obj.data.vertices) * 3) for label, obj in objects.items()}
 
     def activate(label):
@@ -245,6 +269,7 @@ def measure(config):
             obj.hide_viewport = objects[label] is not obj
         if label in ("handler", "drivers") and garment.kimono.backend != label:
             garment.kimono.backend = label
+        writing["mode"] = label if label.startswith("write_") else None
         bpy.context.view_layer.update()
 
     def run(label, frame_list):
@@ -264,7 +289,7 @@ def measure(config):
     # Interleaved in short blocks of frames, the order rotating, so that a change in the machine's
     # load hits every way alike; each repeat covers the whole motion once per way.
     block = config.get("block", 8)
-    labels = ["baked", "handler", "drivers", "skinning"]
+    labels = ["baked", "handler", "drivers", "skinning", "write_tagged", "write_evaluated"]
     times_of = {label: [[] for _ in range(config["repeats"])] for label in labels}
     handler_us = []
     turn = 0
@@ -288,7 +313,7 @@ def measure(config):
         "handler_us_p95": float(np.percentile(handler_us, 95)),
         "baked_ms_median": statistics.median(medians["baked"]) * 1e3,
     }
-    for label in ("handler", "drivers", "skinning"):
+    for label in ("handler", "drivers", "skinning", "write_tagged", "write_evaluated"):
         ratios = [m / b for m, b in zip(medians[label], medians["baked"])]
         result[f"{label}_ms_median"] = statistics.median(medians[label]) * 1e3
         result[f"{label}_ratio_vs_baked"] = statistics.median(ratios)
@@ -320,7 +345,8 @@ def _worker(config):
     result = json.loads(lines[-1][len("RESULT "):])
     print(f"  {config['scene']:9} {result['vertices']:>7} v {result['targets']:>4} t {result['joints']:>3} j: "
           f"handler {result['handler_us_median']:.0f} us, frame x{result['full_frame_ratio_vs_baked']:.2f}, "
-          f"drivers x{result['drivers_ratio_vs_baked']:.2f}, skinning x{result['skinning_ratio_vs_baked']:.2f}"
+          f"drivers x{result['drivers_ratio_vs_baked']:.2f}, skinning x{result['skinning_ratio_vs_baked']:.2f}, "
+          f"tagged write x{result['write_tagged_ratio_vs_baked']:.2f}, evaluated write x{result['write_evaluated_ratio_vs_baked']:.2f}"
           + (f", cloth x{result['cloth_ratio_vs_baked']:.0f}" if "cloth_ratio_vs_baked" in result else ""),
           file=sys.stderr, flush=True)
     return result

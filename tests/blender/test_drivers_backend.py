@@ -185,6 +185,21 @@ def test_the_blend_plays_without_the_addon(animated, tmp_path):
             assert v[name] == pytest.approx(e[name], abs=1e-6), name
 
 
+def test_cmu_01_01_on_the_example_garment(animated):
+    """Motion capture (CMU 01_01, retargeted by bone name): every frame the same on both backends."""
+    if not os.path.isfile(CMU_01_01):
+        pytest.skip("the CMU 01_01 clip (assets/mocap/cmu_01_01.bvh) is not in this checkout")
+    import kimono_cli
+
+    garment = animated.garment
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 90
+    kimono_cli._retarget_bvh(CMU_01_01, 0.056, [garment])
+    for mode in ("paper", "smooth"):
+        garment.kimono.mode = mode
+        _assert_backends_agree(garment, range(1, 91))
+
+
 def _kimono_scene(tmp_path):
     if not os.path.isfile(os.path.join(KIMONO, "base.blend")):
         pytest.skip("the sample kimono (assets/kimono/base.blend) is not in this checkout")
