@@ -15,7 +15,10 @@ Layout (all intermediate values are custom properties ``kimono_drv_*`` on the ga
 - on the garment's Key, a driver per target key value giving its ratio.
 
 Values between drivers are single precision (Blender's driver values are floats); ratios agree
-with the handler backend's to about 1e-7. Joint bones with quaternion rotation and no constraint
+with the handler backend's to about 1e-7. Where single precision cannot tell two values apart
+the backends may differ: a distance within one float step of its threshold, or (fallback
+``nearest``) two distinct examples equally near after rounding, which then both get 1 where the
+handler picks the first; exact duplicates of an example are handled as the handler does. Joint bones with quaternion rotation and no constraint
 read the raw channels (exactly what the handler reads); other bones read Blender's local-space
 quaternion of the evaluated bone.
 """
@@ -283,6 +286,8 @@ def wants_drivers(garment):
 def refresh(garment):
     """Make the garment's drivers match its settings: compiled on the drivers backend while
     enabled, removed otherwise. Problems are shown in the panel."""
+    if not isinstance(garment, bpy.types.Object) or garment.type != "MESH":
+        return None
     _stale.discard(garment.name)
     if not wants_drivers(garment):
         if is_compiled(garment) or _object_drivers(garment):
@@ -297,7 +302,9 @@ def refresh(garment):
 
 def mark_stale(garment):
     """Settings changed: rebuild the drivers at the next depsgraph update or frame change."""
-    if garment is not None and (garment.kimono.backend == "drivers" or is_compiled(garment)):
+    settings = getattr(garment, "kimono", None)
+    if settings is not None and isinstance(garment, bpy.types.Object) and (
+            settings.backend == "drivers" or is_compiled(garment)):
         _stale.add(garment.name)
 
 

@@ -165,6 +165,7 @@ def test_the_blend_plays_without_the_addon(animated, tmp_path):
         "import bpy, json, os, sys\n"
         f"bpy.ops.wm.open_mainfile(filepath={path!r})\n"
         "g = bpy.data.objects[" + repr(garment.name) + "]\n"
+        "assert not bpy.context.preferences.filepaths.use_scripts_auto_execute\n"
         "key = g.data.shape_keys\n"
         "out = []\n"
         f"for f in {frames!r}:\n"
@@ -198,6 +199,24 @@ def test_cmu_01_01_on_the_example_garment(animated):
     for mode in ("paper", "smooth"):
         garment.kimono.mode = mode
         _assert_backends_agree(garment, range(1, 91))
+
+
+def test_bake_and_clear_bake_on_the_drivers_backend(animated):
+    garment = animated.garment
+    garment.kimono.backend = "drivers"
+    live = _values_over(garment, [4, 11, 25])
+    assert bpy.ops.kimono.bake(frame_start=1, frame_end=30) == {"FINISHED"}
+    bpy.context.scene.frame_set(2)
+    assert not _our_drivers(garment) and not drivers_backend.is_compiled(garment)
+    for expected, baked in zip(live, _values_over(garment, [4, 11, 25])):
+        for name in expected:
+            assert baked[name] == pytest.approx(expected[name], abs=1e-6), name
+    assert bpy.ops.kimono.clear_bake() == {"FINISHED"}
+    bpy.context.scene.frame_set(3)
+    assert drivers_backend.is_compiled(garment)
+    for expected, again in zip(live, _values_over(garment, [4, 11, 25])):
+        for name in expected:
+            assert again[name] == pytest.approx(expected[name], abs=1e-6), name
 
 
 def _kimono_scene(tmp_path):
