@@ -37,6 +37,8 @@ BODY_DIR = os.path.join(OUT, "body")
 
 SETTLE_FRAMES = 150     # rest-pose drape of the freshly cut kimono
 MOVE_FRAMES = 24        # rest -> pose
+MOVE_FRAMES_LARGE = 36  # rest -> pose when a bone turns more than LARGE_ANGLE (slower
+LARGE_ANGLE = 70.0      # forearm: the sleeve otherwise snags on the swinging hand)
 HOLD_FRAMES = 48        # hold the pose while the cloth settles
 FPS = 24
 
@@ -170,7 +172,9 @@ def simulate_pose(name, pose, quality, rel_path):
     arm = bpy.data.objects["Armature"]
     body = bpy.data.objects["Body"]
     ob = bpy.data.objects["Kimono"]
-    n = MOVE_FRAMES + HOLD_FRAMES
+    big = max(math.degrees(q.angle) for q in pose.values()) > LARGE_ANGLE + 1e-6
+    move = MOVE_FRAMES_LARGE if big else MOVE_FRAMES
+    n = move + HOLD_FRAMES
     for pb in arm.pose.bones:
         pb.rotation_mode = "QUATERNION"
     for bn, q in pose.items():
@@ -178,7 +182,7 @@ def simulate_pose(name, pose, quality, rel_path):
         pb.rotation_quaternion = (1, 0, 0, 0)
         pb.keyframe_insert("rotation_quaternion", frame=1)
         pb.rotation_quaternion = q
-        pb.keyframe_insert("rotation_quaternion", frame=1 + MOVE_FRAMES)
+        pb.keyframe_insert("rotation_quaternion", frame=1 + move)
     sim.ensure_collision(body)
     sim.add_cloth(ob, quality=quality, frame_end=n)
     t = time.time()
@@ -216,7 +220,8 @@ def main():
         with open(report_path) as fh:
             report = json.load(fh)
     report["quality"] = a.quality
-    report["frames"] = dict(settle=SETTLE_FRAMES, move=MOVE_FRAMES, hold=HOLD_FRAMES, fps=FPS)
+    report["frames"] = dict(settle=SETTLE_FRAMES, move=MOVE_FRAMES, hold=HOLD_FRAMES, fps=FPS,
+                            move_large=MOVE_FRAMES_LARGE, large_angle_deg=LARGE_ANGLE)
 
     if not a.render_only:
         if not a.skip_base and not a.only:
@@ -251,7 +256,8 @@ def main():
             write_report(report_path, report)
         if res:
             report["residual_mm_max"] = max(res.values())
-        report["build_seconds"] = round(time.time() - T0, 1)
+        if not a.only and not a.skip_base:
+            report["build_seconds_without_renders"] = round(time.time() - T0, 1)
         write_report(report_path, report)
     if not a.no_render:
         from assets_lib import check
