@@ -20,31 +20,10 @@ CLI = os.path.join(REPO, "scripts", "kimono_cli.py")
 FRAMES = range(1, 25)  # the first second at 24 fps: the arms drop from the T-pose
 
 
-def _available_manifest(directory):
-    """The sample manifest with only the targets whose files are there (the assets may be in
-    progress), shape paths made absolute; None when there is nothing to drive the shoulders."""
-    path = os.path.join(KIMONO, "manifest.json")
-    if not (os.path.isfile(path) and os.path.isfile(os.path.join(KIMONO, "base.blend"))):
-        return None
-    manifest = json.load(open(path))
-    targets = [dict(t, shape=os.path.join(KIMONO, t["shape"])) for t in manifest["targets"]
-               if isinstance(t["shape"], str) and os.path.isfile(os.path.join(KIMONO, t["shape"]))]
-    joints = {t["joint"] for t in targets}
-    if not {"ShoulderRight", "ShoulderLeft"} <= joints:
-        return None
-    manifest["targets"] = targets
-    manifest["joints"] = {k: v for k, v in manifest["joints"].items() if k in joints}
-    out = os.path.join(directory, "manifest.json")
-    json.dump(manifest, open(out, "w"))
-    return out
-
-
 @pytest.fixture(scope="module")
 def kimono_scene(tmp_path_factory):
     directory = str(tmp_path_factory.mktemp("kimono"))
-    manifest = _available_manifest(directory)
-    if manifest is None:
-        pytest.skip("the sample kimono's assets (base.blend, manifest, shoulder targets) are not there")
+    manifest = os.path.join(KIMONO, "manifest.json")  # the sample kimono, all 18 targets
     out = os.path.join(directory, "scene.blend")
     done = subprocess.run([sys.executable, CLI, "build", "--garment", "Kimono", "--manifest", manifest,
                            "--armature", os.path.join(KIMONO, "base.blend"), "--out", out],
