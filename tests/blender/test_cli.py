@@ -164,3 +164,21 @@ def test_arguments_after_a_double_dash_as_inside_blender(scene, tmp_path):
     assert kimono_cli.main(argv) == 0
     lines = _read_jsonl(out)
     assert [line["frame"] for line in lines[1:]] == [2, 3, 4]
+
+
+def test_engine_names_follow_the_blender_version(blank):
+    import bpy
+
+    import kimono_cli
+
+    scene = bpy.context.scene
+    eevee = kimono_cli.set_engine(scene, "EEVEE")
+    assert eevee == ("BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT")
+    assert kimono_cli.set_engine(scene, "WORKBENCH") == scene.render.engine == "BLENDER_WORKBENCH"
+    assert kimono_cli.set_engine(scene, "CYCLES") == "CYCLES"
+
+
+def test_render_with_eevee_headless(scene, tmp_path):
+    cli("render", scene, "--frames", "5:5", "--engine", "EEVEE", "--resolution", "32x24", "--samples", "1",
+        "--out-dir", tmp_path)
+    assert os.path.getsize(tmp_path / "frame_0005.png") > 100
