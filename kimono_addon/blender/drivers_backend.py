@@ -30,6 +30,7 @@ from . import pose_reading, runtime
 PREFIX = "kimono_drv_"
 MAX_EXPRESSION = 255  # Blender cuts driver expressions at 255 characters
 _stale = set()  # names of garments whose drivers must be rebuilt (settings changed)
+_signatures = {}  # garment name -> how its joint bones were read when compiled
 
 
 def _escape(name):
@@ -223,6 +224,7 @@ def compile_drivers(garment):
         remove(garment)
         raise
     garment[PREFIX + "compiled"] = 1
+    _signatures[garment.name] = _signature(garment)
     _stale.discard(garment.name)
     garment.update_tag()
     key.update_tag()
@@ -274,6 +276,28 @@ def remove(garment):
     return removed
 
 
+def _signature(garment):
+    """What decides how the joint bones are read: each one's rotation mode and constraints."""
+    armature = garment.kimono.armature
+    if armature is None or armature.pose is None:
+        return None
+    out = []
+    for joint in garment.kimono.joints:
+        pose_bone = armature.pose.bones.get(joint.bone)
+        out.append(None if pose_bone is None else (joint.bone, pose_bone.rotation_mode, pose_reading._constrained(pose_bone)))
+    return (armature.name, tuple(out))
+
+
+def _check_signatures(scene):
+    # A bone's rotation mode or constraints changed since the compile: read it the other way.
+    for garment in scene.objects:
+        if garment.type == "MESH" and is_compiled(garment):
+            signature = _signature(garment)
+            known = _signatures.setdefault(garment.name, signature)
+            if signature != known:
+                _stale.add(garment.name)
+
+
 def is_compiled(garment):
     return PREFIX + "compiled" in garment.keys()
 
@@ -309,6 +333,14 @@ def mark_stale(garment):
 
 
 @persistent
+def check_after_update(scene=None, depsgraph=None):
+    """After an edit (not on frame changes): notice bones read another way, then rebuild."""
+    if scene is not None and depsgraph is not None and depsgraph.id_type_updated("OBJECT"):
+        _check_signatures(scene)
+    refresh_stale()
+
+
+@persistent
 def refresh_stale(*_args):
     if not _stale:
         return
@@ -319,19 +351,19 @@ def refresh_stale(*_args):
             refresh(garment)
 
 
-_HANDLERS = (bpy.app.handlers.depsgraph_update_post, bpy.app.handlers.frame_change_pre)
+_HANDLERS = ((bpy.app.handlers.depsgraph_update_post, check_after_update),
+             (bpy.app.handlers.frame_change_pre, refresh_stale))
 
 
 def register_extra():
-    for handler_list in _HANDLERS:
-        for existing in list(handler_list):
-            if getattr(existing, "__name__", None) == "refresh_stale":
-                handler_list.remove(existing)
-        handler_list.append(refresh_stale)
+    unregister_extra()
+    for handler_list, function in _HANDLERS:
+        handler_list.append(function)
 
 
 def unregister_extra():
-    for handler_list in _HANDLERS:
+    for handler_list, function in _HANDLERS:
         for existing in list(handler_list):
-            if getattr(existing, "__name__", None) == "refresh_stale":
+            if getattr(existing, "__name__", None) == function.__name__ and \
+                    getattr(existing, "__module__", None) == function.__module__:
                 handler_list.remove(existing)

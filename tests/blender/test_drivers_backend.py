@@ -201,6 +201,26 @@ def test_cmu_01_01_on_the_example_garment(animated):
         _assert_backends_agree(garment, range(1, 91))
 
 
+def test_a_bone_read_another_way_recompiles(animated):
+    """A joint bone switched to Euler rotation is read through Blender's local-space quaternion."""
+    garment, rig = animated.garment, animated.rig
+    garment.kimono.backend = "drivers"
+    pose_bone = rig.pose.bones["RightArm"]
+    pose_bone.rotation_mode = "XYZ"
+    pose_bone.rotation_euler = world_rotation_to_local(rig, "RightArm", (0, 1, 0), -40).to_euler("XYZ")
+    bpy.context.view_layer.update()
+    paths = [v.targets[0].data_path for f in _our_drivers(garment) for v in f.driver.variables]
+    assert not any('"RightArm"].rotation_quaternion' in p for p in paths)
+    drivers = _values_over(garment, [6, 14])
+    garment.kimono.backend = "handler"
+    handler = _values_over(garment, [6, 14])
+    for h, d in zip(handler, drivers):
+        for name in h:
+            assert d[name] == pytest.approx(h[name], abs=1e-6), name
+    # At an example's own pose with its two neighbours similar, paper ratios give it 1/(n-1).
+    assert drivers[0]["ShoulderRight_40"] == pytest.approx(0.5, abs=1e-4)
+
+
 def test_bake_and_clear_bake_on_the_drivers_backend(animated):
     garment = animated.garment
     garment.kimono.backend = "drivers"
