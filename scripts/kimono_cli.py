@@ -70,6 +70,18 @@ def _open(path):
         raise CliError("give a .blend file (or open one: blender --background SCENE.blend --python ...)")
 
 
+def _open_driven_scene(args):
+    """What evaluate, render and bake start from: the scene, its garments (following the motion
+    source if one is given) and the frame range."""
+    import bpy
+
+    _open(args.blend)
+    garments = _garments(args.garment)
+    _retarget_from_args(args, garments)
+    scene = bpy.context.scene
+    return scene, garments, _frame_range(args.frames, scene)
+
+
 def _garments(name=None):
     import bpy
 
@@ -266,6 +278,10 @@ def cmd_build(args):
         bpy.ops.kimono.import_targets(filepath=os.path.abspath(args.manifest), armature_name=armature.name)
     except RuntimeError as error:
         raise CliError(str(error).removeprefix("Error: ").strip()) from None
+    if getattr(args, "auto_thresholds", False):
+        from kimono_addon.blender import fidelity_ops
+
+        print("automatic thresholds: " + fidelity_ops.describe(fidelity_ops.choose_thresholds(garment)))
     _frame_range_from_action(bpy.context.scene, armature)
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.out))
     print(f"wrote {args.out}: garment {garment.name!r} with {len(garment.kimono.targets)} targets, "
@@ -332,11 +348,7 @@ def cmd_evaluate(args):
 
     from kimono_addon.blender import pose_reading, runtime
 
-    _open(args.blend)
-    garments = _garments(args.garment)
-    scene = bpy.context.scene
-    _retarget_from_args(args, garments)
-    start, end, step = _frame_range(args.frames, scene)
+    scene, garments, (start, end, step) = _open_driven_scene(args)
     out = open(args.out, "w") if args.out else sys.stdout
     try:
         for garment in garments:
@@ -375,11 +387,7 @@ def _frame_record(garment, frame, depsgraph, runtime, pose_reading):
 def cmd_render(args):
     import bpy
 
-    _open(args.blend)
-    garments = _garments(args.garment)
-    scene = bpy.context.scene
-    _retarget_from_args(args, garments)
-    start, end, step = _frame_range(args.frames, scene)
+    scene, garments, (start, end, step) = _open_driven_scene(args)
     if args.skinning_only:
         _drive_nothing(garments)
     _configure_render(scene, args)
@@ -527,11 +535,7 @@ def cmd_bake(args):
 
     from kimono_addon.blender import baking
 
-    _open(args.blend)
-    garments = _garments(args.garment)
-    scene = bpy.context.scene
-    _retarget_from_args(args, garments)
-    start, end, step = _frame_range(args.frames, scene)
+    scene, garments, (start, end, step) = _open_driven_scene(args)
     out = args.out or bpy.data.filepath
     if out == bpy.data.filepath and not args.overwrite:
         raise CliError("give --out for the baked file, or --overwrite to bake into the open file")
@@ -584,6 +588,8 @@ def _parser():
         sub.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to BVH clips (CMU clips: 0.056 for metres)")
 
     build.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    build.add_argument("--auto-thresholds", action="store_true",
+                       help="set each joint's threshold to the one with the least leave-one-out error (see README, Fidelity)")
     build.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to a BVH armature")
 
     evaluate = commands.add_parser("evaluate", help="write per-frame rotations, distances, ratios and key values (JSON lines)")

@@ -21,16 +21,10 @@ import csv
 import numpy as np
 
 from . import quaternion
+from .joints import KINECT_JOINTS
 from .retarget import swing_onto
 
-JOINT_TYPES = (
-    "SpineBase", "SpineMid", "Neck", "Head",
-    "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
-    "ShoulderRight", "ElbowRight", "WristRight", "HandRight",
-    "HipLeft", "KneeLeft", "AnkleLeft", "FootLeft",
-    "HipRight", "KneeRight", "AnkleRight", "FootRight",
-    "SpineShoulder", "HandTipLeft", "ThumbLeft", "HandTipRight", "ThumbRight",
-)
+JOINT_TYPES = KINECT_JOINTS  # the 25 JointType names, in the SDK's order
 
 # The bone starting at each joint, as the child joint it points to (Kinect's own hierarchy).
 BONE_CHILD = {
