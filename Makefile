@@ -8,7 +8,7 @@ PY := $(VENV_DIR)/bpy-$(BPY)/bin/python
 DEMO_ARGS ?=
 BENCH_ARGS ?=
 
-.PHONY: venv test test-core test-blender extension demo bench clean
+.PHONY: venv test test-core test-blender extension demo bench accuracy clean
 venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.installed)
 
 $(VENV_DIR)/bpy-%/.installed: requirements-bpy-%.txt
@@ -39,6 +39,10 @@ demo: $(VENV_DIR)/bpy-$(BPY)/.installed
 # Not part of `make test`: about 5 minutes on 2 cores; writes bench/results.json.
 bench: $(VENV_DIR)/bpy-$(BPY)/.installed
 	$(PY) scripts/bench.py $(BENCH_ARGS)
+
+# Not part of `make test`: about 20 s; writes bench/accuracy.json and docs/accuracy_heatmap.png.
+accuracy: $(VENV_DIR)/bpy-$(BPY)/.installed
+	$(PY) scripts/accuracy.py
 
 clean:
 	rm -rf $(VENV_DIR) dist

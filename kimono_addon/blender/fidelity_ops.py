@@ -1,0 +1,139 @@
+"""Automatic thresholds: per joint, the value that minimises the leave-one-out error of its
+examples in key space (``kimono_addon.core.fidelity.auto_thresholds``)."""
+import bpy
+import numpy as np
+
+from ..core import fidelity
+from . import runtime, scene_data
+
+
+def key_space(garment, database):
+    """Rest-space key offsets ``(K, V, 3)`` in database order and ``{joint: region weights}``."""
+    keys = garment.data.shape_keys.key_blocks
+    basis = scene_data.key_positions(keys[0])
+    deltas = np.stack([scene_data.key_positions(keys[t.name]) - basis for t in database.targets])
+    names = [j.region for j in database.joints]
+    columns = scene_data.group_weights(garment, names)
+    return deltas, {j.name: columns[:, i] for i, j in enumerate(database.joints)}
+
+
+def choose_thresholds(garment, apply=True):
+    """Pick every joint's threshold for ``garment`` (and set them when ``apply``): the
+    ``fidelity.auto_thresholds`` result, per joint."""
+    database = runtime.database_of(garment)
+    key = garment.data.shape_keys
+    missing = [t.name for t in database.targets if key is None or t.name not in key.key_blocks]
+    if missing:
+        raise ValueError(f"shape keys missing for targets: {', '.join(missing)}")
+    deltas, weights = key_space(garment, database)
+    chosen = fidelity.auto_thresholds(database, deltas, weights)
+    if apply:
+        for joint in garment.kimono.joints:
+            if joint.name in chosen:
+                joint.threshold = chosen[joint.name]["threshold"]
+    return chosen
+
+
+def describe(chosen):
+    parts = []
+    for name, c in chosen.items():
+        if c["error_mm"] is None:
+            parts.append(f"{name} {c['threshold']:.4g} (kept: fewer than two examples or no region)")
+        else:
+            parts.append(f"{name} {c['current']:.4g} -> {c['threshold']:.4g} "
+                         f"(leave-one-out {c['current_error_mm']:.2f} -> {c['error_mm']:.2f} mm)")
+    return "; ".join(parts)
+
+
+GUARD = "KimonoBodyGuard"  # the Shrinkwrap modifier's name and its vertex group's
+
+
+def add_body_guard(garment, body, offset=0.003, regions_only=True):
+    """Keep the garment out of ``body``: a Shrinkwrap modifier after the skinning, nearest
+    surface point, *outside* mode (only vertices inside the body move, to ``offset`` outside),
+    limited to the joints' regions (vertex group ``KimonoBodyGuard``: 1 where any joint region
+    is > 0) or to the whole garment. Blender evaluates it natively every frame; returns it."""
+    if body is None or body.type != "MESH":
+        raise ValueError("the body must be a mesh object")
+    if body == garment:
+        raise ValueError("the body must be another object than the garment")
+    group_name = ""
+    if regions_only:
+        regions = [j.region for j in garment.kimono.joints if j.region]
+        weights = scene_data.group_weights(garment, regions)
+        if weights.size == 0 or not np.any(weights > 0):
+            raise ValueError("the garment's joints have no region vertex groups to limit the guard to")
+        scene_data.set_group_weights(garment, GUARD, (weights > 0).any(axis=1).astype(float))
+        group_name = GUARD
+    modifier = garment.modifiers.get(GUARD) or garment.modifiers.new(GUARD, "SHRINKWRAP")
+    modifier.target = body
+    modifier.wrap_method = "NEAREST_SURFACEPOINT"
+    modifier.wrap_mode = "OUTSIDE"
+    modifier.offset = offset
+    modifier.vertex_group = group_name
+    # After the Armature modifier: the body is posed, so must the garment be.
+    index = list(garment.modifiers).index(modifier)
+    if index != len(garment.modifiers) - 1:
+        with bpy.context.temp_override(object=garment):
+            bpy.ops.object.modifier_move_to_index(modifier=modifier.name, index=len(garment.modifiers) - 1)
+    return modifier
+
+
+class KIMONO_OT_add_body_guard(bpy.types.Operator):
+    """Keep the garment out of the body: a Shrinkwrap modifier (outside mode) after the skinning, limited to the joints' regions"""
+
+    bl_idname = "kimono.add_body_guard"
+    bl_label = "Add Body Guard"
+    bl_options = {"REGISTER", "UNDO"}
+
+    body: bpy.props.StringProperty(name="Body", description="The body mesh the garment must stay outside of")
+    offset: bpy.props.FloatProperty(name="Offset", default=0.003, min=0.0, soft_max=0.02, unit="LENGTH",
+                                    description="Distance outside the body a vertex that was inside is moved to")
+    regions_only: bpy.props.BoolProperty(name="Regions Only", default=True,
+                                         description="Only the vertices of the joints' regions (the sleeves)")
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == "MESH" and len(obj.kimono.targets) > 0
+
+    def execute(self, context):
+        garment = context.object
+        body = bpy.data.objects.get(self.body)
+        if body is None:
+            self.report({"ERROR"}, f"no object named {self.body!r}")
+            return {"CANCELLED"}
+        try:
+            add_body_guard(garment, body, self.offset, self.regions_only)
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"{garment.name!r} kept {self.offset * 1000:.1f} mm outside {body.name!r}"
+                              + (" in the joints' regions" if self.regions_only else ""))
+        return {"FINISHED"}
+
+
+class KIMONO_OT_auto_thresholds(bpy.types.Operator):
+    """Set each joint's threshold to the value that predicts its examples best when each is left out in turn"""
+
+    bl_idname = "kimono.auto_thresholds"
+    bl_label = "Automatic Thresholds"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == "MESH" and len(obj.kimono.targets) > 0
+
+    def execute(self, context):
+        garment = context.object
+        try:
+            chosen = choose_thresholds(garment)
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, describe(chosen))
+        return {"FINISHED"}
+
+
+classes = (KIMONO_OT_auto_thresholds, KIMONO_OT_add_body_guard)

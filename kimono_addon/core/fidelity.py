@@ -1,0 +1,162 @@
+"""How close the blended garment comes to ground-truth shapes, and thresholds chosen from it.
+
+Pure numpy (no bpy): ``scripts/accuracy.py`` and the ``kimono.auto_thresholds`` operator feed
+it arrays read from Blender.
+
+Shapes are ``(V, 3)`` arrays in metres. Errors are per-vertex Euclidean distances; statistics
+are reported in millimetres.
+"""
+from dataclasses import replace
+
+import numpy as np
+
+from .database import Database, Target
+
+# A threshold no pose difference is below (but 0): with it every joint falls back to its nearest
+# example, the "nearest target only" way of shaping the garment.
+NEAREST_ONLY = 1e-12
+
+
+def vertex_errors(predicted, truth):
+    """Per-vertex distance between two ``(V, 3)`` shapes."""
+    predicted = np.asarray(predicted, dtype=float)
+    truth = np.asarray(truth, dtype=float)
+    if predicted.shape != truth.shape or predicted.ndim != 2 or predicted.shape[1] != 3:
+        raise ValueError(f"shapes differ or are not (V, 3): {predicted.shape} and {truth.shape}")
+    return np.sqrt(np.sum((predicted - truth) ** 2, axis=1))
+
+
+def error_stats(errors, mask=None, unit=1000.0):
+    """Mean, 95th percentile and max of ``errors`` (metres) over ``mask``, times ``unit`` (mm)."""
+    errors = np.asarray(errors, dtype=float)
+    if mask is not None:
+        errors = errors[np.asarray(mask, dtype=bool)]
+    if errors.size == 0:
+        return {"mean": float("nan"), "p95": float("nan"), "max": float("nan"), "count": 0}
+    return {"mean": float(np.mean(errors) * unit), "p95": float(np.percentile(errors, 95) * unit),
+            "max": float(np.max(errors) * unit), "count": int(errors.size)}
+
+
+def pooled_stats(error_list, mask=None, unit=1000.0):
+    """``error_stats`` over several poses' errors pooled together (every vertex of every pose)."""
+    if not error_list:
+        return error_stats(np.zeros(0))
+    if mask is not None:
+        error_list = [np.asarray(e)[np.asarray(mask, dtype=bool)] for e in error_list]
+    return error_stats(np.concatenate([np.asarray(e, dtype=float) for e in error_list]), unit=unit)
+
+
+def blend(base, columns, ratios):
+    """``base + sum_k ratios[k] * columns[k]``: a shape from per-target contributions.
+
+    The garment's keys are relative and its skinning linear (linear-blend skinning after the
+    keys), so at a fixed pose the evaluated garment is exactly this, with ``base`` the garment at
+    the pose with every key at 0 and ``columns[k]`` the change key k at 1 makes there.
+    """
+    columns = np.asarray(columns, dtype=float)
+    return np.asarray(base, dtype=float) + np.tensordot(np.asarray(ratios, dtype=float), columns, axes=1)
+
+
+def with_thresholds(database, thresholds):
+    """A copy of ``database`` with some joints' thresholds replaced (``{joint: threshold}``)."""
+    joints = [replace(j, threshold=float(thresholds.get(j.name, j.threshold))) for j in database.joints]
+    return Database(joints, database.targets, database.mode, database.fallback)
+
+
+def nearest_only(database):
+    """``database`` with every joint falling back to its nearest example: one target per joint."""
+    return with_thresholds(database, {j.name: NEAREST_ONLY for j in database.joints})
+
+
+def ratios_without(database, held_out, rotations):
+    """Ratios over every target (database order) from the database without target ``held_out``,
+    whose ratio is 0: the leave-one-out prediction at ``rotations``."""
+    keep = [i for i in range(len(database.targets)) if i != held_out]
+    reduced = Database(database.joints, [database.targets[i] for i in keep], database.mode, database.fallback)
+    result = np.zeros(len(database.targets))
+    if keep:
+        result[keep] = reduced.evaluate(rotations).ratios
+    return result
+
+
+def joint_loo_errors(database, joint, deltas, weights, threshold=None):
+    """Leave-one-out in key space for one joint's examples.
+
+    For each target k of ``joint``, at its own rotation, the database without k predicts the
+    region's offset ``sum_m beta_m w d_m``; the truth is ``w d_k`` (``deltas``: ``(K, V, 3)``
+    rest-space key offsets in database order; ``weights``: ``(V,)`` the joint's region). Returns
+    ``{target name: mean vertex error over the region (metres)}``; a joint with one example has
+    nothing to leave out and gives ``{}``.
+    """
+    if threshold is not None:
+        database = with_thresholds(database, {joint: threshold})
+    weights = np.asarray(weights, dtype=float)
+    region = weights > 0
+    indices = [i for i, t in enumerate(database.targets) if t.joint == joint]
+    if len(indices) < 2 or not np.any(region):
+        return {}
+    scaled = np.asarray(deltas, dtype=float)[:, region] * weights[region][None, :, None]
+    rest = {j.name: (1.0, 0.0, 0.0, 0.0) for j in database.joints}
+    result = {}
+    for k in indices:
+        rotations = dict(rest, **{joint: database.targets[k].rotation})
+        beta = ratios_without(database, k, rotations)
+        mine = [i for i in indices if i != k]
+        predicted = np.tensordot(beta[mine], scaled[mine], axes=1)
+        result[database.targets[k].name] = float(np.mean(vertex_errors(predicted, scaled[k])))
+    return result
+
+
+def candidate_thresholds(database, joint, count=48):
+    """Thresholds worth trying for ``joint``: from half its closest examples' pose difference to
+    twice its farthest, log-spaced, with the joint's current threshold among them."""
+    examples = [t.rotation for t in database.targets if t.joint == joint]
+    current = next(j.threshold for j in database.joints if j.name == joint)
+    if len(examples) < 2:
+        return np.array([current])
+    from .quaternion import pose_distance
+
+    q = np.array(examples, dtype=float)
+    d = pose_distance(q[:, None, :], q[None, :, :])
+    off = d[~np.eye(len(q), dtype=bool)]
+    low, high = max(float(np.min(off)) * 0.5, 1e-9), max(float(np.max(off)) * 2.0, 1e-8)
+    return np.unique(np.append(np.geomspace(low, high, count), current))
+
+
+def auto_thresholds(database, deltas, region_weights, candidates=None):
+    """Per joint, the threshold minimising the mean leave-one-out error of its examples.
+
+    ``region_weights``: ``{joint: (V,) weights}``. ``candidates``: ``{joint: thresholds}``
+    (default ``candidate_thresholds``). Returns ``{joint: {"threshold", "error_mm", "current",
+    "current_error_mm"}}``; joints with fewer than two examples or no region keep their threshold
+    (``error_mm`` is then None). Ties go to the smallest threshold.
+    """
+    result = {}
+    for joint in database.joints:
+        weights = region_weights.get(joint.name)
+        tried = candidates.get(joint.name) if candidates else None
+        if tried is None:
+            tried = candidate_thresholds(database, joint.name)
+        current = joint_loo_errors(database, joint.name, deltas, weights) if weights is not None else {}
+        if not current:
+            result[joint.name] = {"threshold": joint.threshold, "error_mm": None,
+                                  "current": joint.threshold, "current_error_mm": None}
+            continue
+        scores = []
+        for c in np.sort(np.asarray(tried, dtype=float)):
+            errors = joint_loo_errors(database, joint.name, deltas, weights, threshold=float(c))
+            scores.append((float(np.mean(list(errors.values()))), float(c)))
+        best_error = min(s[0] for s in scores)
+        best = min(c for e, c in scores if e <= best_error * (1 + 1e-9))
+        result[joint.name] = {"threshold": best, "error_mm": best_error * 1000.0, "current": joint.threshold,
+                              "current_error_mm": float(np.mean(list(current.values()))) * 1000.0}
+    return result
+
+
+def with_rest_examples(database):
+    """``database`` plus, per joint with examples, a rest-pose example (identity rotation), the
+    0th example the garment's own base shape is: targets ``K..`` are these, with no shape. Use
+    ``ratios[:K]`` of its evaluation; the rest examples' share goes to the base shape."""
+    used = [j.name for j in database.joints if any(t.joint == j.name for t in database.targets)]
+    extra = [Target(f"__rest_{name}", name, (1.0, 0.0, 0.0, 0.0)) for name in used]
+    return Database(database.joints, tuple(database.targets) + tuple(extra), database.mode, database.fallback)

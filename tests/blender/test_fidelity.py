@@ -1,0 +1,72 @@
+"""Accuracy measurement on the sample kimono (scripts/accuracy.py): the superposition it relies
+on, and what the database without a 0-degree example does at the T-pose."""
+import os
+
+import bpy
+import numpy as np
+import pytest
+
+import accuracy
+from kimono_addon.blender import runtime
+from kimono_addon.core import fidelity
+
+KIMONO = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "assets", "kimono")
+
+
+@pytest.fixture(scope="module")
+def kimono_blend(tmp_path_factory):
+    return accuracy.build_scene(str(tmp_path_factory.mktemp("fidelity")))
+
+
+@pytest.fixture
+def scene(kimono_blend):
+    bpy.ops.wm.open_mainfile(filepath=kimono_blend)
+    return accuracy.Scene()
+
+
+def test_each_way_is_base_plus_key_columns_at_a_pose(scene):
+    database = runtime.database_of(scene.garment)
+    bones = {"LeftArm": (0.9659, 0.0, 0.0, -0.2588), "LeftForeArm": (0.9659, 0.0, 0.2588, 0.0)}
+    scene.pose(bones)
+    base, cols = scene.columns(database)
+    ratios = database.evaluate(accuracy.joint_rotations(database, bones)).ratios
+    assert np.count_nonzero(ratios) >= 2
+    direct = scene.evaluated({t.name: float(r) for t, r in zip(database.targets, ratios)})
+    assert np.max(fidelity.vertex_errors(direct, fidelity.blend(base, cols, ratios))) < 1e-5  # metres
+
+
+def test_at_the_t_pose_the_nearest_fallback_adds_the_13_and_20_degree_shapes(scene):
+    database = runtime.database_of(scene.garment)
+    truth = accuracy.read_truth(os.path.join(KIMONO, "kimono_rest.obj.gz"))
+    scene.pose({})
+    base, cols = scene.columns(database)
+    rest = accuracy.joint_rotations(database, {})
+    paper = database.evaluate(rest).ratios
+    assert sorted(t.name for t, r in zip(database.targets, paper) if r) == [
+        "ElbowLeft_20", "ElbowRight_20", "ShoulderLeft_13", "ShoulderRight_13"]
+    assert fidelity.error_stats(fidelity.vertex_errors(base, truth))["max"] < 0.1  # skinning: the rest drape
+    assert fidelity.error_stats(fidelity.vertex_errors(fidelity.blend(base, cols, paper), truth))["mean"] > 2.0
+    with_rest = fidelity.with_rest_examples(database).evaluate(rest).ratios[:len(paper)]
+    assert not np.any(with_rest)
+
+
+def test_leave_one_out_predicts_an_inner_target_better_than_skinning(scene):
+    database = runtime.database_of(scene.garment)
+    names = [t.name for t in database.targets]
+    k = names.index("ShoulderLeft_39")
+    bones = {"LeftArm": tuple(database.targets[k].rotation)}
+    scene.pose(bones)
+    base, cols = scene.columns(database)
+    truth = accuracy.read_truth(os.path.join(KIMONO, "targets", "ShoulderLeft_39.obj.gz"))
+    itself = fidelity.vertex_errors(fidelity.blend(base, cols, np.eye(len(names))[k]), truth)
+    _, _, weights = scene.rest_space(database)
+    region = weights["ShoulderLeft"] > 0
+    skinned = fidelity.vertex_errors(base, truth)
+    assert itself[region].mean() < 0.5 * skinned[region].mean()
+    # The key is scaled by its region (shared with the elbow's, summing to at most 1): even the
+    # target's own key does not give back its shape, the floor of any ratios.
+    assert itself.max() > 0.01
+    r = fidelity.ratios_without(database, k, accuracy.joint_rotations(database, bones))
+    assert r[k] == 0 and r[names.index("ShoulderLeft_26")] > 0 and r[names.index("ShoulderLeft_52")] > 0
+    loo = fidelity.vertex_errors(fidelity.blend(base, cols, r), truth).mean()
+    assert loo < 0.8 * fidelity.vertex_errors(base, truth).mean()
