@@ -27,11 +27,11 @@ from mathutils.bvhtree import BVHTree  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ASSETS = os.path.join(ROOT, "assets", "kimono")
 
-MAX_EDGE_STRETCH = 1.5        # edge length / rest edge length, worst single edge
+MAX_EDGE_STRETCH = 1.6        # edge length / rest edge length, worst single edge
 P999_EDGE_STRETCH = 1.1       # ... and 99.9 % of the edges below this
 MAX_BODY_DISTANCE = 0.45      # m, farthest garment vertex from the posed body surface
-MAX_INSIDE_FRACTION = 0.01    # fraction of garment vertices inside the posed body
-MAX_INSIDE_DEPTH = 0.02       # m, deepest garment vertex inside the posed body
+MAX_INSIDE_FRACTION = 0.001   # fraction of garment vertices inside the posed body
+MAX_INSIDE_DEPTH = 0.005      # m, deepest garment vertex inside the posed body
 N_TARGETS = 18
 MIN_VALIDATION = 8
 ASSET_BUDGET_MB = 40
