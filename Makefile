@@ -21,7 +21,7 @@ test: venv
 	$(PY) -m pytest -q tests/core
 	@set -e; for v in $(BLENDER_VERSIONS); do \
 		echo "== Blender $$v"; \
-		$(VENV_DIR)/bpy-$$v/bin/python -m pytest -q tests/blender; \
+		$(VENV_DIR)/bpy-$$v/bin/python -m pytest -q tests/blender tests/assets; \
 	done
 
 test-core: $(VENV_DIR)/bpy-$(BPY)/.installed

@@ -37,9 +37,9 @@ def run(step, *args):
     """One product command in its own process, as a user runs it."""
     print(f"[demo] {step}", flush=True)
     started = time.perf_counter()
-    done = subprocess.run([sys.executable, *map(str, args)], stderr=subprocess.PIPE, text=True)
+    done = subprocess.run([sys.executable, *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # The CLI's progress lines go through, with a step between them; Blender's chatter does not.
-    shown = [line for line in done.stderr.splitlines()
+    shown = [line for line in (done.stdout + done.stderr).splitlines()
              if line.startswith(("render frame", "simulate frame", "bake", "retarget", "kimono_cli", "wrote"))]
     for index, line in enumerate(shown):
         if index % 8 == 0 or index == len(shown) - 1 or not line.startswith(("render frame", "simulate frame", "retarget")):
