@@ -70,3 +70,14 @@ def test_leave_one_out_predicts_an_inner_target_better_than_skinning(scene):
     assert r[k] == 0 and r[names.index("ShoulderLeft_26")] > 0 and r[names.index("ShoulderLeft_52")] > 0
     loo = fidelity.vertex_errors(fidelity.blend(base, cols, r), truth).mean()
     assert loo < 0.8 * fidelity.vertex_errors(base, truth).mean()
+
+
+def test_signed_depths_are_negative_inside_a_closed_mesh(blank):
+    import fidelity_motion
+    from mathutils.bvhtree import BVHTree
+
+    bpy.ops.mesh.primitive_cube_add(size=2.0)  # from -1 to 1, normals outwards
+    cube = bpy.context.object
+    tree = BVHTree.FromObject(cube, bpy.context.evaluated_depsgraph_get())
+    depths = fidelity_motion.signed_depths(tree, np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 1.25], [0.9, 0.0, 0.0]]))
+    assert depths == pytest.approx([-0.5, 0.25, -0.1], abs=1e-6)

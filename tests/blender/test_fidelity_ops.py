@@ -54,3 +54,53 @@ def test_cli_build_with_auto_thresholds(tmp_path):
     joints = json.loads(first)["database"]["joints"]
     manifest = json.load(open(os.path.join(KIMONO, "manifest.json")))["joints"]
     assert all(joints[name]["threshold"] != pytest.approx(manifest[name]["threshold"]) for name in manifest)
+
+
+def _inside_sleeves(garment, body):
+    from mathutils import Vector
+    from mathutils.bvhtree import BVHTree
+
+    from kimono_addon.blender import scene_data
+
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    tree = BVHTree.FromObject(body, depsgraph)
+    mesh = garment.evaluated_get(depsgraph).data
+    co = scene_data.vertex_positions(mesh)
+    sleeves = scene_data.group_weights(garment, [j.region for j in garment.kimono.joints]).max(axis=1) > 0
+    depths = []
+    for p in co[sleeves]:
+        location, normal, _, distance = tree.find_nearest(Vector(p))
+        if (Vector(p) - location).dot(normal) < 0:
+            depths.append(distance)
+    return len(depths), max(depths, default=0.0)
+
+
+def test_body_guard_keeps_the_sleeves_outside_the_body(tmp_path):
+    import accuracy
+
+    bpy.ops.wm.open_mainfile(filepath=accuracy.build_scene(str(tmp_path)))
+    scene = accuracy.Scene()
+    garment, body = scene.garment, bpy.data.objects["Body"]
+    database = runtime.database_of(garment)
+    bones = {"LeftArm": (0.9239, 0.0, 0.0, -0.3827), "RightArm": (0.9239, 0.0, 0.0, 0.3827)}  # 45 deg down
+    scene.pose(bones)
+    ratios = database.evaluate(accuracy.joint_rotations(database, bones)).ratios
+    scene.evaluated({t.name: float(r) for t, r in zip(database.targets, ratios)})
+    count, _ = _inside_sleeves(garment, body)
+    assert count > 100  # the blend alone leaves sleeve vertices inside the body
+    bpy.context.view_layer.objects.active = garment
+    assert bpy.ops.kimono.add_body_guard(body="Body", offset=0.003) == {"FINISHED"}
+    modifier = garment.modifiers[-1]
+    assert modifier.type == "SHRINKWRAP" and modifier.wrap_mode == "OUTSIDE" and modifier.vertex_group == "KimonoBodyGuard"
+    assert garment.modifiers[0].type == "ARMATURE"
+    bpy.context.view_layer.update()
+    count, deepest = _inside_sleeves(garment, body)
+    assert deepest < 0.002, (count, deepest)
+    with pytest.raises(RuntimeError, match="another object"):
+        bpy.ops.kimono.add_body_guard(body="Kimono")
+
+
+def test_body_guard_refuses_a_missing_body(example):
+    example.import_targets()
+    with pytest.raises(RuntimeError, match="no object named"):
+        bpy.ops.kimono.add_body_guard(body="NoSuchBody")

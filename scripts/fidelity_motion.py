@@ -1,0 +1,283 @@
+"""Popping and body penetration of the sample kimono over smooth motions, per way of shaping it.
+
+    python scripts/fidelity_motion.py [--out bench/motion.json] [--plot docs/penetration.png]
+                                      [--cmu-frames 1:120] [--demo-frames 48]
+
+Motions: the demo's T-pose -> A-pose (``scripts/demo_scene.py animate``) and CMU clip 01_01
+retargeted onto the kimono's armature. Ways: ``skinning``, ``nearest``, ``paper``, ``smooth``
+and ``smooth_rest`` (see ``scripts/accuracy.py``). Per frame and way, with live driving off:
+the key values the way gives at the evaluated pose, the evaluated garment, and
+
+* **popping**: the largest change of any key value and of any vertex from the previous frame,
+  beside what the motion itself moves (the largest joint turn, and the largest vertex step of
+  skinning alone);
+* **penetration**: garment vertices inside the posed body (signed distance to the nearest body
+  surface point, with ``mathutils.bvhtree``, negative inside): how many and how deep.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+for path in (REPO, os.path.join(REPO, "scripts")):
+    if path not in sys.path:
+        sys.path.insert(0, path)
+
+import numpy as np  # noqa: E402
+
+import accuracy  # noqa: E402
+
+WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "paper_guard", "smooth_guard")
+GUARDED = {"paper_guard": "paper", "smooth_guard": "smooth"}  # with the body guard (Shrinkwrap) on
+CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
+
+
+def signed_depths(tree, points):
+    """Per point its signed distance to the nearest body surface point (negative inside)."""
+    from mathutils import Vector
+
+    out = np.empty(len(points))
+    for i, p in enumerate(points):  # analysis only, never per frame in the add-on
+        location, normal, _, _ = tree.find_nearest(Vector(p))
+        d = Vector(p) - location
+        out[i] = d.length if d.dot(normal) >= 0 else -d.length
+    return out
+
+
+def run_motion(label, scene_obj, databases, names, start, end, body, inside_tolerance):
+    import bpy
+
+    from kimono_addon.blender import pose_reading
+    from kimono_addon.core import quaternion
+
+    garment, rig = scene_obj.garment, scene_obj.rig
+    count = len(names)
+    previous = {w: None for w in WAYS}
+    previous_rotation = None
+    rows = {w: {"key_step": [], "vertex_step": [], "inside": [], "deepest_mm": [], "ms": [],
+                "inside_sleeves": [], "deepest_sleeves_mm": []} for w in WAYS}
+    from kimono_addon.blender import scene_data
+
+    sleeves = scene_data.group_weights(garment, [j.region for j in databases["paper"].joints]).max(axis=1) > 0
+    guard = garment.modifiers.get("KimonoBodyGuard")
+    joint_step = []
+    frames = list(range(start, end + 1))
+    for frame in frames:
+        bpy.context.scene.frame_set(frame)
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        evaluated_rig = rig.evaluated_get(depsgraph)
+        rotations = {j.name: tuple(pose_reading.local_rotation(evaluated_rig, j.bone) or (1.0, 0, 0, 0))
+                     for j in databases["paper"].joints}
+        if previous_rotation is not None:
+            joint_step.append(max(math.degrees(2 * math.sqrt(quaternion.pose_distance(rotations[j], previous_rotation[j])))
+                                  for j in rotations))
+        previous_rotation = rotations
+        tree = None
+        if body is not None:
+            from mathutils.bvhtree import BVHTree
+
+            tree = BVHTree.FromObject(body, depsgraph)
+        for way in WAYS:
+            if way in GUARDED and guard is None:
+                continue
+            if guard is not None:
+                guard.show_viewport = way in GUARDED
+            r = accuracy.way_ratios(databases, GUARDED.get(way, way), rotations)[:count]
+            began = time.perf_counter()
+            co = scene_obj.evaluated({n: float(v) for n, v in zip(names, r)})
+            rows[way]["ms"].append((time.perf_counter() - began) * 1000.0)
+            if previous[way] is not None:
+                pr, pco = previous[way]
+                rows[way]["key_step"].append(float(np.max(np.abs(r - pr))) if count else 0.0)
+                rows[way]["vertex_step"].append(float(np.max(np.linalg.norm(co - pco, axis=1))))
+            previous[way] = (r, co)
+            if tree is not None:
+                world = co @ np.array(garment.matrix_world)[:3, :3].T + np.array(garment.matrix_world)[:3, 3]
+                local = (world - np.array(body.matrix_world)[:3, 3]) @ np.linalg.inv(np.array(body.matrix_world)[:3, :3]).T
+                depth = signed_depths(tree, local)
+                rows[way]["inside"].append(int(np.count_nonzero(depth < -inside_tolerance)))
+                rows[way]["deepest_mm"].append(float(max(0.0, -np.min(depth)) * 1000.0))
+                rows[way]["inside_sleeves"].append(int(np.count_nonzero(depth[sleeves] < -inside_tolerance)))
+                rows[way]["deepest_sleeves_mm"].append(float(max(0.0, -np.min(depth[sleeves])) * 1000.0))
+        print(f"{label} frame {frame}/{end}", file=sys.stderr, flush=True)
+    summary = {}
+    skin_steps = rows["skinning"]["vertex_step"]
+    for way in WAYS:
+        k, v = rows[way]["key_step"], rows[way]["vertex_step"]
+        if not rows[way]["ms"]:
+            continue
+        entry = {
+            "max_key_step": max(k) if k else 0.0, "max_key_step_frame": frames[1 + int(np.argmax(k))] if k else None,
+            "max_vertex_step_mm": max(v) * 1000.0 if v else 0.0,
+            "max_vertex_step_frame": frames[1 + int(np.argmax(v))] if v else None,
+            "max_vertex_step_over_skinning": float(max(np.array(v) / np.maximum(skin_steps, 1e-9))) if v else 0.0,
+            "key_jumps": [{"frame": frames[1 + i], "step": s} for i, s in enumerate(k) if s > 0.1],
+            "median_update_ms": float(np.median(rows[way]["ms"])),
+            # The key step per degree of the largest joint turn that frame: bounded for a
+            # continuous way, unbounded where a ratio jumps.
+            "max_key_step_per_deg": float(max(np.array(k) / np.maximum(joint_step, 1e-6))) if k else 0.0,
+        }
+        if rows[way]["inside"]:
+            entry.update({"max_inside": max(rows[way]["inside"]), "max_depth_mm": max(rows[way]["deepest_mm"]),
+                          "mean_inside": float(np.mean(rows[way]["inside"])),
+                          "max_inside_sleeves": max(rows[way]["inside_sleeves"]),
+                          "max_depth_sleeves_mm": max(rows[way]["deepest_sleeves_mm"]),
+                          "max_depth_sleeves_frame": frames[int(np.argmax(rows[way]["deepest_sleeves_mm"]))]})
+        summary[way] = entry
+    return {"frames": [start, end], "max_joint_step_deg": max(joint_step) if joint_step else 0.0,
+            "max_skinning_vertex_step_mm": max(skin_steps) * 1000.0 if skin_steps else 0.0,
+            "summary": summary, "per_frame": rows, "joint_step_deg": joint_step}
+
+
+def key_refinement(rig, databases, names, start, end, divisions=(1, 4, 16)):
+    """The largest key step per way when the motion is sampled 1, 4 and 16 times per frame: a
+    continuous way's largest step shrinks with the sampling step, a jump keeps its size."""
+    import bpy
+
+    from kimono_addon.blender import pose_reading
+
+    result = {}
+    for n in divisions:
+        times = np.arange(start * n, end * n + 1) / n
+        previous, steps = None, {w: 0.0 for w in databases}
+        where = {w: None for w in databases}
+        for t in times:
+            bpy.context.scene.frame_set(int(math.floor(t)), subframe=float(t - math.floor(t)))
+            evaluated = rig.evaluated_get(bpy.context.evaluated_depsgraph_get())
+            rotations = {j.name: tuple(pose_reading.local_rotation(evaluated, j.bone) or (1.0, 0, 0, 0))
+                         for j in databases["paper"].joints}
+            values = {w: accuracy.way_ratios(databases, w, rotations)[:len(names)] for w in databases}
+            if previous is not None:
+                for w in databases:
+                    step = float(np.max(np.abs(values[w] - previous[w])))
+                    if step > steps[w]:
+                        steps[w], where[w] = step, round(float(t), 4)
+            previous = values
+        result[str(n)] = {w: {"max_key_step": steps[w], "at_frame": where[w]} for w in databases}
+    return result
+
+
+def plot(path, results):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(results), figsize=(5.2 * len(results), 5.6), dpi=80, squeeze=False)
+    for col, (label, res) in enumerate(results.items()):
+        frames = np.arange(res["frames"][0], res["frames"][1] + 1)
+        for way in WAYS:
+            rows = res["per_frame"][way]
+            if rows["deepest_sleeves_mm"] and way != "nearest":
+                axes[0][col].plot(frames, rows["deepest_sleeves_mm"], label=way, lw=1)
+            if rows["key_step"] and way not in GUARDED and way != "skinning":
+                axes[1][col].plot(frames[1:], rows["key_step"], label=way, lw=1)
+        axes[0][col].set_title(f"{label}: deepest sleeve vertex inside the body", fontsize=9)
+        axes[0][col].set_ylabel("depth (mm)")
+        axes[1][col].set_title(f"{label}: largest key-value change from the previous frame", fontsize=9)
+        axes[1][col].set_xlabel("frame")
+        axes[1][col].set_ylabel("key step")
+        axes[0][col].axhline(2.0, color="k", lw=0.5, ls=":")
+        axes[0][col].legend(fontsize=7)
+        axes[1][col].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--out", default=os.path.join(REPO, "bench", "motion.json"))
+    parser.add_argument("--plot", default=os.path.join(REPO, "docs", "penetration.png"))
+    parser.add_argument("--demo-frames", type=int, default=48)
+    parser.add_argument("--cmu-frames", default="2:121",
+                        help="frames of the clip (frame 1 is the clip's reference pose, 136 deg from frame 2)")
+    parser.add_argument("--no-guard", action="store_true", help="leave out the body guard ways")
+    parser.add_argument("--guard-offset", type=float, default=0.003)
+    parser.add_argument("--no-penetration", action="store_true")
+    parser.add_argument("--inside-tolerance", type=float, default=0.0, help="metres below the surface still counted outside")
+    args = parser.parse_args(argv)
+
+    import bpy
+
+    import demo_scene
+    import kimono_cli
+    from kimono_addon.blender import runtime
+    from kimono_addon.core import fidelity
+    from kimono_addon.core.database import Database
+
+    kimono_cli._load_addon()
+    started = time.perf_counter()
+    results = {}
+    with tempfile.TemporaryDirectory() as directory:
+        blend = accuracy.build_scene(directory)
+        for label in ("t_to_a", "cmu_01_01"):
+            bpy.ops.wm.open_mainfile(filepath=blend)
+            if label == "t_to_a":
+                demo_scene.animate(args.demo_frames)
+                start, end = 1, args.demo_frames
+            else:
+                if not os.path.isfile(CLIP):
+                    print(f"missing {CLIP}: skipped", file=sys.stderr)
+                    continue
+                garment = bpy.data.objects["Kimono"]
+                kimono_cli._retarget_bvh(CLIP, 0.056, [garment], args.cmu_frames)
+                start, end = kimono_cli._frame_range(args.cmu_frames, bpy.context.scene)[:2]
+            scene_obj = accuracy.Scene.__new__(accuracy.Scene)
+            scene_obj.bpy = bpy
+            scene_obj.garment = bpy.data.objects["Kimono"]
+            scene_obj.garment.kimono.enabled = False
+            scene_obj.rig = scene_obj.garment.kimono.armature
+            scene_obj.keys = scene_obj.garment.data.shape_keys.key_blocks
+            scene_obj.count = len(scene_obj.garment.data.vertices)
+            base_db = runtime.database_of(scene_obj.garment)
+            databases = {m: Database(base_db.joints, base_db.targets, m, "nearest") for m in ("paper", "smooth")}
+            databases["nearest"] = fidelity.nearest_only(databases["paper"])
+            databases["smooth_rest"] = fidelity.with_rest_examples(databases["smooth"])
+            body = None if args.no_penetration else bpy.data.objects.get("Body")
+            if not args.no_guard:
+                from kimono_addon.blender import fidelity_ops
+
+                fidelity_ops.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset)
+            if body is not None:
+                for obj in bpy.context.scene.objects:
+                    if obj.type == "MESH" and obj is not body and obj is not scene_obj.garment:
+                        obj.hide_viewport = True
+            results[label] = run_motion(label, scene_obj, databases, [t.name for t in base_db.targets],
+                                        start, end, body, args.inside_tolerance)
+            results[label]["key_step_by_sampling"] = key_refinement(
+                scene_obj.rig, databases, [t.name for t in base_db.targets], start, end)
+    out = {"command": "python scripts/fidelity_motion.py", "blender": bpy.app.version_string,
+           "inside_tolerance_mm": args.inside_tolerance * 1000.0, "guard_offset_mm": args.guard_offset * 1000.0,
+           "motions": results, "seconds": round(time.perf_counter() - started, 1)}
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    with open(args.out, "w") as f:
+        json.dump(out, f, indent=1)
+    for label, res in results.items():
+        print(f"## {label} frames {res['frames']}: largest joint turn per frame {res['max_joint_step_deg']:.2f} deg, "
+              f"skinning's largest vertex step {res['max_skinning_vertex_step_mm']:.1f} mm")
+        print("| way | max key step (frame) | per joint degree | max vertex step mm (frame) | vs skinning's step "
+              "| inside: garment / sleeves | deepest mm: garment / sleeves | update ms |")
+        print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+        for way, s in res["summary"].items():
+            print(f"| {way} | {s['max_key_step']:.3f} ({s['max_key_step_frame']}) | {s['max_key_step_per_deg']:.3f} | "
+                  f"{s['max_vertex_step_mm']:.1f} ({s['max_vertex_step_frame']}) | {s['max_vertex_step_over_skinning']:.2f} | "
+                  f"{s.get('max_inside', '–')} / {s.get('max_inside_sleeves', '–')} | "
+                  f"{s.get('max_depth_mm', float('nan')):.1f} / {s.get('max_depth_sleeves_mm', float('nan')):.1f} | "
+                  f"{s['median_update_ms']:.1f} |")
+        print("largest key step when sampled 1 / 4 / 16 times per frame: " + "; ".join(
+            f"{w} " + " / ".join(f"{res['key_step_by_sampling'][n][w]['max_key_step']:.3f}" for n in ("1", "4", "16"))
+            for w in res["key_step_by_sampling"]["1"]))
+    if args.plot and results:
+        plot(args.plot, results)
+    print(f"wrote {args.out} in {out['seconds']} s")
+    return 0
+
+
+if __name__ == "__main__":
+    kimono_cli_module = __import__("kimono_cli")
+    kimono_cli_module.exit_process(main())
