@@ -14,7 +14,9 @@ Ways: ``skinning`` (every key 0), ``nearest`` (each joint's nearest example alon
 ``smooth``, both with the thresholds ``kimono_addon.core.fidelity.auto_thresholds`` picks
 (``paper_auto``, ``smooth_auto``), and ``smooth_rest``: ``smooth`` with the rest pose added to
 every joint as a 0th example whose shape is the base mesh (a measured what-if, not a mode).
-For leave-one-out also ``own``: the held-out target's own key alone, the floor any ratios can
+``fitted_cv``: the shape-aware fit, a Shepard power per garment (0.25-4, rest examples
+included) chosen on the other validation poses by their sleeves' error, measured on the pose
+left out. For leave-one-out also ``own``: the held-out target's own key alone, the floor any ratios can
 reach with keys limited to their regions. Errors are per-vertex distances in mm on the evaluated
 garment (Armature modifier after the keys), over the sleeves (vertices with a joint-region
 weight > 0) and over the whole garment.
@@ -42,6 +44,7 @@ import numpy as np  # noqa: E402
 
 ASSETS = os.path.join(REPO, "assets", "kimono")
 WAYS = ("skinning", "nearest", "paper", "smooth", "paper_auto", "smooth_auto", "smooth_rest")
+POWERS = (0.25, 0.5, 1.0, 2.0, 4.0)  # Shepard powers the shape-aware fit chooses from
 
 
 def build_scene(directory):
@@ -201,7 +204,9 @@ def main(argv=None):
             cases.append(("leave_one_out", entry["name"], bones, read_truth(os.path.join(ASSETS, entry["shape"])),
                           names.index(entry["name"])))
 
-        errors = {s: {w: [] for w in WAYS + ("own",)} for s in ("t_pose", "validation", "leave_one_out")}
+        errors = {s: {w: [] for w in WAYS + ("fitted_cv", "own")} for s in ("t_pose", "validation", "leave_one_out")}
+        kernels = {p: fidelity.KernelDatabase(databases["smooth"], power=p, rest=True) for p in POWERS}
+        by_power = {}
         per_pose = []
         heat = None
         check = None
@@ -219,6 +224,10 @@ def main(argv=None):
                 if name == args.heatmap_pose:
                     heat = heat or {}
                     heat[way] = e
+            for power in POWERS:
+                r = fidelity.ratios_without(kernels[power], held_out, rotations) if held_out is not None \
+                    else kernels[power].evaluate(rotations).ratios
+                by_power.setdefault((set_name, name), {})[power] = fidelity.vertex_errors(fidelity.blend(base, cols, r), truth)
             if check is None and set_name == "validation" and bones:
                 r = way_ratios(databases, "paper", rotations)
                 direct = scene.evaluated({n: float(v) for n, v in zip(names, r)})
@@ -227,6 +236,25 @@ def main(argv=None):
             print(f"{set_name:13s} {name:18s} " + " ".join(
                 f"{w}={row['ways'][w]['sleeves']['mean']:.1f}" for w in WAYS), file=sys.stderr, flush=True)
 
+        # Shape-aware fit: the kernel's power (one for every joint, rest example included) chosen
+        # to minimise the sleeves' mean error on the other validation poses, then used on the pose
+        # left out (cross-validation over poses); leave-one-out uses the power fitted on all of them.
+        names_v = [c[1] for c in cases if c[0] == "validation"]
+
+        def score(power, poses):
+            return float(np.mean([np.mean(by_power[("validation", n)][power][sleeves]) for n in poses]))
+
+        fitted_powers = {}
+        for n in names_v:
+            others = [m for m in names_v if m != n] or names_v
+            best = min(POWERS, key=lambda p: score(p, others))
+            fitted_powers[n] = best
+            errors["validation"]["fitted_cv"].append(by_power[("validation", n)][best])
+        overall = min(POWERS, key=lambda p: score(p, names_v)) if names_v else 2.0
+        for c in cases:
+            if c[0] != "validation":
+                errors[c[0]]["fitted_cv"].append(by_power[(c[0], c[1])][overall])
+        power_scores = {str(p): score(p, names_v) * 1000.0 for p in POWERS} if names_v else {}
         summary = {s: {w: {"sleeves": fidelity.pooled_stats(errors[s][w], sleeves),
                            "garment": fidelity.pooled_stats(errors[s][w])} for w in errors[s] if errors[s][w]}
                    for s in errors}
@@ -243,6 +271,8 @@ def main(argv=None):
                  "validation": "validation.json poses present, not in the database",
                  "leave_one_out": "each target predicted by the database without it, at its own pose"},
             "superposition_check_mm": check,
+            "fitted": {"powers_tried": list(POWERS), "validation_sleeve_mean_mm_by_power": power_scores,
+                       "power_per_held_out_pose": fitted_powers, "power_on_all_validation": overall},
             "thresholds": {"manifest": {j.name: j.threshold for j in base_db.joints},
                            "auto": {m: chosen[m] for m in chosen}},
             "summary": summary,
@@ -264,7 +294,7 @@ def markdown_table(result):
     lines = ["| way | validation sleeves mean / p95 / max | validation garment mean / p95 / max "
              "| leave-one-out sleeves mean / p95 / max | leave-one-out garment mean / p95 / max |",
              "| --- | ---: | ---: | ---: | ---: |"]
-    for way in WAYS + ("own",):
+    for way in WAYS + ("fitted_cv", "own"):
         cells = []
         for s in ("validation", "leave_one_out"):
             for part in ("sleeves", "garment"):

@@ -71,6 +71,8 @@ def nearest_only(database):
 def ratios_without(database, held_out, rotations):
     """Ratios over every target (database order) from the database without target ``held_out``,
     whose ratio is 0: the leave-one-out prediction at ``rotations``."""
+    if hasattr(database, "without"):
+        return database.without(held_out).evaluate(rotations).ratios
     keep = [i for i in range(len(database.targets)) if i != held_out]
     reduced = Database(database.joints, [database.targets[i] for i in keep], database.mode, database.fallback)
     result = np.zeros(len(database.targets))
@@ -160,3 +162,53 @@ def with_rest_examples(database):
     used = [j.name for j in database.joints if any(t.joint == j.name for t in database.targets)]
     extra = [Target(f"__rest_{name}", name, (1.0, 0.0, 0.0, 0.0)) for name in used]
     return Database(database.joints, tuple(database.targets) + tuple(extra), database.mode, database.fallback)
+
+
+class KernelDatabase:
+    """Shepard ratios of a chosen power, optionally with each joint's rest pose as a 0th example
+    whose shape is the base mesh: ``w_k = ((c - D_k)_+ / (c D_k))^power`` over the similar set,
+    normalised; the nearest example alone when none is similar. ``power = 2`` with
+    ``rest=False`` is the ``smooth`` mode. For fitting (analysis only: not a mode)."""
+
+    def __init__(self, database, power=2.0, rest=True, thresholds=None):
+        self.database, self.power, self.rest = database, float(power), rest
+        self.joints, self.targets = database.joints, database.targets
+        self.thresholds = {j.name: float((thresholds or {}).get(j.name, j.threshold)) for j in database.joints}
+        self._skip = None
+
+    def without(self, held_out):
+        other = KernelDatabase(self.database, self.power, self.rest, self.thresholds)
+        other._skip = held_out
+        return other
+
+    def evaluate(self, rotations):
+        from .quaternion import pose_distance
+
+        ratios = np.zeros(len(self.targets))
+        for joint in self.joints:
+            index = [i for i, t in enumerate(self.targets) if t.joint == joint.name and i != self._skip]
+            if not index:
+                continue
+            q = np.array([self.targets[i].rotation for i in index], dtype=float)
+            if self.rest:
+                q = np.vstack([q, [1.0, 0.0, 0.0, 0.0]])
+            d = np.atleast_1d(pose_distance(rotations[joint.name], q))
+            c = self.thresholds[joint.name]
+            similar = d <= c
+            if not np.any(similar):
+                r = np.zeros(len(d))
+                r[int(np.argmin(d))] = 1.0
+            elif np.any(similar & (d <= 0)):
+                r = (similar & (d <= 0)).astype(float)
+                r /= r.sum()
+            else:
+                nearest = np.min(d[similar])
+                w = np.where(similar, (np.maximum(c - d, 0.0) * (nearest / d)) ** self.power, 0.0)
+                r = w / w.sum() if w.sum() > 0 else similar / similar.sum()
+            ratios[index] = r[:len(index)]
+        return _Ratios(ratios)
+
+
+class _Ratios:
+    def __init__(self, ratios):
+        self.ratios = ratios

@@ -120,3 +120,22 @@ def test_rest_examples_give_the_base_shape_at_rest_and_blend_towards_it():
     assert database.evaluate({"ShoulderLeft": turn(0), "ElbowLeft": turn(0)}).ratios[0] == 1.0
     half = augmented.evaluate({"ShoulderLeft": turn(6.5), "ElbowLeft": turn(0)}).ratios
     assert half[0] == pytest.approx(0.5, abs=0.01)  # halfway to S13: the rest example has the other half
+
+
+def test_kernel_database_power_2_without_rest_is_smooth():
+    database = spaced_database("smooth")
+    kernel = fidelity.KernelDatabase(database, power=2.0, rest=False)
+    for angle in (0, 7, 20, 33.3, 58, 80):
+        rotations = {"ShoulderLeft": turn(angle), "ElbowLeft": turn(angle * 0.5, (0, 0, 1))}
+        assert np.allclose(kernel.evaluate(rotations).ratios, database.evaluate(rotations).ratios, atol=1e-12)
+        assert np.allclose(fidelity.ratios_without(kernel, 2, rotations), fidelity.ratios_without(database, 2, rotations),
+                           atol=1e-12)
+
+
+def test_kernel_database_with_rest_and_low_power_mixes_more_evenly():
+    database = spaced_database("smooth")
+    at = {"ShoulderLeft": turn(17), "ElbowLeft": turn(0)}
+    steep = fidelity.KernelDatabase(database, power=4.0).evaluate(at).ratios
+    flat = fidelity.KernelDatabase(database, power=0.5).evaluate(at).ratios
+    assert steep[0] > flat[0] and flat[1] > steep[1]
+    assert not np.any(fidelity.KernelDatabase(database).evaluate({"ShoulderLeft": turn(0), "ElbowLeft": turn(0)}).ratios)
