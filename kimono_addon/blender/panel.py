@@ -40,6 +40,9 @@ class KIMONO_PT_garment(bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("kimono.bake", text="Bake", icon="REC")
         row.operator("kimono.clear_bake", text="Clear Bake", icon="X")
+        row = layout.row(align=True)
+        row.operator("kimono.auto_thresholds", text="Auto Thresholds", icon="DRIVER_DISTANCE")
+        row.operator("kimono.add_body_guard", text="Body Guard", icon="MOD_SHRINKWRAP")
         self._draw_joints(layout, garment, settings)
         if settings.targets:
             ui = context.window_manager.kimono_ui

@@ -52,7 +52,8 @@ def test_panel_shows_joints_bars_and_warnings(example):
     assert any(b["text"].startswith("ShoulderRight_00") for b in bars)
     assert all(0.0 <= b["factor"] <= 1.0 for b in bars)
     shown_ops = [args[0] for name, args, kwargs in log if name == "operator"]
-    for op in ("kimono.import_targets", "kimono.mirror_targets", "kimono.bake", "kimono.clear_bake", "kimono.go_to_target_pose"):
+    for op in ("kimono.import_targets", "kimono.mirror_targets", "kimono.bake", "kimono.clear_bake", "kimono.go_to_target_pose",
+               "kimono.auto_thresholds", "kimono.add_body_guard"):
         assert op in shown_ops
     example.garment.kimono.joints["ElbowLeft"].bone = "Missing"
     bpy.context.scene.frame_set(2)
