@@ -5,6 +5,7 @@ import numpy as np
 
 from ..core import fidelity
 from . import runtime, scene_data
+from .operators import garment_with_targets
 
 
 def key_space(garment, database):
@@ -94,8 +95,7 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        obj = context.object
-        return obj is not None and obj.type == "MESH" and len(obj.kimono.targets) > 0
+        return garment_with_targets(context) is not None
 
     def execute(self, context):
         garment = context.object
@@ -122,8 +122,7 @@ class KIMONO_OT_auto_thresholds(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        obj = context.object
-        return obj is not None and obj.type == "MESH" and len(obj.kimono.targets) > 0
+        return garment_with_targets(context) is not None
 
     def execute(self, context):
         garment = context.object

@@ -11,6 +11,12 @@ def _garment(context):
     return obj if obj is not None and obj.type == "MESH" else None
 
 
+def garment_with_targets(context):
+    """The active object when it is a garment holding kimono targets, else None (operator polls)."""
+    garment = _garment(context)
+    return garment if garment is not None and len(garment.kimono.targets) > 0 else None
+
+
 class KIMONO_OT_import_targets(bpy.types.Operator, ImportHelper):
     """Import target shapes listed in a kimono manifest (JSON) onto the selected garment"""
 
@@ -60,8 +66,7 @@ class KIMONO_OT_bake(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        garment = _garment(context)
-        return garment is not None and len(garment.kimono.targets) > 0
+        return garment_with_targets(context) is not None
 
     def invoke(self, context, event):
         self.frame_start, self.frame_end = context.scene.frame_start, context.scene.frame_end
@@ -117,8 +122,7 @@ class KIMONO_OT_mirror_targets(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        garment = _garment(context)
-        return garment is not None and len(garment.kimono.targets) > 0 and context.mode == "OBJECT"
+        return garment_with_targets(context) is not None and context.mode == "OBJECT"
 
     def execute(self, context):
         try:
