@@ -109,6 +109,7 @@ def main():
         cloth(args.frames)
     else:
         stage()
+    bpy.context.preferences.filepaths.save_version = 0  # no SCENE.blend1 beside the demo's files
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.out))
     kimono_cli.exit_process(0)
 
