@@ -44,3 +44,12 @@ def animate(rig, bone, keys):
     for frame, q in keys:
         pose_bone.rotation_quaternion = q
         pose_bone.keyframe_insert("rotation_quaternion", frame=frame)
+
+
+def set_world_rotation(rig, pose_bone, rotation):
+    """Turn a pose bone to a world-space 3x3 ``rotation``, its head staying where it is, and
+    update so that its children see the new pose."""
+    m = (rig.matrix_world.to_3x3().normalized().inverted() @ rotation).to_4x4()
+    m.translation = pose_bone.matrix.translation
+    pose_bone.matrix = m
+    bpy.context.view_layer.update()

@@ -11,6 +11,7 @@ import bpy
 import numpy as np
 import pytest
 
+from helpers import set_world_rotation
 from kimono_addon.blender import retargeting
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -208,11 +209,7 @@ def test_the_clip_on_an_a_rest_skeleton_with_other_rolls_gives_the_same_ratios(k
         for n in names:  # parents first: world = G(t) turn^-1 R_A_rest, G(t) = R_T(t) R_T_rest^-1
             rest_a = world @ copy.data.bones[n].matrix_local.to_3x3()
             target = poses[frame][n] @ rest_t[n].inverted() @ turns.get(n, Matrix.Identity(3)).inverted() @ rest_a
-            pose_bone = copy.pose.bones[n]
-            m = (world.inverted() @ target).to_4x4()
-            m.translation = pose_bone.matrix.translation
-            pose_bone.matrix = m
-            bpy.context.view_layer.update()
+            set_world_rotation(copy, copy.pose.bones[n], target)
         for pose_bone in copy.pose.bones:
             pose_bone.keyframe_insert("rotation_quaternion", frame=frame)
     database = runtime.database_of(garment)

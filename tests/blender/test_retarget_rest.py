@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from mathutils import Matrix, Vector
 
+from helpers import set_world_rotation
 from kimono_addon.blender import pose_reading, retargeting, runtime
 from kimono_addon.core import retarget as rt
 
@@ -90,11 +91,7 @@ def _animate(rig, column, a_pose):
             # F_A_rest = turn F_T_rest, so G F_T_rest O = G turn^-1 R_rest.
             turn = _a_turn(role) if a_pose else Matrix.Identity(3)
             target = _motion(role, frame) @ turn.inverted() @ rest_world
-            pose_bone = rig.pose.bones[name]
-            m = (world.inverted() @ target).to_4x4()
-            m.translation = pose_bone.matrix.translation
-            pose_bone.matrix = m
-            bpy.context.view_layer.update()
+            set_world_rotation(rig, rig.pose.bones[name], target)
         for pose_bone in rig.pose.bones:
             pose_bone.keyframe_insert("rotation_quaternion", frame=frame)
     assert set(by_name) == set(rig.pose.bones.keys())
