@@ -351,21 +351,22 @@ def cmd_evaluate(args):
     scene, garments, (start, end, step) = _open_driven_scene(args)
     out = open(args.out, "w") if args.out else sys.stdout
     try:
+        databases = {garment.name: runtime.database_of(garment) for garment in garments}
         for garment in garments:
-            database = runtime.database_of(garment)
-            out.write(json.dumps({"garment": garment.name, "frames": [start, end], "database": database.describe()}) + "\n")
+            header = {"garment": garment.name, "frames": [start, end], "database": databases[garment.name].describe()}
+            out.write(json.dumps(header) + "\n")
         for frame in range(start, end + 1, step):
             scene.frame_set(frame)
             depsgraph = bpy.context.evaluated_depsgraph_get()
             for garment in garments:
-                out.write(json.dumps(_frame_record(garment, frame, depsgraph, runtime, pose_reading)) + "\n")
+                record = _frame_record(garment, databases[garment.name], frame, depsgraph, runtime, pose_reading)
+                out.write(json.dumps(record) + "\n")
     finally:
         if out is not sys.stdout:
             out.close()
 
 
-def _frame_record(garment, frame, depsgraph, runtime, pose_reading):
-    database = runtime.database_of(garment)
+def _frame_record(garment, database, frame, depsgraph, runtime, pose_reading):
     rig = garment.kimono.armature
     evaluated = rig.evaluated_get(depsgraph) if rig else None
     rotations = {j.name: (pose_reading.local_rotation(evaluated, j.bone) if evaluated else None) for j in database.joints}
