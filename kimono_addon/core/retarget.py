@@ -123,12 +123,6 @@ def retarget(source_rest, source_pose, target_rest, target_parents, bone_map):
     return local_rotations(target_rest, target_parents, posed)
 
 
-def transfer_rotations(source_rest, source_pose, target_rest, target_parents):
-    """Bone-name retargeting: every target bone follows the source bone of the same name."""
-    names = {b: b for b in source_pose if b in target_rest}
-    return retarget(source_rest, source_pose, target_rest, target_parents, names)
-
-
 def matrices_to_quaternions(m):
     """Unit quaternions ``wxyz`` (w >= 0) of a stack of rotation matrices, vectorised."""
     m = np.asarray(m, dtype=float)

@@ -169,9 +169,3 @@ def test_swing_onto_points_the_rest_frame_along_the_direction_without_twist():
     direction = np.array([[0.7, 0.0, -0.7], [0.0, 0.0, -1.0]])
     out = rt.swing_onto(rest, direction)
     np.testing.assert_allclose(out[..., :, 1], direction / np.linalg.norm(direction, axis=-1, keepdims=True), atol=1e-12)
-
-
-def test_name_retargeting_wrapper_still_works():
-    rest, roll = skeleton([0.0] * 6)
-    local = rt.transfer_rotations(rest, {"LeftArm": rotation([0, 0.5, 0]) @ rest["LeftArm"]}, rest, PARENTS)
-    assert set(local) == set(BONES)
