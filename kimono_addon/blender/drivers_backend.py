@@ -134,7 +134,7 @@ def _number(value):
 def _channel_variables(armature, bone):
     """Variables w, x, y, z: the bone's local rotation as a quaternion."""
     pose_bone = armature.pose.bones.get(bone)
-    raw = pose_bone is not None and pose_bone.rotation_mode == "QUATERNION" and not pose_reading._constrained(pose_bone)
+    raw = pose_bone is not None and pose_bone.rotation_mode == "QUATERNION" and not pose_reading.constrained(pose_bone)
     variables = []
     for index, name in enumerate("wxyz"):
         def setup(variable, index=index, name=name):
@@ -284,7 +284,7 @@ def _signature(garment):
     out = []
     for joint in garment.kimono.joints:
         pose_bone = armature.pose.bones.get(joint.bone)
-        out.append(None if pose_bone is None else (joint.bone, pose_bone.rotation_mode, pose_reading._constrained(pose_bone)))
+        out.append(None if pose_bone is None else (joint.bone, pose_bone.rotation_mode, pose_reading.constrained(pose_bone)))
     return (armature.name, tuple(out))
 
 

@@ -9,36 +9,25 @@ Blender evaluates, so the post handler then finds nothing to change.
 import bpy
 from bpy.app.handlers import persistent
 
-from . import pose_reading, runtime, scene_data
-
-
-def _garments(scene):
-    return [obj for obj in scene.objects if runtime.is_driven(obj)]
+from . import runtime
 
 
 @persistent
 def on_frame_change_pre(scene, depsgraph=None):
-    frame = scene.frame_current + scene.frame_subframe
-    for garment in _garments(scene):
-        armature = garment.kimono.armature
-        entry = runtime.compiled(garment)
-        if armature is None or entry is None or not pose_reading.predictable(armature):
-            continue
-        fcurves = scene_data.action_fcurves(armature.animation_data)
-        if fcurves is None:
-            continue
-        rotations = {
-            joint: pose_reading.predicted_rotation(armature, bone, frame, entry.below(armature, bone), fcurves)
-            for joint, bone in entry.joint_bones.items()
-        }
-        runtime.drive(garment, rotations)
+    garments = runtime.driven_garments(scene)
+    if garments:
+        frame = scene.frame_current + scene.frame_subframe
+        depsgraphs = [depsgraph] if depsgraph is not None else runtime.frame_depsgraphs(scene)
+        for garment in garments:
+            runtime.drive_ahead(garment, frame, depsgraphs)
 
 
 @persistent
 def on_frame_change_post(scene, depsgraph=None):
     depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
-    for garment in _garments(scene):
-        runtime.drive_from_pose(garment, depsgraph)
+    frame = scene.frame_current + scene.frame_subframe
+    for garment in runtime.driven_garments(scene):
+        runtime.drive_after_frame(garment, depsgraph, frame)
 
 
 @persistent
@@ -49,13 +38,23 @@ def on_depsgraph_update_post(scene, depsgraph=None):
         return
     if depsgraph.id_type_updated("ARMATURE"):
         runtime.invalidate()  # bones added or re-parented: the cached bone hierarchy is stale
-    for garment in _garments(scene):
+    for garment in runtime.driven_garments(scene):
         runtime.drive_from_pose(garment, depsgraph)
 
 
 @persistent
 def on_file_change(*_args):
     runtime.invalidate()
+
+
+@persistent
+def on_render_init(*_args):
+    runtime.rendering = True
+
+
+@persistent
+def on_render_done(*_args):
+    runtime.rendering = False
 
 
 _HANDLERS = (
@@ -65,6 +64,9 @@ _HANDLERS = (
     (bpy.app.handlers.load_post, on_file_change),
     (bpy.app.handlers.undo_post, on_file_change),
     (bpy.app.handlers.redo_post, on_file_change),
+    (bpy.app.handlers.render_init, on_render_init),
+    (bpy.app.handlers.render_complete, on_render_done),
+    (bpy.app.handlers.render_cancel, on_render_done),
 )
 
 

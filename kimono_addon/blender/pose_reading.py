@@ -3,8 +3,7 @@ from the action's F-curves (before it, so a frame can be set up in one evaluatio
 from . import scene_data
 
 
-
-def _channel_rotation(pose_bone):
+def channel_rotation(pose_bone):
     """The bone's own rotation channels as a quaternion, whatever its rotation mode."""
     mode = pose_bone.rotation_mode
     if mode == "QUATERNION":
@@ -17,37 +16,32 @@ def _channel_rotation(pose_bone):
     return tuple(pose_bone.rotation_euler.to_quaternion())
 
 
-def descendant_names(armature, bone_name):
-    """Names of every bone below ``bone_name`` (computed once per compile: ``PoseBone.children``
-    is a Python property that scans the whole armature, too slow to walk on every frame)."""
+def spline_ik_below(armature, bone_name):
+    """Does a Spline IK constraint sit on a bone below ``bone_name``? (Checked once per compile:
+    ``PoseBone.is_in_ik_chain`` covers IK chains every frame, but not Spline IK.)"""
     bone = armature.data.bones.get(bone_name)
-    return tuple(b.name for b in bone.children_recursive) if bone is not None else ()
+    if bone is None:
+        return False
+    bones = armature.pose.bones
+    return any(c.type == "SPLINE_IK" and not c.mute
+               for child in bone.children_recursive for c in bones[child.name].constraints)
 
 
-def _constrained(pose_bone, descendants=None):
+def constrained(pose_bone, spline_below=None):
     """Could a constraint change this bone's local rotation? Its own, or an IK chain from below.
 
-    ``descendants``: the names of the bones below it (``descendant_names``), if known."""
-    if any(not c.mute and c.influence > 0.0 for c in pose_bone.constraints):
+    ``spline_below``: ``spline_ik_below`` for this bone, if known (it walks the bones below)."""
+    constraints = pose_bone.constraints
+    if constraints and any(not c.mute and c.influence > 0.0 for c in constraints):
         return True
-    if descendants is not None:
-        bones = pose_bone.id_data.pose.bones
-        for name in descendants:
-            child = bones.get(name)
-            if child is not None and child.constraints and any(
-                    c.type in {"IK", "SPLINE_IK"} and not c.mute for c in child.constraints):
-                return True
-        return False
-    stack = list(pose_bone.children)
-    while stack:
-        child = stack.pop()
-        if any(c.type in {"IK", "SPLINE_IK"} and not c.mute for c in child.constraints):
-            return True
-        stack.extend(child.children)
-    return False
+    if pose_bone.is_in_ik_chain:  # computed in C from the IK constraints below, chain lengths included
+        return True
+    if spline_below is None:
+        spline_below = spline_ik_below(pose_bone.id_data, pose_bone.name)
+    return spline_below
 
 
-def local_rotation(armature, bone_name, descendants=None):
+def local_rotation(armature, bone_name, spline_below=None):
     """Bone-local rotation relative to rest (``wxyz``) of an evaluated armature, constraints included.
 
     Returns None when the armature has no such bone.
@@ -56,9 +50,9 @@ def local_rotation(armature, bone_name, descendants=None):
     pose_bone = pose.bones.get(bone_name) if pose is not None else None
     if pose_bone is None:
         return None
-    if not _constrained(pose_bone, descendants):
+    if not constrained(pose_bone, spline_below):
         # Exactly the animated values: the same numbers the pre-frame prediction reads.
-        return _channel_rotation(pose_bone)
+        return channel_rotation(pose_bone)
     local = armature.convert_space(
         pose_bone=pose_bone, matrix=pose_bone.matrix, from_space="POSE", to_space="LOCAL"
     )
@@ -73,7 +67,7 @@ _CHANNELS = {
 
 def predictable(armature):
     """True when the pose at any frame follows from the active action alone: no NLA, no drivers,
-    full influence. Constraints are checked per bone in ``predicted_rotation``."""
+    full influence. Constraints are checked per bone by ``Predictor``."""
     data = armature.animation_data
     if data is None or data.action is None or data.drivers:
         return False
@@ -84,36 +78,75 @@ def predictable(armature):
     return True
 
 
-def predicted_rotation(armature, bone_name, frame, descendants=None, fcurves=None):
-    """The bone's local rotation at ``frame`` from the action's F-curves, or None when something
-    other than the F-curves (a constraint, an IK chain) could change it. ``descendants`` and
-    ``fcurves`` (``scene_data.action_fcurves``) may be given to save looking them up."""
-    pose_bone = armature.pose.bones.get(bone_name)
-    if pose_bone is None or _constrained(pose_bone, descendants):
-        return None
-    if fcurves is None:
-        fcurves = scene_data.action_fcurves(armature.animation_data)
-        if fcurves is None:
-            return None
-    mode = pose_bone.rotation_mode
-    prop, size = _CHANNELS.get(mode, ("rotation_euler", 3))
-    path = f'pose.bones["{_escape(bone_name)}"].{prop}'
-    current = None
-    values = []
-    for index in range(size):
-        curve = fcurves.find(path, index=index)
-        if curve is None or curve.mute:
-            current = current or getattr(pose_bone, prop)
-            values.append(current[index])
-        else:
-            values.append(curve.evaluate(frame))
-    if mode == "QUATERNION":
-        return tuple(values)
-    from mathutils import Euler, Quaternion
+class Predictor:
+    """One bone's local rotation at any frame from the action's F-curves, before Blender evaluates
+    the frame; None when something other than the F-curves (a constraint, an IK chain) could
+    change it.
 
-    if mode == "AXIS_ANGLE":
-        return tuple(Quaternion(values[1:], values[0]))
-    return tuple(Euler(values, mode).to_quaternion())
+    ``fcurves.find`` is a linear search, so the index of each channel's curve is kept and checked
+    against its data path on every use (rescanned when it no longer matches or the number of
+    curves changed)."""
+
+    def __init__(self, bone_name, spline_below=False):
+        self.bone = bone_name
+        self.spline_below = spline_below
+        self.mode = None
+        self.forget()
+
+    def forget(self):
+        self.indices = ()
+        self.count = -1
+
+    def rotation(self, pose_bones, frame, fcurves):
+        """``pose_bones``: the original armature's ``pose.bones``; ``fcurves``: its action's
+        (``scene_data.action_fcurves``)."""
+        pose_bone = pose_bones.get(self.bone)
+        if pose_bone is None or constrained(pose_bone, self.spline_below):
+            return None
+        mode = pose_bone.rotation_mode
+        if mode != self.mode:
+            self.mode = mode
+            self.prop, self.size = _CHANNELS.get(mode, ("rotation_euler", 3))
+            self.path = f'pose.bones["{_escape(self.bone)}"].{self.prop}'
+            self.forget()
+        current = None
+        values = []
+        for channel, curve in enumerate(self._curves(fcurves)):
+            if curve is None or curve.mute:
+                current = current or getattr(pose_bone, self.prop)
+                values.append(current[channel])
+            else:
+                values.append(curve.evaluate(frame))
+        if mode == "QUATERNION":
+            return tuple(values)
+        from mathutils import Euler, Quaternion
+
+        if mode == "AXIS_ANGLE":
+            return tuple(Quaternion(values[1:], values[0]))
+        return tuple(Euler(values, mode).to_quaternion())
+
+    def _curves(self, fcurves):
+        """Each channel's F-curve (None where it has none)."""
+        count = len(fcurves)
+        if count == self.count:
+            curves = [fcurves[i] if i >= 0 else None for i in self.indices]
+            if all(c is None or (c.data_path == self.path and c.array_index == channel)
+                   for channel, c in enumerate(curves)):
+                return curves
+        self._scan(fcurves, count)
+        return [fcurves[i] if i >= 0 else None for i in self.indices]
+
+    def _scan(self, fcurves, count):
+        found = {curve.array_index: i for i, curve in enumerate(fcurves) if curve.data_path == self.path}
+        self.indices = tuple(found.get(channel, -1) for channel in range(self.size))
+        self.count = count
+
+
+def predicted_rotation(armature, bone_name, frame):
+    """``Predictor(bone_name).rotation`` once, for the active action (None without one)."""
+    fcurves = scene_data.action_fcurves(armature.animation_data)
+    return None if fcurves is None else Predictor(bone_name, spline_ik_below(armature, bone_name)).rotation(
+        armature.pose.bones, frame, fcurves)
 
 
 def _escape(name):

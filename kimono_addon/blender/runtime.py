@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.database import Database, Joint, Target
-from . import pose_reading
+from . import pose_reading, scene_data
 
 log = logging.getLogger("kimono_addon")
 
@@ -22,7 +22,9 @@ _generation = 0
 _compiled = {}  # garment session_uid -> Compiled
 _status = {}  # garment name -> list of messages shown in the panel
 _logged = set()
+_scene_garments = {}  # scene session_uid -> (generation, object count, names of its driven garments)
 writes = 0  # key-value writes this session (each makes Blender evaluate the garment again)
+rendering = False  # between render_init and render_complete/cancel (set by the handlers)
 
 
 def invalidate():
@@ -30,6 +32,7 @@ def invalidate():
     global _generation
     _generation += 1
     _compiled.clear()
+    _scene_garments.clear()
 
 
 @dataclass
@@ -40,14 +43,25 @@ class Compiled:
     key_count: int
     joint_bones: dict  # joint name -> bone name
     problems: list = field(default_factory=list)
-    descendants: dict = field(default_factory=dict)  # bone name -> names of the bones below it
-    last: tuple = None  # (rotations, key values) of the last drive, to skip an unchanged frame
+    spline_below: dict = field(default_factory=dict)  # bone name -> pose_reading.spline_ik_below
+    predictors: dict = None  # joint name -> pose_reading.Predictor, made on the first prediction
+    predicted: tuple = None  # (frame, rotations) predicted by the pre handler, for the post handler
+    last: tuple = None  # (rotations, key values as bytes, ratios) of the last drive, to skip an unchanged frame
 
-    def below(self, armature, bone):
-        names = self.descendants.get(bone)
-        if names is None:
-            names = self.descendants[bone] = pose_reading.descendant_names(armature, bone)
-        return names
+    def __post_init__(self):
+        self.values = np.empty(self.key_count, dtype=np.float32)  # the keys' values, read each frame
+
+    def spline_ik_below(self, armature, bone):
+        below = self.spline_below.get(bone)
+        if below is None:
+            below = self.spline_below[bone] = pose_reading.spline_ik_below(armature, bone)
+        return below
+
+    def predictors_for(self, armature):
+        if self.predictors is None:
+            self.predictors = {joint: pose_reading.Predictor(bone, self.spline_ik_below(armature, bone))
+                               for joint, bone in self.joint_bones.items()}
+        return self.predictors
 
 
 def report(garment, message):
@@ -62,6 +76,21 @@ def report(garment, message):
 
 def status(garment):
     return list(_status.get(garment.name, ()))
+
+
+def driven_garments(scene):
+    """The scene's garments driven by the handler (kept between frames: a scan of every object
+    costs more than the rest of the frame in a large scene)."""
+    objects = scene.objects
+    count = len(objects)
+    cached = _scene_garments.get(scene.session_uid)
+    if cached is not None and cached[0] == _generation and cached[1] == count:
+        garments = [objects.get(name) for name in cached[2]]
+        if all(garment is not None and is_driven(garment) for garment in garments):
+            return garments
+    garments = [obj for obj in objects if is_driven(obj)]
+    _scene_garments[scene.session_uid] = (_generation, count, [garment.name for garment in garments])
+    return garments
 
 
 def is_driven(obj):
@@ -103,49 +132,121 @@ def compiled(garment):
     return entry
 
 
-def drive(garment, rotations):
+def drive(garment, rotations, ahead=None):
     """Write the blend ratios for ``rotations`` (joint -> wxyz) into the garment's shape keys.
 
-    Joints missing from ``rotations`` keep their keys as they are. Returns the Evaluation, or
-    None when nothing could be computed.
+    Joints missing from ``rotations`` keep their keys as they are. ``ahead``: the depsgraphs that
+    are about to evaluate the garment (a frame change: ``frame_depsgraphs``), or None when it has
+    already been evaluated. Returns the ratios (database order), or None when nothing could be
+    computed.
     """
     entry = compiled(garment)
-    if entry is None:
-        return None
+    return None if entry is None else _drive(entry, garment, rotations, ahead)
+
+
+def _drive(entry, garment, rotations, ahead):
     known = {name: q for name, q in rotations.items() if q is not None}
     if not known:
         return None
     key = garment.data.shape_keys
-    values = np.empty(len(key.key_blocks), dtype=np.float32)
-    key.key_blocks.foreach_get("value", values)
+    if key is None or len(key.key_blocks) != entry.key_count:
+        invalidate()  # shape keys added or removed: look the targets up again
+        return None
+    blocks = key.key_blocks
+    values = entry.values
+    blocks.foreach_get("value", values)
     # The post handler after a correct prediction: same rotations, keys as written. Nothing to do.
     last = entry.last
-    if last is not None and last[0] == known and np.array_equal(last[1], values):
+    if last is not None and last[0] == known and last[1] == values.tobytes():
         return last[2]
-    full = {j.name: known.get(j.name, (1.0, 0.0, 0.0, 0.0)) for j in entry.database.joints}
     database = entry.database
+    full = known if len(known) == len(entry.joint_bones) else {
+        j.name: known.get(j.name, (1.0, 0.0, 0.0, 0.0)) for j in database.joints}
     # Plain Python beats numpy's per-call overhead on small databases (tests/core/test_core_database_small.py).
-    evaluation = (database.evaluate_small if len(database.targets) <= SMALL_DATABASE else database.evaluate)(full)
+    ratios = (database.ratios_small(full) if len(database.targets) <= SMALL_DATABASE
+              else database.evaluate(full).ratios)
     wanted = values.copy()
-    if len(known) == len(entry.joint_bones):
-        wanted[entry.key_indices] = evaluation.ratios
+    if full is known:
+        wanted[entry.key_indices] = ratios
     else:
-        use = np.array([t.joint in known for t in entry.database.targets])
-        wanted[entry.key_indices[use]] = evaluation.ratios[use]
+        use = np.array([t.joint in known for t in database.targets])
+        wanted[entry.key_indices[use]] = np.asarray(ratios)[use]
     if np.max(np.abs(wanted - values), initial=0.0) > WRITE_TOLERANCE:
-        _widen_sliders(key, entry.key_indices, evaluation.ratios)
-        key.key_blocks.foreach_set("value", wanted)
-        key.update_tag()
+        _widen_sliders(key, entry.key_indices, ratios)
+        blocks.foreach_set("value", wanted)
+        if not _write_ahead(garment, key, ahead, wanted):
+            key.update_tag()
         global writes
         writes += 1
-        key.key_blocks.foreach_get("value", wanted)  # as stored (float32, slider limits)
-    entry.last = (known, wanted, evaluation)
-    return evaluation
+        blocks.foreach_get("value", wanted)  # as stored (float32, slider limits)
+    entry.last = (known, wanted.tobytes(), ratios)
+    return ratios
+
+
+def _write_ahead(garment, key, depsgraphs, values):
+    """Before an evaluation, put the values into the evaluated Key as well as the original.
+
+    Tagging the Key instead would make Blender copy all of it (every block's coordinates) to its
+    evaluated copy on every frame, the largest part of the handler's cost. Returns False when
+    there is no evaluated copy to write (the caller then tags the Key)."""
+    if not depsgraphs:
+        return False
+    evaluated = [key.evaluated_get(depsgraph) for depsgraph in depsgraphs]
+    if not all(copy.is_evaluated for copy in evaluated):
+        return False
+    for copy in evaluated:
+        copy.key_blocks.foreach_set("value", values)
+    garment.update_tag(refresh={"DATA"})  # re-evaluate the garment even if nothing else moves it
+    return True
+
+
+def frame_depsgraphs(scene):
+    """The depsgraphs a frame change of ``scene`` evaluates: its view layers' (none while a render
+    runs: the render's own depsgraph is not reachable, so writes tag the Key instead)."""
+    if rendering:
+        return ()
+    return [depsgraph for depsgraph in (layer.depsgraph for layer in scene.view_layers) if depsgraph is not None]
+
+
+def drive_ahead(garment, frame, depsgraphs):
+    """Before Blender evaluates ``frame``: predict the joints from the armature's action and
+    write their ratios, so one evaluation gives the right shape. Joints that something else
+    moves (constraints, IK, NLA, drivers) are left to ``drive_after_frame``. ``depsgraphs``:
+    ``frame_depsgraphs``."""
+    entry = compiled(garment)
+    armature = garment.kimono.armature
+    if entry is None or armature is None or not pose_reading.predictable(armature):
+        return
+    fcurves = scene_data.action_fcurves(armature.animation_data)
+    if fcurves is None:
+        return
+    bones = armature.pose.bones
+    rotations = {joint: predictor.rotation(bones, frame, fcurves)
+                 for joint, predictor in entry.predictors_for(armature).items()}
+    _drive(entry, garment, rotations, depsgraphs)
+    entry.predicted = (frame, rotations) if None not in rotations.values() else None
+
+
+def drive_after_frame(garment, depsgraph, frame):
+    """After Blender evaluated ``frame``: confirm the prediction, or drive from the evaluated pose."""
+    entry = compiled(garment)
+    if entry is None:
+        return None
+    predicted, entry.predicted = entry.predicted, None
+    armature = garment.kimono.armature
+    if predicted is not None and predicted[0] == frame and armature is not None:
+        bones = armature.evaluated_get(depsgraph).pose.bones
+        channels = {joint: bones.get(bone) for joint, bone in entry.joint_bones.items()}
+        if all(b is not None and pose_reading.channel_rotation(b) == predicted[1][joint] for joint, b in channels.items()):
+            # The pose is as predicted; the keys may not be (an animation on them, say).
+            return _drive(entry, garment, predicted[1], None)
+        entry.predictors = None  # something moved the bones besides the curves we read: look again
+    return drive_from_pose(garment, depsgraph)
 
 
 def _widen_sliders(key, indices, ratios):
     # Smooth or RBF-like ratios may leave [0, 1]; a slider range clamps the value, so widen it.
-    if ratios.min(initial=0.0) >= 0.0 and ratios.max(initial=1.0) <= 1.0:
+    if min(ratios, default=0.0) >= 0.0 and max(ratios, default=1.0) <= 1.0:
         return
     for index, ratio in zip(indices, ratios):
         block = key.key_blocks[int(index)]
@@ -165,7 +266,7 @@ def drive_from_pose(garment, depsgraph):
     rotations = {}
     evaluated = armature.evaluated_get(depsgraph)
     for joint, bone in entry.joint_bones.items():
-        rotation = pose_reading.local_rotation(evaluated, bone, entry.below(armature, bone))
+        rotation = pose_reading.local_rotation(evaluated, bone, entry.spline_ik_below(armature, bone))
         if rotation is None:
             report(garment, f"bone {bone!r} of joint {joint} is not in armature {armature.name!r}")
         rotations[joint] = rotation

@@ -70,10 +70,11 @@ class Database:
         self._segment_of_used = np.searchsorted(used, self._segment)  # 0..len(used)-1 per sorted target
         self._used_count = len(used)
         self._used = set(used.tolist())  # joints that drive at least one target
-        # For ``evaluate_small``: per used joint its name, threshold and (database index, example).
+        # For ``ratios_small``: per used joint its name, threshold, the least |dot| an example
+        # within the threshold can have, and its examples as (database index, w, x, y, z).
         self._plain = [
-            (self.joints[j].name, float(self.joints[j].threshold),
-             [(int(k), tuple(float(v) for v in self._examples[k])) for k in self._order[self._segment == j]])
+            (self.joints[j].name, float(self.joints[j].threshold), _dot_bound(self.joints[j].threshold),
+             [(int(k), *(float(v) for v in self._examples[k])) for k in self._order[self._segment == j]])
             for j in used.tolist()
         ]
 
@@ -93,32 +94,35 @@ class Database:
         result[self._order] = r_sorted
         return Evaluation(distances, result)
 
-    def evaluate_small(self, rotations):
-        """``evaluate`` in plain Python floats, operation for operation the same (so the same
-        numbers): for small databases, where numpy's per-call overhead is most of the cost."""
-        n = len(self.targets)
-        distances = [0.0] * n
-        result = [0.0] * n
-        for name, c, examples in self._plain:
-            q = rotations[name]
-            aw, ax, ay, az = (float(v) for v in q)
+    def ratios_small(self, rotations):
+        """``evaluate(rotations).ratios`` as a list of floats, in plain Python: the per-frame path
+        for small databases, where numpy's per-call overhead is most of the cost.
+
+        Only the examples that can matter get their exact distance (the same operations as
+        ``evaluate``, so the same numbers): those that may be within the threshold and, when none
+        is, those that may be the nearest. The quaternions' dot product rules out the others:
+        ``D <= c`` needs ``|q.e| >= cos(sqrt(c))``.
+        """
+        result = [0.0] * len(self.targets)
+        for name, c, bound, examples in self._plain:
+            aw, ax, ay, az = (float(v) for v in rotations[name])
             norm = math.sqrt(aw * aw + ax * ax + ay * ay + az * az)
             if not (1e-12 <= norm < math.inf):
-                return self.evaluate(rotations)  # raises the QuaternionError
+                self.evaluate(rotations)  # raises the QuaternionError
             aw, ax, ay, az = aw / norm, ax / norm, ay / norm, az / norm
+            dots = [abs(aw * bw + ax * bx + ay * by + az * bz) for _, bw, bx, by, bz in examples]
+            floor = min(bound, max(dots) - _DOT_SLACK) if self.fallback == "nearest" else bound
+            chosen = [example for example, dot in zip(examples, dots) if dot >= floor]
             d = []
-            for _, (bw, bx, by, bz) in examples:
-                w = aw * bw + ax * bx + ay * by + az * bz
+            for _, bw, bx, by, bz in chosen:
                 vx = aw * bx - bw * ax - (ay * bz - az * by)
                 vy = aw * by - bw * ay - (az * bx - ax * bz)
                 vz = aw * bz - bw * az - (ax * by - ay * bx)
-                half = math.atan2(math.sqrt(vx * vx + vy * vy + vz * vz), abs(w))
+                half = math.atan2(math.sqrt(vx * vx + vy * vy + vz * vz), abs(aw * bw + ax * bx + ay * by + az * bz))
                 d.append(half * half)
-            r = _plain_ratios(d, c, self.mode, self.fallback)
-            for (k, _), dk, rk in zip(examples, d, r):
-                distances[k] = dk
-                result[k] = rk
-        return Evaluation(np.array(distances), np.array(result))
+            for example, r in zip(chosen, _plain_ratios(d, c, self.mode, self.fallback)):
+                result[example[0]] = r
+        return result
 
     def describe(self):
         """Plain data describing the database (the first line of ``kimono_cli.py evaluate``)."""
@@ -131,6 +135,17 @@ class Database:
                 for i, t in enumerate(self.targets)
             ],
         }
+
+
+# Margin on the dot-product bound: far above its rounding error, far below any pose difference
+# that matters, so an example the bound rules out is certainly farther than the threshold.
+_DOT_SLACK = 1e-9
+
+
+def _dot_bound(threshold):
+    """``|q.e|`` at pose difference ``D = threshold`` (half angle ``sqrt(threshold)``), less the slack."""
+    half = math.sqrt(threshold)
+    return math.cos(half) - _DOT_SLACK if half < math.pi / 2 else -1.0
 
 
 def _segment_ratios(d, c, segment, starts, count, mode, fallback):

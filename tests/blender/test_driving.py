@@ -1,5 +1,6 @@
 """Driving the keys every frame: same-frame correctness on both handler paths, posing by hand,
 rendering an animation, and playback surviving a broken setup."""
+import contextlib
 import math
 
 import bpy
@@ -8,7 +9,7 @@ import pytest
 
 from example_garment import world_rotation_to_local
 from helpers import animate, evaluated_positions
-from kimono_addon.blender import handlers, pose_reading, runtime
+from kimono_addon.blender import handlers, pose_reading, runtime, scene_data
 
 
 def _arm_down_keys(rig, frames=(1, 24), side="Right"):
@@ -67,8 +68,9 @@ def _check_frames(example, frames):
     assert all(np.abs(a - b).max() > 1e-3 for a, b in zip(seen, seen[1:]))
 
 
-def test_same_frame_with_action_uses_the_pre_handler(animated):
-    assert pose_reading.predictable(animated.rig)
+@contextlib.contextmanager
+def _post_handler_writes():
+    """The number of key writes the post handler made, per frame, while inside the block."""
     post_writes = []
 
     def spy(scene, depsgraph=None):
@@ -77,14 +79,59 @@ def test_same_frame_with_action_uses_the_pre_handler(animated):
         post_writes.append(runtime.writes - before)
 
     post = bpy.app.handlers.frame_change_post
-    index = post.index(handlers.on_frame_change_post)
-    post[index] = spy
+    post[post.index(handlers.on_frame_change_post)] = spy
     try:
-        _check_frames(animated, [5, 6, 12, 13, 20, 3])
+        yield post_writes
     finally:
         post[post.index(spy)] = handlers.on_frame_change_post
+
+
+def test_same_frame_with_action_uses_the_pre_handler(animated):
+    assert pose_reading.predictable(animated.rig)
+    with _post_handler_writes() as post_writes:
+        _check_frames(animated, [5, 6, 12, 13, 20, 3])
     # The pre handler predicted every frame; the post handler found nothing left to write.
     assert post_writes and not any(post_writes)
+
+
+def test_prediction_follows_replaced_fcurves(animated):
+    bpy.context.scene.frame_set(5)  # the prediction now knows where the curves are
+    rig = animated.rig
+    curves = [c for c in scene_data.action_fcurves(rig.animation_data) if '"RightArm"' in c.data_path]
+    for curve in curves:
+        scene_data.action_fcurves(rig.animation_data).remove(curve)
+    animate(rig, "RightArm", _arm_down_keys(rig, frames=(1, 12)))  # new curves, at other indices
+    with _post_handler_writes() as post_writes:
+        _check_frames(animated, [6, 7, 9])
+    assert post_writes and not any(post_writes)
+
+
+def test_pose_changed_after_the_prediction_is_caught_after_the_frame(animated):
+    rig = animated.rig
+
+    def turn_left_arm(scene, depsgraph=None):  # another tool's pre handler, running after ours
+        degrees = -5.0 * scene.frame_current
+        rig.pose.bones["LeftArm"].rotation_quaternion = world_rotation_to_local(rig, "LeftArm", (0, -1, 0), degrees)
+
+    bpy.app.handlers.frame_change_pre.append(turn_left_arm)
+    try:
+        _check_frames(animated, [4, 5, 9])
+    finally:
+        bpy.app.handlers.frame_change_pre.remove(turn_left_arm)
+
+
+@pytest.mark.parametrize("kind", ["IK", "SPLINE_IK"])
+def test_ik_below_a_joint_is_read_after_the_frame(animated, kind):
+    rig = animated.rig
+    target = bpy.data.objects.new("IkTarget", None)
+    bpy.context.scene.collection.objects.link(target)
+    target.location = (-0.6, -0.3, 1.2)
+    constraint = rig.pose.bones["RightForeArm"].constraints.new(kind)
+    constraint.chain_count = 2
+    if kind == "IK":
+        constraint.target = target
+    assert pose_reading.predicted_rotation(rig, "RightArm", 5) is None
+    _check_frames(animated, [4, 5, 11])
 
 
 def test_same_frame_with_constraints_uses_the_post_handler(animated):

@@ -32,7 +32,9 @@ def _our_handlers():
 
 
 def test_unregister_leaves_no_handler_or_property(addon):
-    assert len(_our_handlers()) == 6
+    from kimono_addon.blender import handlers
+
+    assert len(_our_handlers()) == len(handlers._HANDLERS) == 9
     addon.unregister()
     try:
         assert _our_handlers() == []
@@ -40,14 +42,18 @@ def test_unregister_leaves_no_handler_or_property(addon):
         assert not hasattr(bpy.types, "KIMONO_PT_garment")
     finally:
         addon.register()
-    assert len(_our_handlers()) == 6
+    from kimono_addon.blender import handlers
+
+    assert len(_our_handlers()) == len(handlers._HANDLERS) == 9
 
 
 def test_handlers_do_not_stack_when_registered_again():
     from kimono_addon.blender import handlers
 
     handlers.register_extra()
-    assert len(_our_handlers()) == 6
+    from kimono_addon.blender import handlers
+
+    assert len(_our_handlers()) == len(handlers._HANDLERS) == 9
 
 
 def test_saved_file_plays_the_same_in_a_fresh_process(tmp_path, example_files):

@@ -1,5 +1,7 @@
-"""``Database.evaluate_small`` (plain Python, the per-frame path for small databases) gives
-``Database.evaluate``'s numbers to rounding (numpy may add the four squares in another order)."""
+"""``Database.ratios_small`` (plain Python, the per-frame path for small databases) gives
+``Database.evaluate``'s ratios to rounding (numpy may add the four squares in another order),
+also where its shortcut (ruling examples out by their dot product) is closest to wrong: at the
+threshold and between examples equally near."""
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -34,9 +36,9 @@ chosen = st.one_of(rotations, st.sampled_from([t.rotation for t in TARGETS]))
 
 
 def _same(database, frame):
-    fast, reference = database.evaluate_small(frame), database.evaluate(frame)
-    np.testing.assert_allclose(fast.distances, reference.distances, rtol=0, atol=1e-14)
-    np.testing.assert_allclose(fast.ratios, reference.ratios, rtol=0, atol=1e-12)
+    fast, reference = database.ratios_small(frame), database.evaluate(frame).ratios
+    assert isinstance(fast, list) and len(fast) == len(reference)
+    np.testing.assert_allclose(fast, reference, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("mode", ratios.MODES)
@@ -59,9 +61,42 @@ def test_small_path_at_the_edges(mode, fallback):
         _same(database, {"ShoulderRight": shoulder, "ElbowRight": elbow, "HandLeft": (1, 0, 0, 0)})
 
 
+@pytest.mark.parametrize("mode", ratios.MODES)
+@pytest.mark.parametrize("fallback", ratios.FALLBACKS)
+@settings(max_examples=200, deadline=None)
+@given(example=st.sampled_from([t for t in TARGETS if t.joint == "ShoulderRight"]),
+       axis=st.lists(component, min_size=3, max_size=3).filter(lambda v: np.linalg.norm(v) > 0.1),
+       nudge=st.sampled_from([-1e-12, -1e-15, 0.0, 1e-15, 1e-12, 1e-6]))
+def test_small_path_on_the_threshold(mode, fallback, example, axis, nudge):
+    # Half angle sqrt(c) from an example: its pose difference is the threshold, to rounding.
+    threshold = JOINTS[0].threshold
+    turn_by = tuple(qn.from_axis_angle(axis, 2.0 * (np.sqrt(threshold) + nudge)))
+    shoulder = qn.multiply(example.rotation, turn_by)
+    frame = {"ShoulderRight": shoulder, "ElbowRight": (1, 0, 0, 0), "HandLeft": (1, 0, 0, 0)}
+    fast = Database(JOINTS, TARGETS, mode, fallback).ratios_small(frame)
+    # The two paths round D alike only to an ulp or so, and ``paper`` jumps at the threshold: the
+    # fast path must match the reference with the threshold a rounding error either way.
+    matches = []
+    for scale in (1.0, 1.0 - 1e-12, 1.0 + 1e-12):
+        joints = [Joint(j.name, j.bone, j.threshold * scale) for j in JOINTS]
+        reference = Database(joints, TARGETS, mode, fallback).evaluate(frame).ratios
+        matches.append(np.allclose(fast, reference, rtol=0, atol=1e-12))
+    assert any(matches), fast
+
+
+@pytest.mark.parametrize("mode", ratios.MODES)
+def test_small_path_between_equally_near_examples(mode):
+    # Halfway between two examples, far outside the threshold: the nearest fallback picks the
+    # first, as ``evaluate`` does.
+    targets = [Target("A", "ShoulderRight", turn([0, 0, 1], 1.0)), Target("B", "ShoulderRight", turn([0, 0, 1], -1.0))]
+    database = Database(JOINTS, targets, mode, "nearest")
+    _same(database, {"ShoulderRight": (1, 0, 0, 0), "ElbowRight": (1, 0, 0, 0), "HandLeft": (1, 0, 0, 0)})
+    assert database.ratios_small({"ShoulderRight": (1, 0, 0, 0)}) == [1.0, 0.0]
+
+
 def test_small_path_rejects_what_evaluate_rejects():
     database = Database(JOINTS, TARGETS)
     with pytest.raises(qn.QuaternionError):
-        database.evaluate_small({"ShoulderRight": (0, 0, 0, 0), "ElbowRight": (1, 0, 0, 0), "HandLeft": (1, 0, 0, 0)})
+        database.ratios_small({"ShoulderRight": (0, 0, 0, 0), "ElbowRight": (1, 0, 0, 0), "HandLeft": (1, 0, 0, 0)})
     empty = Database(JOINTS, [])
-    assert empty.evaluate_small({}).ratios.shape == (0,)
+    assert empty.ratios_small({}) == []
