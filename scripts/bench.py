@@ -219,13 +219,14 @@ def measure(config):
         all_values[frame] = np.empty(len(key.key_blocks), dtype=np.float32)
         key.key_blocks.foreach_get("value", all_values[frame])
     copies = {}
-    for label in ("baked", "skinning", "cloth", "writes"):
+    for label in ("drivers", "baked", "skinning", "cloth", "writes"):
         copy = garment.copy()
         copy.data = garment.data.copy()
         copy.name = f"{garment.name}_{label}"
-        copy.kimono.enabled = False
+        copy.kimono.enabled = label == "drivers"
         scene.collection.objects.link(copy)
         copies[label] = copy
+    copies["drivers"].kimono.backend = "drivers"
     baked_key = copies["baked"].data.shape_keys
     for frame in range(1, frames + 1):
         for name, value in zip(names, values[frame]):
@@ -260,15 +261,15 @@ def measure(config):
     bpy.app.handlers.frame_change_pre.append(write_values)
     handler_samples = []
     _timed_handlers(handler_samples)
-    objects = {"handler": garment, "drivers": garment, **copies}
+    objects = {"handler": garment, **copies}
     objects["write_tagged"] = objects["write_evaluated"] = objects.pop("writes")
     buffers = {label: np.empty(len(obj.data.vertices) * 3) for label, obj in objects.items()}
 
     def activate(label):
         for other_label, obj in objects.items():
             obj.hide_viewport = objects[label] is not obj
-        if label in ("handler", "drivers") and garment.kimono.backend != label:
-            garment.kimono.backend = label
+        # The handler runs on every driven garment, hidden or not: drive only while it is measured.
+        garment.kimono.enabled = label == "handler"
         writing["mode"] = label if label.startswith("write_") else None
         bpy.context.view_layer.update()
 
@@ -325,7 +326,7 @@ def measure(config):
         result["cloth_ms_median"] = statistics.median(times[1:]) * 1e3
         result["cloth_ratio_vs_baked"] = result["cloth_ms_median"] / result["baked_ms_median"]
         result["cloth_frames"] = config["cloth_frames"]
-    stats = drivers_backend.compile_drivers(garment)
+    stats = drivers_backend.compile_drivers(copies["drivers"])
     result["drivers"] = stats["drivers"]
     result["driver_properties"] = stats["properties"]
     result["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0

@@ -83,9 +83,11 @@ class Predictor:
     the frame; None when something other than the F-curves (a constraint, an IK chain) could
     change it.
 
-    ``fcurves.find`` is a linear search, so the index of each channel's curve is kept and checked
-    against its data path on every use (rescanned when it no longer matches or the number of
-    curves changed)."""
+    Finding a channel's F-curve is a linear search over the action's curves, so each channel's
+    index is kept, and found again when the number of curves changes or ``forget`` is called.
+    A kept index can still be wrong after an edit that leaves the count alone (a curve removed
+    and another added, one muted); ``runtime.drive_after_frame`` then sees the evaluated pose
+    disagree with the prediction, corrects the frame and calls ``forget``."""
 
     def __init__(self, bone_name, spline_below=False):
         self.bone = bone_name
@@ -109,14 +111,16 @@ class Predictor:
             self.prop, self.size = _CHANNELS.get(mode, ("rotation_euler", 3))
             self.path = f'pose.bones["{_escape(self.bone)}"].{self.prop}'
             self.forget()
+        if len(fcurves) != self.count:
+            self._scan(fcurves)
         current = None
         values = []
-        for channel, curve in enumerate(self._curves(fcurves)):
-            if curve is None or curve.mute:
+        for channel, index in enumerate(self.indices):
+            if index < 0:
                 current = current or getattr(pose_bone, self.prop)
                 values.append(current[channel])
             else:
-                values.append(curve.evaluate(frame))
+                values.append(fcurves[index].evaluate(frame))
         if mode == "QUATERNION":
             return tuple(values)
         from mathutils import Euler, Quaternion
@@ -125,21 +129,13 @@ class Predictor:
             return tuple(Quaternion(values[1:], values[0]))
         return tuple(Euler(values, mode).to_quaternion())
 
-    def _curves(self, fcurves):
-        """Each channel's F-curve (None where it has none)."""
-        count = len(fcurves)
-        if count == self.count:
-            curves = [fcurves[i] if i >= 0 else None for i in self.indices]
-            if all(c is None or (c.data_path == self.path and c.array_index == channel)
-                   for channel, c in enumerate(curves)):
-                return curves
-        self._scan(fcurves, count)
-        return [fcurves[i] if i >= 0 else None for i in self.indices]
-
-    def _scan(self, fcurves, count):
-        found = {curve.array_index: i for i, curve in enumerate(fcurves) if curve.data_path == self.path}
+    def _scan(self, fcurves):
+        """Each channel's curve index; -1 where the channel has no curve or it is muted (Blender
+        then leaves the channel as it is)."""
+        found = {curve.array_index: i for i, curve in enumerate(fcurves)
+                 if curve.data_path == self.path and not curve.mute}
         self.indices = tuple(found.get(channel, -1) for channel in range(self.size))
-        self.count = count
+        self.count = len(fcurves)
 
 
 def predicted_rotation(armature, bone_name, frame):
