@@ -8,7 +8,7 @@ PY := $(VENV_DIR)/bpy-$(BPY)/bin/python
 DEMO_ARGS ?=
 BENCH_ARGS ?=
 
-.PHONY: venv test test-core test-blender extension demo bench accuracy clean
+.PHONY: venv test test-core test-blender extension demo bench profile accuracy clean
 venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.installed)
 
 $(VENV_DIR)/bpy-%/.installed: requirements-bpy-%.txt
@@ -39,6 +39,12 @@ demo: $(VENV_DIR)/bpy-$(BPY)/.installed
 # Not part of `make test`: about 5 minutes on 2 cores; writes bench/results.json.
 bench: $(VENV_DIR)/bpy-$(BPY)/.installed
 	$(PY) scripts/bench.py $(BENCH_ARGS)
+
+# Not part of `make test`: line-by-line timings of the handler on the benchmark's scene, about
+# 15 s; writes bench/handler_profile.txt. Installs line_profiler into the venv first.
+profile: $(VENV_DIR)/bpy-$(BPY)/.installed
+	$(VENV_DIR)/bpy-$(BPY)/bin/pip install --quiet --disable-pip-version-check -r requirements-profile.txt
+	$(PY) scripts/profile_handler.py
 
 # Not part of `make test`: about 20 s; writes bench/accuracy.json and docs/accuracy_heatmap.png.
 accuracy: $(VENV_DIR)/bpy-$(BPY)/.installed

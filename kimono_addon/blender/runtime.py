@@ -50,6 +50,7 @@ class Compiled:
 
     def __post_init__(self):
         self.values = np.empty(self.key_count, dtype=np.float32)  # the keys' values, read each frame
+        self.key_list = self.key_indices.tolist()
 
     def spline_ik_below(self, armature, bone):
         below = self.spline_below.get(bone)
@@ -164,22 +165,22 @@ def _drive(entry, garment, rotations, ahead):
         j.name: known.get(j.name, (1.0, 0.0, 0.0, 0.0)) for j in database.joints}
     # Plain Python beats numpy's per-call overhead on small databases (tests/core/test_core_database_small.py).
     ratios = (database.ratios_small(full) if len(database.targets) <= SMALL_DATABASE
-              else database.evaluate(full).ratios)
-    wanted = values.copy()
-    if full is known:
-        wanted[entry.key_indices] = ratios
-    else:
-        use = np.array([t.joint in known for t in database.targets])
-        wanted[entry.key_indices[use]] = np.asarray(ratios)[use]
-    if np.max(np.abs(wanted - values), initial=0.0) > WRITE_TOLERANCE:
+              else database.evaluate(full).ratios.tolist())
+    wanted = values.tolist()
+    changed = False
+    for index, target, ratio in zip(entry.key_list, database.targets, ratios):
+        if full is known or target.joint in known:
+            changed = changed or abs(wanted[index] - ratio) > WRITE_TOLERANCE
+            wanted[index] = ratio
+    if changed:
         _widen_sliders(key, entry.key_indices, ratios)
         blocks.foreach_set("value", wanted)
         if not _write_ahead(garment, key, ahead, wanted):
             key.update_tag()
         global writes
         writes += 1
-        blocks.foreach_get("value", wanted)  # as stored (float32, slider limits)
-    entry.last = (known, wanted.tobytes(), ratios)
+        blocks.foreach_get("value", values)  # as stored (float32, slider limits)
+    entry.last = (known, values.tobytes(), ratios)
     return ratios
 
 
