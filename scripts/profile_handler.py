@@ -67,8 +67,8 @@ def main():
 
     profiler = LineProfiler()
     for function in (handlers.on_frame_change_pre, handlers.on_frame_change_post, runtime.driven_garments,
-                     runtime.drive_ahead, runtime.drive_after_frame, runtime._drive, runtime._write_ahead,
-                     runtime.frame_depsgraphs, pose_reading.predictable, pose_reading.Predictor.rotation,
+                     runtime.drive_ahead, runtime.drive_after_frame, runtime._drive, pose_reading.predictable,
+                     pose_reading.Predictor.rotation,
                      pose_reading.constrained, scene_data.action_fcurves, Database.ratios_small):
         profiler.add_function(getattr(function, "__wrapped__", function))
     def play():

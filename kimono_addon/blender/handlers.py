@@ -14,12 +14,9 @@ from . import runtime
 
 @persistent
 def on_frame_change_pre(scene, depsgraph=None):
-    garments = runtime.driven_garments(scene)
-    if garments:
-        frame = scene.frame_current + scene.frame_subframe
-        depsgraphs = [depsgraph] if depsgraph is not None else runtime.frame_depsgraphs(scene)
-        for garment in garments:
-            runtime.drive_ahead(garment, frame, depsgraphs)
+    frame = scene.frame_current + scene.frame_subframe
+    for garment in runtime.driven_garments(scene):
+        runtime.drive_ahead(garment, frame)
 
 
 @persistent
@@ -47,16 +44,6 @@ def on_file_change(*_args):
     runtime.invalidate()
 
 
-@persistent
-def on_render_init(*_args):
-    runtime.rendering = True
-
-
-@persistent
-def on_render_done(*_args):
-    runtime.rendering = False
-
-
 _HANDLERS = (
     (bpy.app.handlers.frame_change_pre, on_frame_change_pre),
     (bpy.app.handlers.frame_change_post, on_frame_change_post),
@@ -64,9 +51,6 @@ _HANDLERS = (
     (bpy.app.handlers.load_post, on_file_change),
     (bpy.app.handlers.undo_post, on_file_change),
     (bpy.app.handlers.redo_post, on_file_change),
-    (bpy.app.handlers.render_init, on_render_init),
-    (bpy.app.handlers.render_complete, on_render_done),
-    (bpy.app.handlers.render_cancel, on_render_done),
 )
 
 

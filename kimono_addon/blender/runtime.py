@@ -24,7 +24,6 @@ _status = {}  # garment name -> list of messages shown in the panel
 _logged = set()
 _scene_garments = {}  # scene session_uid -> (generation, object count, names of its driven garments)
 writes = 0  # key-value writes this session (each makes Blender evaluate the garment again)
-rendering = False  # between render_init and render_complete/cancel (set by the handlers)
 
 
 def invalidate():
@@ -133,19 +132,17 @@ def compiled(garment):
     return entry
 
 
-def drive(garment, rotations, ahead=None):
+def drive(garment, rotations):
     """Write the blend ratios for ``rotations`` (joint -> wxyz) into the garment's shape keys.
 
-    Joints missing from ``rotations`` keep their keys as they are. ``ahead``: the depsgraphs that
-    are about to evaluate the garment (a frame change: ``frame_depsgraphs``), or None when it has
-    already been evaluated. Returns the ratios (database order), or None when nothing could be
-    computed.
+    Joints missing from ``rotations`` keep their keys as they are. Returns the ratios (database
+    order), or None when nothing could be computed.
     """
     entry = compiled(garment)
-    return None if entry is None else _drive(entry, garment, rotations, ahead)
+    return None if entry is None else _drive(entry, garment, rotations)
 
 
-def _drive(entry, garment, rotations, ahead):
+def _drive(entry, garment, rotations):
     known = {name: q for name, q in rotations.items() if q is not None}
     if not known:
         return None
@@ -174,9 +171,10 @@ def _drive(entry, garment, rotations, ahead):
             wanted[index] = ratio
     if changed:
         _widen_sliders(key, entry.key_indices, ratios)
+        # Blender then copies the whole Key (every block's coordinates) to its evaluated copy:
+        # most of what a frame costs over baked F-curves (bench.py's "tagged write").
         blocks.foreach_set("value", wanted)
-        if not _write_ahead(garment, key, ahead, wanted):
-            key.update_tag()
+        key.update_tag()
         global writes
         writes += 1
         blocks.foreach_get("value", values)  # as stored (float32, slider limits)
@@ -184,36 +182,10 @@ def _drive(entry, garment, rotations, ahead):
     return ratios
 
 
-def _write_ahead(garment, key, depsgraphs, values):
-    """Before an evaluation, put the values into the evaluated Key as well as the original.
-
-    Tagging the Key instead would make Blender copy all of it (every block's coordinates) to its
-    evaluated copy on every frame, the largest part of the handler's cost. Returns False when
-    there is no evaluated copy to write (the caller then tags the Key)."""
-    if not depsgraphs:
-        return False
-    evaluated = [key.evaluated_get(depsgraph) for depsgraph in depsgraphs]
-    if not all(copy.is_evaluated for copy in evaluated):
-        return False
-    for copy in evaluated:
-        copy.key_blocks.foreach_set("value", values)
-    garment.update_tag(refresh={"DATA"})  # re-evaluate the garment even if nothing else moves it
-    return True
-
-
-def frame_depsgraphs(scene):
-    """The depsgraphs a frame change of ``scene`` evaluates: its view layers' (none while a render
-    runs: the render's own depsgraph is not reachable, so writes tag the Key instead)."""
-    if rendering:
-        return ()
-    return [depsgraph for depsgraph in (layer.depsgraph for layer in scene.view_layers) if depsgraph is not None]
-
-
-def drive_ahead(garment, frame, depsgraphs):
+def drive_ahead(garment, frame):
     """Before Blender evaluates ``frame``: predict the joints from the armature's action and
     write their ratios, so one evaluation gives the right shape. Joints that something else
-    moves (constraints, IK, NLA, drivers) are left to ``drive_after_frame``. ``depsgraphs``:
-    ``frame_depsgraphs``."""
+    moves (constraints, IK, NLA, drivers) are left to ``drive_after_frame``."""
     entry = compiled(garment)
     armature = garment.kimono.armature
     if entry is None or armature is None or not pose_reading.predictable(armature):
@@ -224,7 +196,7 @@ def drive_ahead(garment, frame, depsgraphs):
     bones = armature.pose.bones
     rotations = {joint: predictor.rotation(bones, frame, fcurves)
                  for joint, predictor in entry.predictors_for(armature).items()}
-    _drive(entry, garment, rotations, depsgraphs)
+    _drive(entry, garment, rotations)
     entry.predicted = (frame, rotations) if None not in rotations.values() else None
 
 
@@ -240,7 +212,7 @@ def drive_after_frame(garment, depsgraph, frame):
         channels = {joint: bones.get(bone) for joint, bone in entry.joint_bones.items()}
         if all(b is not None and pose_reading.channel_rotation(b) == predicted[1][joint] for joint, b in channels.items()):
             # The pose is as predicted; the keys may not be (an animation on them, say).
-            return _drive(entry, garment, predicted[1], None)
+            return _drive(entry, garment, predicted[1])
         entry.predictors = None  # something moved the bones besides the curves we read: look again
     return drive_from_pose(garment, depsgraph)
 

@@ -32,9 +32,7 @@ def _our_handlers():
 
 
 def test_unregister_leaves_no_handler_or_property(addon):
-    from kimono_addon.blender import handlers
-
-    assert len(_our_handlers()) == len(handlers._HANDLERS) == 9
+    assert len(_our_handlers()) == 6
     addon.unregister()
     try:
         assert _our_handlers() == []
@@ -42,18 +40,14 @@ def test_unregister_leaves_no_handler_or_property(addon):
         assert not hasattr(bpy.types, "KIMONO_PT_garment")
     finally:
         addon.register()
-    from kimono_addon.blender import handlers
-
-    assert len(_our_handlers()) == len(handlers._HANDLERS) == 9
+    assert len(_our_handlers()) == 6
 
 
 def test_handlers_do_not_stack_when_registered_again():
     from kimono_addon.blender import handlers
 
     handlers.register_extra()
-    from kimono_addon.blender import handlers
-
-    assert len(_our_handlers()) == len(handlers._HANDLERS) == 9
+    assert len(_our_handlers()) == 6
 
 
 def test_saved_file_plays_the_same_in_a_fresh_process(tmp_path, example_files):
