@@ -24,16 +24,22 @@ def bake(context, garment, frame_start, frame_end, step=1, progress=None):
     original_frame = scene.frame_current, scene.frame_subframe
     frames = list(range(frame_start, frame_end + 1, step))
     garment.kimono.enabled = True
+    played = []
     try:
         for done, frame in enumerate(frames):
             scene.frame_set(frame)
-            for name in names:
-                key.key_blocks[name].keyframe_insert("value", frame=frame)
+            played.append([key.key_blocks[name].value for name in names])
             if progress:
                 progress(done + 1, len(frames))
     finally:
-        garment.kimono.enabled = False
-        scene.frame_set(original_frame[0], subframe=original_frame[1])
+        garment.kimono.enabled = False  # also frees the keys of the handler's drivers
+    # Keyframed once live driving is off: a key value with a driver cannot take keyframes.
+    for frame, values in zip(frames, played):
+        for name, value in zip(names, values):
+            block = key.key_blocks[name]
+            block.value = value
+            block.keyframe_insert("value", frame=frame)
+    scene.frame_set(original_frame[0], subframe=original_frame[1])
     return len(frames)
 
 

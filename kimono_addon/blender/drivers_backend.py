@@ -25,7 +25,7 @@ quaternion of the evaluated bone.
 import bpy
 from bpy.app.handlers import persistent
 
-from . import pose_reading, runtime
+from . import pose_reading, ratio_drivers, runtime, scene_data
 
 PREFIX = "kimono_drv_"
 MAX_EXPRESSION = 255  # Blender cuts driver expressions at 255 characters
@@ -56,13 +56,7 @@ class _Builder:
         setting up the variable."""
         if len(expression) > MAX_EXPRESSION:
             raise ValueError(f"driver expression of {len(expression)} characters: {expression[:60]}...")
-        fcurve = owner.driver_add(path)
-        # The F-curve must pass the driver's value through: Blender 4.x adds an identity Generator
-        # modifier, 5.0 two Bezier keys at (0, 0) and (1, 1), which bend values near 0 and 1.
-        for modifier in list(fcurve.modifiers):
-            fcurve.modifiers.remove(modifier)
-        while len(fcurve.keyframe_points):
-            fcurve.keyframe_points.remove(fcurve.keyframe_points[0], fast=True)
+        fcurve = scene_data.plain_driver(owner, path)
         driver = fcurve.driver
         driver.type = "SCRIPTED"
         for variable in list(driver.variables):
@@ -168,6 +162,7 @@ def compile_drivers(garment):
     Raises ValueError when the settings cannot be compiled (the garment is left without drivers).
     """
     remove(garment)
+    ratio_drivers.remove(garment)  # the handler backend's, should they still be there
     settings = garment.kimono
     armature = settings.armature
     if armature is None or armature.type != "ARMATURE":

@@ -11,17 +11,25 @@ from bpy.props import (
 )
 
 from ..core.joints import DEFAULT_THRESHOLD
-from . import drivers_backend, runtime
+from . import drivers_backend, ratio_drivers, runtime
 
 
 def _changed(self, context):
     runtime.invalidate()
     drivers_backend.mark_stale(self.id_data)
+    _release_keys(self.id_data)
 
 
 def _backend_changed(self, context):
     runtime.invalidate()
+    _release_keys(self.id_data)
     drivers_backend.refresh(self.id_data)
+
+
+def _release_keys(garment):
+    # Not driven by the handler any more: its drivers would hold the keys at the last ratios.
+    if garment.type == "MESH" and not runtime.is_driven(garment):
+        ratio_drivers.remove(garment)
 
 
 def _is_armature(self, obj):

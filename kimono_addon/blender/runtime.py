@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.database import Database, Joint, Target
-from . import pose_reading, scene_data
+from . import pose_reading, ratio_drivers, scene_data
 
 log = logging.getLogger("kimono_addon")
 
@@ -46,6 +46,8 @@ class Compiled:
     predictors: dict = None  # joint name -> pose_reading.Predictor, made on the first prediction
     predicted: tuple = None  # (frame, rotations) predicted by the pre handler, for the post handler
     last: tuple = None  # (rotations, key values as bytes, ratios) of the last drive, to skip an unchanged frame
+    carried: bool = False  # the ratios reach the keys through ratio_drivers
+    sent: list = None  # the ratios last handed to those drivers, in database order
 
     def __post_init__(self):
         self.values = np.empty(self.key_count, dtype=np.float32)  # the keys' values, read each frame
@@ -128,6 +130,11 @@ def compiled(garment):
         return None
     indices = np.array([key.key_blocks.find(n) for n in names], dtype=int)
     entry = Compiled(_generation, database, indices, len(key.key_blocks), {j.name: j.bone for j in database.joints})
+    if is_driven(garment):
+        problem = ratio_drivers.ensure(garment, names)
+        entry.carried = problem is None
+        if problem:
+            report(garment, problem)
     _compiled[uid] = entry
     return entry
 
@@ -151,28 +158,19 @@ def _drive(entry, garment, rotations):
         invalidate()  # shape keys added or removed: look the targets up again
         return None
     blocks = key.key_blocks
+    if entry.carried:
+        return _drive_carried(entry, garment, blocks, known)
     values = entry.values
     blocks.foreach_get("value", values)
     # The post handler after a correct prediction: same rotations, keys as written. Nothing to do.
     last = entry.last
     if last is not None and last[0] == known and last[1] == values.tobytes():
         return last[2]
-    database = entry.database
-    full = known if len(known) == len(entry.joint_bones) else {
-        j.name: known.get(j.name, (1.0, 0.0, 0.0, 0.0)) for j in database.joints}
-    # Plain Python beats numpy's per-call overhead on small databases (tests/core/test_core_database_small.py).
-    ratios = (database.ratios_small(full) if len(database.targets) <= SMALL_DATABASE
-              else database.evaluate(full).ratios.tolist())
+    ratios = _ratios(entry, known)
     wanted = values.tolist()
-    changed = False
-    for index, target, ratio in zip(entry.key_list, database.targets, ratios):
-        if full is known or target.joint in known:
-            changed = changed or abs(wanted[index] - ratio) > WRITE_TOLERANCE
-            wanted[index] = ratio
-    if changed:
+    if _merge(entry, known, ratios, wanted):
         _widen_sliders(key, entry.key_indices, ratios)
-        # Blender then copies the whole Key (every block's coordinates) to its evaluated copy:
-        # most of what a frame costs over baked F-curves (bench.py's "tagged write").
+        # Blender then copies the whole Key (every block's coordinates) to its evaluated copy.
         blocks.foreach_set("value", wanted)
         key.update_tag()
         global writes
@@ -180,6 +178,66 @@ def _drive(entry, garment, rotations):
         blocks.foreach_get("value", values)  # as stored (float32, slider limits)
     entry.last = (known, values.tobytes(), ratios)
     return ratios
+
+
+def _drive_carried(entry, garment, blocks, known):
+    """``_drive`` through ``ratio_drivers``: the keys follow the array on the next evaluation."""
+    last = entry.last
+    if last is not None and last[0] == known:
+        if _keys_show(entry, blocks, entry.sent):
+            return last[2]
+        # The drivers no longer carry the ratios (removed or muted by hand): set them up again.
+        entry.carried = False
+        invalidate()
+        return _drive(entry, garment, known)
+    ratios = _ratios(entry, known)
+    if entry.sent is None:
+        blocks.foreach_get("value", entry.values)
+        entry.sent = [entry.values[i].item() for i in entry.key_list]
+        changed = True
+    else:
+        changed = False
+    sent = entry.sent
+    for k, (target, ratio) in enumerate(zip(entry.database.targets, ratios)):
+        if target.joint in known:
+            changed = changed or abs(sent[k] - ratio) > WRITE_TOLERANCE
+            sent[k] = ratio
+    if changed:
+        _widen_sliders(garment.data.shape_keys, entry.key_indices, ratios)
+        ratio_drivers.write(garment, sent)
+        global writes
+        writes += 1
+    entry.last = (known, None, ratios)
+    return ratios
+
+
+def _keys_show(entry, blocks, sent):
+    """Do the target keys hold ``sent`` (to float32 rounding)?"""
+    values = entry.values
+    blocks.foreach_get("value", values)
+    current = values.tolist()
+    return all(abs(current[i] - r) <= 1e-6 for i, r in zip(entry.key_list, sent))
+
+
+def _ratios(entry, known):
+    database = entry.database
+    full = known if len(known) == len(entry.joint_bones) else {
+        j.name: known.get(j.name, (1.0, 0.0, 0.0, 0.0)) for j in database.joints}
+    # Plain Python beats numpy's per-call overhead on small databases (tests/core/test_core_database_small.py).
+    if len(database.targets) <= SMALL_DATABASE:
+        return database.ratios_small(full)
+    return database.evaluate(full).ratios.tolist()
+
+
+def _merge(entry, known, ratios, values):
+    """Put the ratios of the known joints' targets into ``values`` (all key values); True when
+    any moved by more than the write tolerance."""
+    changed = False
+    for index, target, ratio in zip(entry.key_list, entry.database.targets, ratios):
+        if target.joint in known:
+            changed = changed or abs(values[index] - ratio) > WRITE_TOLERANCE
+            values[index] = ratio
+    return changed
 
 
 def drive_ahead(garment, frame):

@@ -104,3 +104,15 @@ def action_fcurves(animation_data):
                     return bag.fcurves
         return None
     return getattr(action, "fcurves", None)
+
+
+def plain_driver(owner, path):
+    """A driver on ``owner``'s ``path`` whose F-curve passes the driver's value through unchanged
+    (new or reused). Blender 4.x adds an identity Generator modifier to a new driver's F-curve
+    and 5.0 two Bezier keys at (0, 0) and (1, 1), which bend values near 0 and 1: both go."""
+    fcurve = owner.driver_add(path)
+    for modifier in list(fcurve.modifiers):
+        fcurve.modifiers.remove(modifier)
+    while len(fcurve.keyframe_points):
+        fcurve.keyframe_points.remove(fcurve.keyframe_points[0], fast=True)
+    return fcurve

@@ -11,7 +11,7 @@ import pytest
 
 from example_garment import world_rotation_to_local
 from helpers import animate
-from kimono_addon.blender import drivers_backend, runtime
+from kimono_addon.blender import drivers_backend, ratio_drivers, runtime
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 KIMONO = os.path.join(REPO_ROOT, "assets", "kimono")
@@ -114,21 +114,29 @@ def test_long_sums_are_cut_into_partial_sums(example):
         assert any("_p1" in f.data_path for f in _our_drivers(garment))
 
 
+def _key_drivers(garment):
+    data = garment.data.shape_keys.animation_data
+    return sorted((f.data_path, f.driver.expression) for f in data.drivers) if data is not None else []
+
+
 def test_removing_the_backend_removes_everything_it_made(animated):
     garment = animated.garment
-    key = garment.data.shape_keys
-    before_props = set(garment.keys())
-    assert garment.animation_data is None and key.animation_data is None
+    bpy.context.scene.frame_set(3)
+    # On the handler backend: one plain driver per target key, reading the handler's ratios.
+    handler_drivers, before_props = _key_drivers(garment), set(garment.keys()) - {"kimono"}
+    assert len(handler_drivers) == len(garment.kimono.targets) and before_props == {ratio_drivers.PROPERTY}
+    assert garment.animation_data is None
     garment.kimono.backend = "drivers"
     assert _our_drivers(garment)
     assert any(name.startswith(drivers_backend.PREFIX) for name in garment.keys())
+    assert ratio_drivers.PROPERTY not in garment.keys() and ("r" not in {e for _, e in _key_drivers(garment)})
     garment.kimono.backend = "handler"
-    assert set(garment.keys()) == before_props
-    assert garment.animation_data is None and key.animation_data is None
-    # The handler drives again.
+    assert set(garment.keys()) <= {"kimono"} and _key_drivers(garment) == [] and garment.animation_data is None
+    # The handler drives again, with its own drivers back.
     bpy.context.scene.frame_set(7)
     bpy.context.scene.frame_set(20)
     assert runtime.is_driven(garment)
+    assert _key_drivers(garment) == handler_drivers and set(garment.keys()) - {"kimono"} == before_props
 
 
 def test_settings_changes_recompile(animated):

@@ -9,7 +9,7 @@ import pytest
 
 from example_garment import world_rotation_to_local
 from helpers import animate, evaluated_positions
-from kimono_addon.blender import handlers, pose_reading, runtime, scene_data
+from kimono_addon.blender import handlers, pose_reading, ratio_drivers, runtime, scene_data
 
 
 def _arm_down_keys(rig, frames=(1, 24), side="Right"):
@@ -292,3 +292,49 @@ def test_mirror_reports_an_asymmetric_mesh(example):
     garment.data.shape_keys.key_blocks["Basis"].data[7].co.x += 0.01
     with pytest.raises(RuntimeError, match="not left-right symmetric: 2 of 1248 vertices have no mirror partner within [0-9.e-]+ \\(largest gap 0.01"):
         bpy.ops.kimono.mirror_targets(source="Right")
+
+
+def _carrier_drivers(garment):
+    data = garment.data.shape_keys.animation_data
+    return [] if data is None else [f for f in data.drivers if ratio_drivers._reads(f, garment)]
+
+
+def test_ratios_reach_the_keys_through_plain_drivers(animated):
+    _check_frames(animated, [4, 9])
+    bpy.context.scene.frame_set(10)
+    garment = animated.garment
+    carriers = _carrier_drivers(garment)
+    assert len(carriers) == len(garment.kimono.targets)
+    assert all(f.driver.is_simple_expression and f.driver.is_valid for f in carriers)
+    # Off: the drivers go, the keys keep the values they had.
+    values = animated.key_values()
+    garment.kimono.enabled = False
+    assert _carrier_drivers(garment) == [] and ratio_drivers.PROPERTY not in garment.keys()
+    assert animated.key_values() == values
+
+
+def test_drivers_removed_by_hand_are_noticed(animated):
+    bpy.context.scene.frame_set(4)
+    garment = animated.garment
+    for fcurve in _carrier_drivers(garment):
+        garment.data.shape_keys.animation_data.drivers.remove(fcurve)
+    with _post_handler_writes() as post_writes:
+        bpy.context.scene.frame_set(5)  # the post handler sees the keys stay behind and writes them
+        bpy.context.scene.frame_set(6)
+    assert post_writes[0] == 1 and len(_carrier_drivers(garment)) == len(garment.kimono.targets)
+    _check_frames(animated, [9, 12])
+
+
+def test_a_key_with_its_own_driver_is_written_from_python(animated):
+    garment = animated.garment
+    garment.kimono.enabled = False
+    own = garment.data.shape_keys.key_blocks["ShoulderRight_40"].driver_add("value")
+    own.driver.type = "SCRIPTED"
+    own.driver.expression = "0.0"
+    garment.kimono.enabled = True
+    bpy.context.scene.frame_set(3)
+    assert any("already has a driver" in m for m in runtime.status(garment))
+    assert _carrier_drivers(garment) == []
+    garment.data.shape_keys.animation_data.drivers.remove(own)
+    runtime.invalidate()
+    _check_frames(animated, [5, 9])

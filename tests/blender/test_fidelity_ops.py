@@ -32,7 +32,11 @@ def test_operator_sets_the_thresholds_core_chooses(example):
 def test_operator_refuses_a_garment_whose_keys_are_gone(example):
     example.import_targets()
     garment = example.garment
-    garment.shape_key_remove(garment.data.shape_keys.key_blocks[1])
+    # The operator, as from the UI: Object.shape_key_remove from Python crashes Blender 4.5 and
+    # 5.0 at the next update when the Key has drivers with variables (README, Known issues).
+    garment.active_shape_key_index = 1
+    with bpy.context.temp_override(object=garment, active_object=garment):
+        assert bpy.ops.object.shape_key_remove() == {"FINISHED"}
     before = [j.threshold for j in garment.kimono.joints]
     with pytest.raises(RuntimeError, match="shape keys missing"):
         bpy.ops.kimono.auto_thresholds()
