@@ -36,7 +36,7 @@ extension: $(VENV_DIR)/bpy-$(BPY)/.installed
 demo: $(VENV_DIR)/bpy-$(BPY)/.installed
 	$(PY) scripts/demo.py $(DEMO_ARGS)
 
-# Not part of `make test`: about 5 minutes on 2 cores; writes bench/results.json.
+# Not part of `make test`: about 3 minutes on 2 cores; writes bench/results.json.
 bench: $(VENV_DIR)/bpy-$(BPY)/.installed
 	$(PY) scripts/bench.py $(BENCH_ARGS)
 

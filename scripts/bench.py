@@ -7,9 +7,10 @@ Every scene runs in a fresh process (the bpy wheel), so peak memory is per scene
 
   handler_us   the add-on's own Python time per frame (its frame_change_pre + frame_change_post
                handlers), median and p95 in microseconds, handler backend;
-  writes       where the handler's extra time goes: the same values written by a pre handler
-               that computes nothing, into the original Key with an update tag (as the handler
-               does) and into the evaluated Key (no tag);
+  writes       what writing key values costs Blender: the same values written by a pre handler
+               that computes nothing, into the key values (which tags the Key: Blender then
+               copies all of it, the reason the handler hands its ratios to drivers instead)
+               and into the evaluated Key only (no tag; the original Key is left behind);
   full frames  ``scene.frame_set(f)`` plus the evaluated garment's vertices read back with
                ``foreach_get``, for: the handler backend, the drivers backend, the same values
                baked as F-curves on the keys (Blender's own cost: the limit), skinning only (the
@@ -224,6 +225,8 @@ def measure(config):
         copy.data = garment.data.copy()
         copy.name = f"{garment.name}_{label}"
         copy.kimono.enabled = label == "drivers"
+        if copy.data.shape_keys.animation_data is not None:
+            copy.data.shape_keys.animation_data_clear()  # the handler's drivers, copied with the Key
         scene.collection.objects.link(copy)
         copies[label] = copy
     copies["drivers"].kimono.backend = "drivers"
@@ -241,10 +244,10 @@ def measure(config):
     else:
         scene.collection.objects.unlink(copies.pop("cloth"))
 
-    # Where the handler's frame goes: the same values written from a pre handler without any
-    # evaluation, into the original Key with an update tag (what the handler does: Blender then
-    # copies the whole Key, every key block's coordinates, to its evaluated copy) or straight
-    # into the evaluated Key (no tag, no copy; the original is left behind).
+    # What writing key values costs: the same values written from a pre handler without any
+    # evaluation, into the key values (the Key is tagged: Blender then copies the whole Key,
+    # every key block's coordinates, to its evaluated copy) or straight into the evaluated Key
+    # (no tag, no copy; the original is left behind).
     writes_key = copies["writes"].data.shape_keys
     writing = {"mode": None}
 
