@@ -9,9 +9,10 @@ Layout (all intermediate values are custom properties ``kimono_drv_*`` on the ga
 - ``kimono_drv_c_J``: joint J's threshold (a plain value, read as variable ``c``);
 - ``kimono_drv_d_K``: target K's pose difference ``D`` from the joint bone's quaternion channels;
 - per joint ``n`` (similar count), ``s`` (their sum of ``D``, mode ``paper``), ``m`` (smallest
-  ``D``, fallback ``nearest``), ``e`` (exact matches) and ``W`` (sum of Shepard weights, mode
-  ``smooth``), with per target ``w`` (its Shepard weight); sums too long for one expression (255
-  characters) are cut into partial sums ``..._pI`` and added up;
+  ``D``: fallback ``nearest``, and mode ``smooth``), ``C`` (its reach ``max(c, 2 m)``), ``e``
+  (exact matches), ``W`` (sum of Shepard weights) and ``f`` (fade to rest, fallback ``rest``)
+  for mode ``smooth``, with per target ``w`` (its Shepard weight); sums too long for one
+  expression (255 characters) are cut into partial sums ``..._pI`` and added up;
 - on the garment's Key, a driver per target key value giving its ratio.
 
 Values between drivers are single precision (Blender's driver values are floats); ratios agree
@@ -185,32 +186,39 @@ def compile_drivers(garment):
             channels = _channel_variables(armature, joint.bone)
             d = {k: build.computed(f"d_{k}", _distance_expression(examples[k]), channels) for k in members}
             c = ("c", threshold)
-            n = build.reduce(f"n_{j}", [("({v}<=c)", d[k]) for k in members], shared=[c])
-            similar = {"n": n}
+            similar = {}
             if database.mode == "paper":
+                similar["n"] = build.reduce(f"n_{j}", [("({v}<=c)", d[k]) for k in members], shared=[c])
                 similar["s"] = build.reduce(f"s_{j}", [("{v}*({v}<=c)", d[k]) for k in members], shared=[c])
+                if database.fallback == "nearest":
+                    similar["m"] = build.reduce(f"m_{j}", [("{v}", d[k]) for k in members], combine="min")
             else:
+                # ratios.smooth_ratios: everything within reach C = max(c, 2 D_min).
+                similar["m"] = build.reduce(f"m_{j}", [("{v}", d[k]) for k in members], combine="min")
+                reach = build.computed(f"C_{j}", "max(c,2*m)", [c, ("m", similar["m"])])
+                similar["C"] = reach
+                similar["n"] = build.reduce(f"n_{j}", [("({v}<=C)", d[k]) for k in members], shared=[("C", reach)])
                 similar["e"] = build.reduce(f"e_{j}", [("({v}<=0)", d[k]) for k in members])
-                w = {k: build.computed(f"w_{k}", "pow((c-d)/d,2) if d>0 and d<=c else 0", [("c", threshold), ("d", d[k])])
+                w = {k: build.computed(f"w_{k}", "pow((C-d)/d,2) if d>0 and d<=C else 0", [("C", reach), ("d", d[k])])
                      for k in members}
                 similar["W"] = build.reduce(f"W_{j}", [("{v}", w[k]) for k in members])
-            if database.fallback == "nearest":
-                similar["m"] = build.reduce(f"m_{j}", [("{v}", d[k]) for k in members], combine="min")
+                if database.fallback == "rest":
+                    similar["f"] = build.computed(f"f_{j}", "min(max(2-m/c,0),1)", [c, ("m", similar["m"])])
             for position, k in enumerate(members):
                 target = database.targets[k]
-                earlier_same = any(tuple(examples[i]) == tuple(examples[k]) for i in members[:position])
-                fallback = "d<=m" if database.fallback == "nearest" and not earlier_same else "0"
+                variables = [("d", d[k]), ("c", threshold)]
                 if database.mode == "paper":
+                    earlier_same = any(tuple(examples[i]) == tuple(examples[k]) for i in members[:position])
+                    fallback = "d<=m" if database.fallback == "nearest" and not earlier_same else "0"
                     expression = f"({fallback}) if n==0 else 0 if d>c else 1 if n==1 else (s-d)/((n-1)*s) if s>0 else 1/n"
-                    names = ("n", "s")
+                    names = ("n", "s", "m") if fallback != "0" else ("n", "s")
                 else:
-                    expression = f"({fallback}) if n==0 else 0 if d>c else (d<=0)/e if e>0 else w/W if W>0 else 1/n"
-                    names = ("n", "e", "W")
-                variables = [("d", d[k]), ("c", threshold)] + [(v, similar[v]) for v in names]
-                if fallback != "0":
-                    variables.append(("m", similar["m"]))
-                if database.mode == "smooth":
+                    expression = "0 if d>C else (d<=0)/e if e>0 else w/W if W>0 else 1/n"
+                    if database.fallback == "rest":
+                        expression = f"f*({expression})"
+                    names = ("C", "n", "e", "W", "f") if database.fallback == "rest" else ("C", "n", "e", "W")
                     variables.append(("w", w[k]))
+                variables += [(v, similar[v]) for v in names]
                 path = f'key_blocks["{_escape(target.name)}"].value'
                 block = key.key_blocks[target.name]
                 block.slider_min, block.slider_max = min(block.slider_min, 0.0), max(block.slider_max, 1.0)

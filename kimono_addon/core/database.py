@@ -99,9 +99,9 @@ class Database:
         for small databases, where numpy's per-call overhead is most of the cost.
 
         Only the examples that can matter get their exact distance (the same operations as
-        ``evaluate``, so the same numbers): those that may be within the threshold and, when none
-        is, those that may be the nearest. The quaternions' dot product rules out the others:
-        ``D <= c`` needs ``|q.e| >= cos(sqrt(c))``.
+        ``evaluate``, so the same numbers): those that may be within the threshold (for
+        ``smooth``, within its reach) and those that may be the nearest. The quaternions' dot
+        product rules out the others: ``D <= c`` needs ``|q.e| >= cos(sqrt(c))``.
         """
         result = [0.0] * len(self.targets)
         for name, c, bound, examples in self._plain:
@@ -111,7 +111,13 @@ class Database:
                 self.evaluate(rotations)  # raises the QuaternionError
             aw, ax, ay, az = aw / norm, ax / norm, ay / norm, az / norm
             dots = [abs(aw * bw + ax * bx + ay * by + az * bz) for _, bw, bx, by, bz in examples]
-            floor = min(bound, max(dots) - _DOT_SLACK) if self.fallback == "nearest" else bound
+            if self.mode == "smooth":  # all within reach: D <= max(c, 2 D_min)
+                nearest_half = math.acos(min(max(dots), 1.0))
+                floor = min(bound, math.cos(min(math.sqrt(2.0) * nearest_half, math.pi / 2)) - _DOT_SLACK)
+            elif self.fallback == "nearest":  # all that may be the nearest
+                floor = min(bound, max(dots) - _DOT_SLACK)
+            else:
+                floor = bound
             chosen = [example for example, dot in zip(examples, dots) if dot >= floor]
             d = []
             for _, bw, bx, by, bz in chosen:
@@ -150,22 +156,14 @@ def _dot_bound(threshold):
 
 def _segment_ratios(d, c, segment, starts, count, mode, fallback):
     """``ratios.blend_ratios`` for every joint at once; ``segment`` numbers each target's joint."""
+    if mode == "smooth":
+        return _segment_smooth(d, c, segment, starts, count, fallback)
     similar = d <= c
     n = np.bincount(segment, similar, count)[segment]
-    if mode == "paper":
-        total = np.bincount(segment, np.where(similar, d, 0.0), count)[segment]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            spread = np.where(total > 0, (total - d) / ((n - 1) * total), 1.0 / n)
-        r = np.where(similar, np.where(n == 1, 1.0, spread), 0.0)
-    else:
-        exact = similar & (d <= 0.0)
-        n_exact = np.bincount(segment, exact, count)[segment]
-        nearest = np.minimum.reduceat(np.where(similar, d, np.inf), starts)[segment]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            w = np.where(similar & (n_exact == 0), ((c - d) * (nearest / d)) ** 2, 0.0)
-            total = np.bincount(segment, w, count)[segment]
-            shared = np.where(n_exact > 0, exact / n_exact, 1.0 / n)
-            r = np.where(similar, np.where((n_exact == 0) & (total > 0), w / total, shared), 0.0)
+    total = np.bincount(segment, np.where(similar, d, 0.0), count)[segment]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        spread = np.where(total > 0, (total - d) / ((n - 1) * total), 1.0 / n)
+    r = np.where(similar, np.where(n == 1, 1.0, spread), 0.0)
     empty = n == 0
     if fallback == "nearest" and np.any(empty):
         closest = np.minimum.reduceat(d, starts)[segment]
@@ -175,39 +173,67 @@ def _segment_ratios(d, c, segment, starts, count, mode, fallback):
     return r
 
 
+def _segment_smooth(d, c, segment, starts, count, fallback):
+    """``ratios.smooth_ratios`` for every joint at once."""
+    nearest = np.minimum.reduceat(d, starts)[segment]
+    limit = np.maximum(c, 2.0 * nearest)  # ratios.reach
+    similar = d <= limit
+    n = np.bincount(segment, similar, count)[segment]
+    exact = similar & (d <= 0.0)
+    n_exact = np.bincount(segment, exact, count)[segment]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = np.where(similar & (n_exact == 0), ((limit - d) * (nearest / d)) ** 2, 0.0)
+        total = np.bincount(segment, w, count)[segment]
+        shared = np.where(n_exact > 0, exact / n_exact, 1.0 / n)
+        r = np.where(similar, np.where((n_exact == 0) & (total > 0), w / total, shared), 0.0)
+    if fallback == "rest":
+        r = r * np.clip(2.0 - nearest / c, 0.0, 1.0)  # ratios.rest_fade
+    return r
+
+
 def _plain_ratios(d, c, mode, fallback):
     """``_segment_ratios`` for one joint's distances ``d`` (a list), in plain Python."""
+    if mode == "smooth":
+        return _plain_smooth(d, c, fallback)
     similar = [x <= c for x in d]
     n = sum(similar)
-    if mode == "paper":
-        total = 0.0
-        for x, s in zip(d, similar):
-            total += x if s else 0.0
-        if n == 1:
-            r = [1.0 if s else 0.0 for s in similar]
-        elif total > 0:
-            r = [(total - x) / ((n - 1) * total) if s else 0.0 for x, s in zip(d, similar)]
-        else:
-            r = [1.0 / n if s else 0.0 for s in similar]
+    total = 0.0
+    for x, s in zip(d, similar):
+        total += x if s else 0.0
+    if n == 1:
+        r = [1.0 if s else 0.0 for s in similar]
+    elif total > 0:
+        r = [(total - x) / ((n - 1) * total) if s else 0.0 for x, s in zip(d, similar)]
     else:
-        exact = [s and x <= 0.0 for x, s in zip(d, similar)]
-        n_exact = sum(exact)
-        if n_exact:
-            r = [1.0 / n_exact if e else 0.0 for e in exact]
-        elif n:
-            nearest = min(x for x, s in zip(d, similar) if s)
-            w = [((c - x) * (nearest / x)) ** 2 if s else 0.0 for x, s in zip(d, similar)]
-            total = 0.0
-            for x in w:
-                total += x
-            if total > 0:
-                r = [x / total if s else 0.0 for x, s in zip(w, similar)]
-            else:
-                r = [1.0 / n if s else 0.0 for s in similar]
-        else:
-            r = [0.0] * len(d)
+        r = [1.0 / n if s else 0.0 for s in similar]
     if n == 0:
         r = [0.0] * len(d)
         if fallback == "nearest" and d:
             r[d.index(min(d))] = 1.0
+    return r
+
+
+def _plain_smooth(d, c, fallback):
+    """``_segment_smooth`` for one joint, in plain Python, operation for operation."""
+    if not d:
+        return []
+    nearest = min(d)
+    limit = max(c, 2.0 * nearest)
+    similar = [x <= limit for x in d]
+    n = sum(similar)
+    exact = [s and x <= 0.0 for x, s in zip(d, similar)]
+    n_exact = sum(exact)
+    if n_exact:
+        return [1.0 / n_exact if e else 0.0 for e in exact]
+    w = [((limit - x) * (nearest / x)) ** 2 if s else 0.0 for x, s in zip(d, similar)]
+    total = 0.0
+    for x in w:
+        total += x
+    if total > 0:
+        r = [x / total if s else 0.0 for x, s in zip(w, similar)]
+    else:
+        r = [1.0 / n if s else 0.0 for s in similar]
+    if fallback == "rest":
+        fade = min(max(2.0 - nearest / c, 0.0), 1.0)
+        r = [x * fade for x in r]
     return r

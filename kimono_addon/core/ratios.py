@@ -1,7 +1,8 @@
 """Blend ratios of one joint's examples from their pose differences ``D`` to the input pose.
 
 ``paper`` is the published method; ``smooth`` is its continuous variant. Both return one ratio
-per example, non-negative, summing to 1 whenever any example is used.
+per example, non-negative, summing to 1 whenever any example is used (``smooth`` with fallback
+``rest`` sums to less while it fades to the rest shape).
 """
 import numpy as np
 
@@ -42,32 +43,54 @@ def paper_ratios(distances, threshold, fallback="nearest"):
     return ratios
 
 
-def smooth_ratios(distances, threshold, fallback="nearest"):
-    """Normalised Shepard weights ``w_k = ((c - D_k)_+ / (c * D_k))^2``.
+def reach(nearest, threshold):
+    """How far ``smooth`` looks: the threshold, or twice the nearest example's difference when
+    that is farther. Some example is always within reach, so no fallback is ever needed."""
+    return max(threshold, 2.0 * nearest)
 
-    ``w`` falls to 0 at the threshold, so examples enter and leave without a jump, and grows
-    without bound as ``D_k -> 0``, so an example has ratio exactly 1 at its own pose (examples
-    sitting exactly at the input pose share the ratio equally).
+
+def rest_fade(nearest, threshold):
+    """``smooth`` with fallback ``rest``: the share the examples keep, 1 while the nearest is
+    within the threshold, falling linearly to 0 at twice it (the rest shape takes the rest)."""
+    return min(max(2.0 - nearest / threshold, 0.0), 1.0)
+
+
+def smooth_ratios(distances, threshold, fallback="nearest"):
+    """Normalised Shepard weights ``w_k = ((C - D_k)_+ / (C * D_k))^2`` over the examples
+    within ``C = reach(D_min, c)``.
+
+    ``w`` falls to 0 at ``C``, so examples enter and leave without a jump, and grows without
+    bound as ``D_k -> 0``, so an example has ratio exactly 1 at its own pose (examples sitting
+    exactly at the input pose share the ratio equally). ``C`` follows the nearest example once
+    it is farther than half the threshold, so beyond the examples the nearest ones cross-fade
+    instead of switching: the ratios are continuous in the pose everywhere. Within half the
+    threshold of an example this is the plain Shepard blend over the similar set ``D <= c``.
+    Fallback ``rest`` scales the ratios by ``rest_fade``.
     """
     distances = np.asarray(distances, dtype=float)
-    similar = distances <= threshold
-    if not np.any(similar):
-        return _fallback(distances, fallback)
+    if fallback not in FALLBACKS:
+        raise ValueError(f"fallback {fallback!r} is not one of {FALLBACKS}")
     ratios = np.zeros_like(distances)
+    if not distances.size:
+        return ratios
+    nearest = float(np.min(distances))
+    limit = reach(nearest, threshold)
+    similar = distances <= limit
     exact = similar & (distances <= 0.0)
     if np.any(exact):
         ratios[exact] = 1.0 / np.count_nonzero(exact)
         return ratios
-    # Scaled by (c * D_min)^2, which the normalisation cancels, so that tiny distances cannot
-    # overflow to inf (and inf / inf to NaN): every scaled weight is at most c^2.
-    nearest = float(np.min(distances[similar]))
-    weights = np.where(similar, (np.maximum(threshold - distances, 0.0) * (nearest / np.where(similar, distances, 1.0))) ** 2, 0.0)
+    # Scaled by (C * D_min)^2, which the normalisation cancels, so that tiny distances cannot
+    # overflow to inf (and inf / inf to NaN): every scaled weight is at most C^2.
+    weights = np.where(similar, (np.maximum(limit - distances, 0.0) * (nearest / np.where(similar, distances, 1.0))) ** 2, 0.0)
     total = float(np.sum(weights))
-    if total <= 0.0:
-        # Every similar example sits exactly on the threshold: treat them alike.
+    if total > 0.0:
+        ratios = weights / total
+    else:  # underflow only: the nearest always has weight (C - D_min)^2 >= D_min^2
         ratios[similar] = 1.0 / np.count_nonzero(similar)
-        return ratios
-    return weights / total
+    if fallback == "rest":
+        ratios = ratios * rest_fade(nearest, threshold)
+    return ratios
 
 
 def blend_ratios(distances, threshold, mode="paper", fallback="nearest"):

@@ -86,12 +86,12 @@ def test_small_path_on_the_threshold(mode, fallback, example, axis, nudge):
 
 @pytest.mark.parametrize("mode", ratios.MODES)
 def test_small_path_between_equally_near_examples(mode):
-    # Halfway between two examples, far outside the threshold: the nearest fallback picks the
-    # first, as ``evaluate`` does.
+    # Halfway between two examples, far outside the threshold: ``paper``'s nearest fallback picks
+    # the first, as ``evaluate`` does; ``smooth`` reaches both and shares.
     targets = [Target("A", "ShoulderRight", turn([0, 0, 1], 1.0)), Target("B", "ShoulderRight", turn([0, 0, 1], -1.0))]
     database = Database(JOINTS, targets, mode, "nearest")
     _same(database, {"ShoulderRight": (1, 0, 0, 0), "ElbowRight": (1, 0, 0, 0), "HandLeft": (1, 0, 0, 0)})
-    assert database.ratios_small({"ShoulderRight": (1, 0, 0, 0)}) == [1.0, 0.0]
+    assert database.ratios_small({"ShoulderRight": (1, 0, 0, 0)}) == ([1.0, 0.0] if mode == "paper" else [0.5, 0.5])
 
 
 def test_small_path_rejects_what_evaluate_rejects():

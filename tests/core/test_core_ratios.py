@@ -243,3 +243,48 @@ def test_smooth_approaches_one_near_an_examples_own_pose():
     for eps in (1e-3, 1e-5, 1e-8):
         assert ratios.smooth_ratios([eps, 0.02, 0.03], THRESHOLD)[0] > 1.0 - 40 * eps**2 / 0.02**2 - 1e-12
     assert ratios.smooth_ratios([1e-8, 0.02, 0.03], THRESHOLD)[0] == pytest.approx(1.0, abs=1e-10)
+
+
+@given(examples_and_pose(), st.sampled_from(ratios.FALLBACKS))
+def test_smooth_is_continuous_in_the_pose_everywhere(case, fallback):
+    # Far from every example too: the reach follows the nearest, so no fallback switches.
+    from kimono_addon.core import quaternion as qn
+
+    examples, start, step = case
+    assume(all(qn.pose_distance(a, b) > 1e-4 for i, a in enumerate(examples) for b in examples[:i]))
+    far = qn.multiply(start, qn.from_axis_angle(step[1:] if np.linalg.norm(step[1:]) > 1e-6 else [1, 0, 0], 1.2))
+    tiny = qn.from_axis_angle([0.3, -0.5, 0.8], 1e-7)
+    d0 = qn.pose_distance(far, examples)
+    d1 = qn.pose_distance(qn.multiply(far, tiny), examples)
+    assume(d0.min() > 1e-4)
+    change = np.abs(ratios.smooth_ratios(d1, THRESHOLD, fallback) - ratios.smooth_ratios(d0, THRESHOLD, fallback)).max()
+    assert change < 1e-3
+
+
+def test_smooth_cross_fades_between_two_far_examples():
+    # Sweeping from example A's side to B's, both far outside the threshold: paper's nearest
+    # fallback switches at once, smooth passes through 0.5 without a jump.
+    sweep = np.linspace(0.3, 0.5, 401)
+    curve = np.array([ratios.smooth_ratios([x, 0.8 - x], THRESHOLD)[0] for x in sweep])
+    paper = np.array([ratios.paper_ratios([x, 0.8 - x], THRESHOLD)[0] for x in sweep])
+    assert np.abs(np.diff(curve)).max() < 0.02 and np.abs(np.diff(paper)).max() == 1.0
+    assert curve[200] == pytest.approx(0.5) and curve[0] > 0.95 and curve[-1] < 0.05 and np.all(np.diff(curve) <= 0)
+
+
+@given(st.lists(st.floats(min_value=1e-6, max_value=1.0), min_size=1, max_size=6))
+def test_smooth_rest_fades_to_the_rest_shape(d):
+    d = np.array(d)
+    nearest_way, rest_way = ratios.smooth_ratios(d, THRESHOLD), ratios.smooth_ratios(d, THRESHOLD, "rest")
+    fade = ratios.rest_fade(d.min(), THRESHOLD)
+    np.testing.assert_allclose(rest_way, nearest_way * fade, atol=1e-15)
+    assert np.sum(rest_way) == pytest.approx(fade)
+    assert (fade == 1.0) == (d.min() <= THRESHOLD) and (fade == 0.0) == (d.min() >= 2 * THRESHOLD)
+
+
+@given(st.lists(st.floats(min_value=1e-6, max_value=0.2), min_size=1, max_size=6), st.floats(1e-6, 0.5 * THRESHOLD))
+def test_smooth_near_an_example_is_the_plain_shepard_blend(others, nearest):
+    # Within half the threshold of an example, the reach is the threshold itself.
+    d = np.array([nearest] + others)
+    similar = d <= THRESHOLD
+    w = np.where(similar, ((THRESHOLD - d) / (THRESHOLD * d)) ** 2, 0.0)
+    np.testing.assert_allclose(ratios.smooth_ratios(d, THRESHOLD), w / w.sum(), rtol=1e-9, atol=1e-12)
