@@ -1,4 +1,5 @@
 """Driving-joint names: the 25 Kinect v2 ``JointType`` names the method was designed with."""
+import re
 
 KINECT_JOINTS = (
     "SpineBase", "SpineMid", "Neck", "Head",
@@ -14,16 +15,23 @@ DEFAULT_JOINTS = ("ShoulderRight", "ShoulderLeft", "ElbowRight", "ElbowLeft")
 DEFAULT_THRESHOLD = 0.05
 
 
+# A side word stands alone: not inside another word ("Bright", "Copyright", "Righteous").
+_SIDE_WORDS = (
+    re.compile(r"(?<![A-Za-z])(left|right)(?![a-z])"),
+    re.compile(r"(Left|Right)(?![a-z])"),
+    re.compile(r"(?<![A-Z])(LEFT|RIGHT)(?![A-Z])"),
+)
+_SWAP = {"left": "right", "right": "left", "Left": "Right", "Right": "Left", "LEFT": "RIGHT", "RIGHT": "LEFT"}
+
+
 def mirror_name(name):
     """``ShoulderLeft`` <-> ``ShoulderRight``, ``upper_arm.L`` <-> ``upper_arm.R``, ``LeftArm`` <-> ``RightArm``.
 
     Returns the name unchanged where it has no side.
     """
-    for a, b in (("Left", "Right"), ("left", "right"), ("LEFT", "RIGHT")):
-        if a in name:
-            return name.replace(a, b)
-        if b in name:
-            return name.replace(b, a)
+    for pattern in _SIDE_WORDS:
+        if pattern.search(name):
+            return pattern.sub(lambda match: _SWAP[match.group(1)], name)
     for a, b in ((".L", ".R"), ("_L", "_R"), (".l", ".r"), ("_l", "_r")):
         if name.endswith(a):
             return name[: -len(a)] + b

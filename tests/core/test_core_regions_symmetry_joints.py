@@ -166,6 +166,10 @@ def test_mirror_correspondence_far_from_the_origin_and_empty():
         ("LEFT_EYE", "RIGHT_EYE"),
         ("SpineBase", "SpineBase"),
         ("Head", "Head"),
+        ("Bright", "Bright"),  # side words inside other words are not sides
+        ("Copyright_Left", "Copyright_Right"),
+        ("upright.L", "upright.R"),
+        ("BRIGHTNESS", "BRIGHTNESS"),
         ("", ""),
     ],
 )
@@ -187,9 +191,12 @@ sides = st.sampled_from(["Left", "Right", "left", "right", "LEFT", "RIGHT"])
 suffixes = st.sampled_from([".L", ".R", "_L", "_R", ".l", ".r", "_l", "_r"])
 
 
-@given(stems, sides, stems)
-def test_mirror_name_round_trips_side_words(before, side, after):
-    name = before + side + after
+separators = st.sampled_from(["_", ".", ":", "-", " "])
+
+
+@given(stems, separators, sides, separators, stems)
+def test_mirror_name_round_trips_side_words(before, left_of, side, right_of, after):
+    name = before + left_of + side + right_of + after
     assert joints.mirror_name(name) != name
     assert joints.mirror_name(joints.mirror_name(name)) == name
 
