@@ -17,6 +17,7 @@ class Joint:
     bone: str
     threshold: float
     region: str = ""
+    power: float = 2.0  # the Shepard power of mode ``fitted``
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,9 @@ class Database:
         bad = [j.name for j in self.joints if not (j.threshold > 0 and np.isfinite(j.threshold))]
         if bad:
             raise ValueError(f"joints {', '.join(bad)} need a positive threshold")
+        bad = [j.name for j in self.joints if not (j.power > 0 and np.isfinite(j.power))]
+        if bad:
+            raise ValueError(f"joints {', '.join(bad)} need a positive power")
         self._examples = quaternion.as_unit(np.array([t.rotation for t in self.targets], dtype=float).reshape(-1, 4))
         target_joint = np.array([joint_index[t.joint] for t in self.targets], dtype=int)
         # Sorted copy: ``_order[k]`` is the database index of the k-th sorted target.
@@ -65,7 +69,9 @@ class Database:
         self._segment = target_joint[self._order]
         self._sorted_examples = self._examples[self._order]
         self._thresholds = np.array([self.joints[j].threshold for j in self._segment], dtype=float)
+        self._powers = np.array([self.joints[j].power for j in self._segment], dtype=float)
         used = np.unique(self._segment)
+        self._used_joints = used
         self._starts = np.searchsorted(self._segment, used)
         self._segment_of_used = np.searchsorted(used, self._segment)  # 0..len(used)-1 per sorted target
         self._used_count = len(used)
@@ -74,7 +80,8 @@ class Database:
         # within the threshold can have, and its examples as (database index, w, x, y, z).
         self._plain = [
             (self.joints[j].name, float(self.joints[j].threshold), _dot_bound(self.joints[j].threshold),
-             [(int(k), *(float(v) for v in self._examples[k])) for k in self._order[self._segment == j]])
+             [(int(k), *(float(v) for v in self._examples[k])) for k in self._order[self._segment == j]],
+             float(self.joints[j].power))
             for j in used.tolist()
         ]
 
@@ -86,8 +93,13 @@ class Database:
         inputs = quaternion.as_unit(np.array(
             [rotations[j.name] if i in self._used else quaternion.IDENTITY for i, j in enumerate(self.joints)], dtype=float))
         d_sorted = quaternion.unit_pose_distance(inputs[self._segment], self._sorted_examples)
-        r_sorted = _segment_ratios(d_sorted, self._thresholds, self._segment_of_used, self._starts,
-                                   self._used_count, self.mode, self.fallback)
+        if self.mode == "fitted":
+            rest = quaternion.unit_pose_distance(inputs[self._used_joints], np.tile(quaternion.IDENTITY, (self._used_count, 1)))
+            r_sorted = _segment_fitted(d_sorted, rest, self._thresholds, self._powers, self._segment_of_used,
+                                       self._starts, self._used_count)
+        else:
+            r_sorted = _segment_ratios(d_sorted, self._thresholds, self._segment_of_used, self._starts,
+                                       self._used_count, self.mode, self.fallback)
         distances = np.empty(n)
         result = np.empty(n)
         distances[self._order] = d_sorted
@@ -104,15 +116,18 @@ class Database:
         product rules out the others: ``D <= c`` needs ``|q.e| >= cos(sqrt(c))``.
         """
         result = [0.0] * len(self.targets)
-        for name, c, bound, examples in self._plain:
+        for name, c, bound, examples, power in self._plain:
             aw, ax, ay, az = (float(v) for v in rotations[name])
             norm = math.sqrt(aw * aw + ax * ax + ay * ay + az * az)
             if not (1e-12 <= norm < math.inf):
                 self.evaluate(rotations)  # raises the QuaternionError
             aw, ax, ay, az = aw / norm, ax / norm, ay / norm, az / norm
             dots = [abs(aw * bw + ax * bx + ay * by + az * bz) for _, bw, bx, by, bz in examples]
-            if self.mode == "smooth":  # all within reach: D <= max(c, 2 D_min)
+            if self.mode != "paper":  # all within reach: D <= max(c, 2 D_min)
                 nearest_half = math.acos(min(max(dots), 1.0))
+                if self.mode == "fitted":
+                    rest_half = _half_angle(aw, ax, ay, az, 1.0, 0.0, 0.0, 0.0)
+                    nearest_half = min(nearest_half, rest_half)
                 floor = min(bound, math.cos(min(math.sqrt(2.0) * nearest_half, math.pi / 2)) - _DOT_SLACK)
             elif self.fallback == "nearest":  # all that may be the nearest
                 floor = min(bound, max(dots) - _DOT_SLACK)
@@ -121,13 +136,14 @@ class Database:
             chosen = [example for example, dot in zip(examples, dots) if dot >= floor]
             d = []
             for _, bw, bx, by, bz in chosen:
-                vx = aw * bx - bw * ax - (ay * bz - az * by)
-                vy = aw * by - bw * ay - (az * bx - ax * bz)
-                vz = aw * bz - bw * az - (ax * by - ay * bx)
-                half = math.atan2(math.sqrt(vx * vx + vy * vy + vz * vz), abs(aw * bw + ax * bx + ay * by + az * bz))
+                half = _half_angle(aw, ax, ay, az, bw, bx, by, bz)
                 d.append(half * half)
-            for example, r in zip(chosen, _plain_ratios(d, c, self.mode, self.fallback)):
-                result[example[0]] = r
+            if self.mode == "fitted":
+                r = _plain_fitted(d, rest_half * rest_half, c, power)
+            else:
+                r = _plain_ratios(d, c, self.mode, self.fallback)
+            for example, ratio in zip(chosen, r):
+                result[example[0]] = ratio
         return result
 
     def describe(self):
@@ -141,6 +157,14 @@ class Database:
                 for i, t in enumerate(self.targets)
             ],
         }
+
+
+def _half_angle(aw, ax, ay, az, bw, bx, by, bz):
+    """``quaternion.unit_pose_distance``'s half angle, operation for operation, for two unit quaternions."""
+    vx = aw * bx - bw * ax - (ay * bz - az * by)
+    vy = aw * by - bw * ay - (az * bx - ax * bz)
+    vz = aw * bz - bw * az - (ax * by - ay * bx)
+    return math.atan2(math.sqrt(vx * vx + vy * vy + vz * vz), abs(aw * bw + ax * bx + ay * by + az * bz))
 
 
 # Margin on the dot-product bound: far above its rounding error, far below any pose difference
@@ -237,3 +261,43 @@ def _plain_smooth(d, c, fallback):
         fade = min(max(2.0 - nearest / c, 0.0), 1.0)
         r = [x * fade for x in r]
     return r
+
+
+def _segment_fitted(d, rest, c, power, segment, starts, count):
+    """``ratios.fitted_ratios`` for every joint at once; ``rest``: per used joint its difference
+    to the rest pose."""
+    nearest_used = np.minimum(np.minimum.reduceat(d, starts), rest)
+    limit_used = np.maximum(c[starts], 2.0 * nearest_used)  # ratios.reach
+    nearest, limit = nearest_used[segment], limit_used[segment]
+    similar = d <= limit
+    rest_similar = rest <= limit_used
+    exact = similar & (d <= 0.0)
+    n_exact = np.bincount(segment, exact, count) + (rest_similar & (rest <= 0.0))
+    n_similar = np.bincount(segment, similar, count) + rest_similar
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = np.where(similar & (n_exact[segment] == 0), ((limit - d) * (nearest / d)) ** power, 0.0)
+        w_rest = np.where(rest_similar & (n_exact == 0), ((limit_used - rest) * (nearest_used / rest)) ** power[starts], 0.0)
+        total = (np.bincount(segment, w, count) + w_rest)[segment]
+        shared = np.where(n_exact[segment] > 0, exact / n_exact[segment], 1.0 / n_similar[segment])
+        return np.where(similar, np.where((n_exact[segment] == 0) & (total > 0), w / total, shared), 0.0)
+
+
+def _plain_fitted(d, rest, c, power):
+    """``_segment_fitted`` for one joint, in plain Python, operation for operation."""
+    nearest = min(min(d, default=math.inf), rest)
+    limit = max(c, 2.0 * nearest)
+    similar = [x <= limit for x in d]
+    rest_similar = rest <= limit
+    exact = [s and x <= 0.0 for x, s in zip(d, similar)]
+    n_exact = sum(exact) + (rest_similar and rest <= 0.0)
+    n_similar = sum(similar) + rest_similar
+    if n_exact:
+        return [1.0 / n_exact if e else 0.0 for e in exact]
+    w = [((limit - x) * (nearest / x)) ** power if s else 0.0 for x, s in zip(d, similar)]
+    total = 0.0
+    for x in w:
+        total += x
+    total += ((limit - rest) * (nearest / rest)) ** power if rest_similar else 0.0
+    if total > 0:
+        return [x / total if s else 0.0 for x, s in zip(w, similar)]
+    return [1.0 / n_similar if s else 0.0 for s in similar]

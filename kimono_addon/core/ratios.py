@@ -1,12 +1,13 @@
 """Blend ratios of one joint's examples from their pose differences ``D`` to the input pose.
 
-``paper`` is the published method; ``smooth`` is its continuous variant. Both return one ratio
-per example, non-negative, summing to 1 whenever any example is used (``smooth`` with fallback
-``rest`` sums to less while it fades to the rest shape).
+``paper`` is the published method; ``smooth`` is its continuous variant; ``fitted`` is the
+shape-aware one (``smooth`` with the rest pose as an example and a fitted power). All return one
+ratio per example, non-negative, summing to 1 whenever any example is used (``smooth`` with
+fallback ``rest`` and ``fitted`` sum to less where the rest shape takes a share).
 """
 import numpy as np
 
-MODES = ("paper", "smooth")
+MODES = ("paper", "smooth", "fitted")
 FALLBACKS = ("nearest", "rest")
 
 
@@ -93,9 +94,34 @@ def smooth_ratios(distances, threshold, fallback="nearest"):
     return ratios
 
 
+def fitted_ratios(distances, rest_distance, threshold, power=2.0):
+    """``smooth`` with the joint's rest pose as one more example, whose shape is the garment
+    without keys, and Shepard weights of power ``power``:
+    ``w_k = ((C - D_k)_+ / (C * D_k))^power`` over the examples and the rest pose within
+    ``C = reach(min D, c)``, normalised over both; the rest pose's share goes to no key. So the
+    rest pose is exact (all ratios 0), each example is exact at its own pose, and the ratios are
+    continuous in the pose everywhere. ``rest_distance``: the pose difference to the rest pose.
+    The power (2 is ``smooth``'s) is what ``scripts/accuracy.py`` fits to shape error."""
+    distances = np.asarray(distances, dtype=float)
+    every = np.append(distances, float(rest_distance))
+    nearest = float(np.min(every))
+    limit = reach(nearest, threshold)
+    similar = every <= limit
+    exact = similar & (every <= 0.0)
+    if np.any(exact):
+        return (exact / np.count_nonzero(exact))[:-1]
+    weights = np.where(similar, (np.maximum(limit - every, 0.0) * (nearest / every)) ** power, 0.0)
+    total = float(np.sum(weights))
+    if total <= 0.0:
+        return (similar / np.count_nonzero(similar))[:-1]
+    return (weights / total)[:-1]
+
+
 def blend_ratios(distances, threshold, mode="paper", fallback="nearest"):
     if mode == "paper":
         return paper_ratios(distances, threshold, fallback)
     if mode == "smooth":
         return smooth_ratios(distances, threshold, fallback)
+    if mode == "fitted":
+        raise ValueError("mode 'fitted' needs the rest pose's difference too: use fitted_ratios")
     raise ValueError(f"mode {mode!r} is not one of {MODES}")

@@ -45,9 +45,13 @@ def test_evaluate_matches_per_joint_ratios(mode, fallback, shoulder, elbow, scal
         d = qn.pose_distance(current, examples)
         np.testing.assert_allclose(frame.distances[members], d, atol=1e-12)
         threshold = next(j.threshold for j in JOINTS if j.name == joint)
-        np.testing.assert_allclose(frame.ratios[members], ratios.blend_ratios(d, threshold, mode, fallback), atol=1e-12)
-        # a joint's ratios are its own business: they sum to 1 (or 0 with 'rest')
-        assert frame.ratios[members].sum() == pytest.approx(1.0) or fallback == "rest"
+        if mode == "fitted":
+            expected = ratios.fitted_ratios(d, qn.pose_distance(current, qn.IDENTITY), threshold)
+        else:
+            expected = ratios.blend_ratios(d, threshold, mode, fallback)
+        np.testing.assert_allclose(frame.ratios[members], expected, atol=1e-12)
+        # a joint's ratios are its own business: they sum to 1 (less with 'rest' or the rest example)
+        assert frame.ratios[members].sum() == pytest.approx(1.0) or fallback == "rest" or mode == "fitted"
 
 
 @given(shoulder=rotations, elbow=rotations)

@@ -87,11 +87,13 @@ def test_small_path_on_the_threshold(mode, fallback, example, axis, nudge):
 @pytest.mark.parametrize("mode", ratios.MODES)
 def test_small_path_between_equally_near_examples(mode):
     # Halfway between two examples, far outside the threshold: ``paper``'s nearest fallback picks
-    # the first, as ``evaluate`` does; ``smooth`` reaches both and shares.
+    # the first, as ``evaluate`` does; ``smooth`` reaches both and shares; ``fitted`` is at its
+    # rest example.
     targets = [Target("A", "ShoulderRight", turn([0, 0, 1], 1.0)), Target("B", "ShoulderRight", turn([0, 0, 1], -1.0))]
     database = Database(JOINTS, targets, mode, "nearest")
     _same(database, {"ShoulderRight": (1, 0, 0, 0), "ElbowRight": (1, 0, 0, 0), "HandLeft": (1, 0, 0, 0)})
-    assert database.ratios_small({"ShoulderRight": (1, 0, 0, 0)}) == ([1.0, 0.0] if mode == "paper" else [0.5, 0.5])
+    expected = {"paper": [1.0, 0.0], "smooth": [0.5, 0.5], "fitted": [0.0, 0.0]}[mode]  # fitted: the rest pose
+    assert database.ratios_small({"ShoulderRight": (1, 0, 0, 0)}) == expected
 
 
 def test_small_path_rejects_what_evaluate_rejects():
@@ -100,3 +102,16 @@ def test_small_path_rejects_what_evaluate_rejects():
         database.ratios_small({"ShoulderRight": (0, 0, 0, 0), "ElbowRight": (1, 0, 0, 0), "HandLeft": (1, 0, 0, 0)})
     empty = Database(JOINTS, [])
     assert empty.ratios_small({}) == []
+
+
+@settings(max_examples=200, deadline=None)
+@given(shoulder=chosen, elbow=chosen, powers=st.tuples(st.sampled_from([0.25, 0.5, 1.0, 3.0]), st.sampled_from([0.5, 4.0])))
+def test_small_path_equals_evaluate_with_fitted_powers(shoulder, elbow, powers):
+    joints = [Joint("ShoulderRight", "RightArm", 0.05, power=powers[0]),
+              Joint("ElbowRight", "RightForeArm", 0.08, power=powers[1]), Joint("HandLeft", "LeftHand", 0.1)]
+    _same(Database(joints, TARGETS, "fitted"), {"ShoulderRight": shoulder, "ElbowRight": elbow, "HandLeft": (1, 0, 0, 0)})
+
+
+def test_a_power_must_be_positive():
+    with pytest.raises(ValueError, match="positive power"):
+        Database([Joint("ShoulderRight", "RightArm", 0.05, power=0.0)], TARGETS[:1], "fitted")

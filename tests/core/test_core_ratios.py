@@ -9,7 +9,10 @@ from kimono_addon.core import ratios
 THRESHOLD = 0.05
 distance = st.floats(min_value=0.0, max_value=0.2, allow_nan=False, allow_infinity=False)
 distances = st.lists(distance, min_size=1, max_size=8).map(np.array)
-modes = st.sampled_from(ratios.MODES)
+# The modes blend_ratios computes from the examples' differences alone (fitted needs the rest
+# pose's as well: its tests are at the end).
+BLEND_MODES = [m for m in ratios.MODES if m != "fitted"]
+modes = st.sampled_from(BLEND_MODES)
 fallbacks = st.sampled_from(ratios.FALLBACKS)
 
 
@@ -62,19 +65,19 @@ def test_order_independence(d, mode, fallback, random):
     np.testing.assert_allclose(permuted, r[permutation], atol=1e-12)
 
 
-@pytest.mark.parametrize("mode", ratios.MODES)
+@pytest.mark.parametrize("mode", BLEND_MODES)
 def test_no_similar_example_fallbacks(mode):
     d = np.array([0.3, 0.1, 0.2])
     np.testing.assert_array_equal(ratios.blend_ratios(d, THRESHOLD, mode, "nearest"), [0, 1, 0])
     np.testing.assert_array_equal(ratios.blend_ratios(d, THRESHOLD, mode, "rest"), [0, 0, 0])
 
 
-@pytest.mark.parametrize("mode", ratios.MODES)
+@pytest.mark.parametrize("mode", BLEND_MODES)
 def test_threshold_is_inclusive(mode):
     np.testing.assert_array_equal(ratios.blend_ratios([0.05, 0.2], 0.05, mode, "rest"), [1.0, 0.0])
 
 
-@pytest.mark.parametrize("mode", ratios.MODES)
+@pytest.mark.parametrize("mode", BLEND_MODES)
 @pytest.mark.parametrize("fallback", ratios.FALLBACKS)
 def test_no_examples(mode, fallback):
     assert ratios.blend_ratios(np.zeros(0), THRESHOLD, mode, fallback).shape == (0,)
@@ -288,3 +291,38 @@ def test_smooth_near_an_example_is_the_plain_shepard_blend(others, nearest):
     similar = d <= THRESHOLD
     w = np.where(similar, ((THRESHOLD - d) / (THRESHOLD * d)) ** 2, 0.0)
     np.testing.assert_allclose(ratios.smooth_ratios(d, THRESHOLD), w / w.sum(), rtol=1e-9, atol=1e-12)
+
+
+
+# --- fitted -----------------------------------------------------------------------------------
+
+@given(st.lists(st.floats(min_value=0.0, max_value=1.0), min_size=1, max_size=6), st.floats(0.0, 1.0),
+       st.floats(0.25, 4.0))
+def test_fitted_ratios_leave_the_rest_to_the_rest_shape(d, rest, power):
+    r = ratios.fitted_ratios(d, rest, THRESHOLD, power)
+    assert np.all(r >= 0.0) and r.sum() <= 1.0 + 1e-12
+    # the rest share is what the rest pose's weight takes; nothing when an example is exact
+    if min(d) == 0.0 and rest > 0.0:
+        assert r.sum() == pytest.approx(1.0)
+
+
+def test_fitted_is_exact_at_the_rest_pose_and_at_each_example():
+    np.testing.assert_array_equal(ratios.fitted_ratios([0.01, 0.03], 0.0, THRESHOLD), [0.0, 0.0])
+    np.testing.assert_array_equal(ratios.fitted_ratios([0.0, 0.03], 0.01, THRESHOLD), [1.0, 0.0])
+
+
+def test_fitted_with_power_2_and_a_far_rest_pose_is_smooth():
+    d = [0.01, 0.02, 0.3]
+    np.testing.assert_allclose(ratios.fitted_ratios(d, 5.0, THRESHOLD, 2.0), ratios.smooth_ratios(d, THRESHOLD), atol=1e-15)
+
+
+def test_fitted_is_continuous_as_the_arm_leaves_the_rest_pose():
+    # From the rest pose towards an example 0.02 away (D in half-angle squared along a line).
+    half = np.linspace(0.0, np.sqrt(0.02), 2001)
+    curve = np.array([ratios.fitted_ratios([(np.sqrt(0.02) - h) ** 2], h ** 2, THRESHOLD, 0.5)[0] for h in half])
+    assert curve[0] == 0.0 and curve[-1] == 1.0 and np.abs(np.diff(curve)).max() < 0.01
+
+
+def test_blend_ratios_points_fitted_to_its_own_function():
+    with pytest.raises(ValueError, match="fitted_ratios"):
+        ratios.blend_ratios([0.1], THRESHOLD, "fitted")
