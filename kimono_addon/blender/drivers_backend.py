@@ -169,6 +169,8 @@ def compile_drivers(garment):
     if armature is None or armature.type != "ARMATURE":
         raise ValueError("no armature is set: choose the armature that drives this garment")
     database = runtime.database_of(garment)
+    if database.mode == "fitted":
+        raise ValueError("the Shape-Aware mode is not compiled into drivers: use the handler backend")
     key = garment.data.shape_keys
     missing = [t.name for t in database.targets if key is None or t.name not in key.key_blocks]
     if missing:

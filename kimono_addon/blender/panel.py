@@ -61,6 +61,8 @@ class KIMONO_PT_garment(bpy.types.Panel):
             if armature is not None:
                 header.prop_search(joint, "bone", armature.data, "bones", text="")
             box.prop(joint, "threshold")
+            if settings.mode == "fitted":
+                box.prop(joint, "power")
             if joint.region and joint.region not in garment.vertex_groups:
                 box.label(text=f"Region {joint.region!r} is not a vertex group", icon="ERROR")
             for target in settings.targets:

@@ -45,6 +45,11 @@ class KimonoJoint(bpy.types.PropertyGroup):
         default=DEFAULT_THRESHOLD, min=1e-6, soft_max=1.0, precision=4, step=0.1, update=_changed,
     )
     region: StringProperty(name="Region", description="Vertex group limiting this joint's targets", update=_changed)
+    power: FloatProperty(
+        name="Power", description="Shepard power of the Shape-Aware mode; scripts/accuracy.py fits it to shape "
+        "error on held-out poses (2 is Smooth's)",
+        default=2.0, min=0.05, soft_max=8.0, precision=2, update=_changed,
+    )
 
 
 class KimonoTarget(bpy.types.PropertyGroup):
@@ -75,13 +80,16 @@ class KimonoSettings(bpy.types.PropertyGroup):
     mode: EnumProperty(
         name="Mode",
         items=[("paper", "Paper", "The published blend ratios (S - D_k) / sum (S - D_m) over the similar set"),
-               ("smooth", "Smooth", "Normalised Shepard weights ((c - D)+ / (c D))^2: continuous, exact at each example")],
+               ("smooth", "Smooth", "Normalised Shepard weights ((C - D)+ / (C D))^2: continuous, exact at each example"),
+               ("fitted", "Shape-Aware", "Smooth with the rest pose as an example and each joint's fitted power: "
+                "exact at rest and at each example (handler backend only)")],
         default="paper", update=_changed,
     )
     fallback: EnumProperty(
         name="No Similar Example",
-        items=[("nearest", "Nearest", "The closest example gets the whole shape"),
-               ("rest", "Rest", "All of the joint's targets go to 0")],
+        items=[("nearest", "Nearest", "The closest example gets the whole shape (Smooth: the nearest cross-fade)"),
+               ("rest", "Rest", "All of the joint's targets go to 0 (Smooth: fading out between the threshold "
+                "and twice it)")],
         default="nearest", update=_changed,
     )
     backend: EnumProperty(

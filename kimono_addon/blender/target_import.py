@@ -235,7 +235,7 @@ def _store_settings(garment, plan):
         settings.fallback = plan.manifest.fallback
     for spec in plan.manifest.joints.values():
         joint = settings.joints.get(spec.name) or settings.joints.add()
-        joint.name, joint.bone, joint.threshold = spec.name, spec.bone, spec.threshold
+        joint.name, joint.bone, joint.threshold, joint.power = spec.name, spec.bone, spec.threshold, spec.power
         joint.region = plan.regions[spec.name]
     for spec, _ in plan.shapes:
         target = settings.targets.get(spec.name) or settings.targets.add()

@@ -28,6 +28,7 @@ class JointSpec:
     bone: str
     threshold: float
     region: str  # "" when the region is to be generated from skin weights
+    power: float = 2.0  # mode "fitted"
 
 
 @dataclass(frozen=True)
@@ -143,6 +144,13 @@ def parse(data, path):
     )
 
 
+def _positive(spec, key, default, where):
+    value = spec.get(key, default)
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not (value > 0 and math.isfinite(value)):
+        raise ManifestError(f"{where}: {key} must be a positive number, got {value!r}")
+    return float(value)
+
+
 def _parse_joints(raw, path):
     if not isinstance(raw, dict) or not raw:
         raise ManifestError(f"{path}: 'joints' must be an object mapping joint names to {{'bone': ...}}")
@@ -153,14 +161,12 @@ def _parse_joints(raw, path):
             raise ManifestError(f"{where} is not a Kinect v2 joint name (one of {', '.join(KINECT_JOINTS)})")
         if not isinstance(spec, dict):
             raise ManifestError(f"{where} must be an object like {{'bone': 'RightArm'}}, got {spec!r}")
-        threshold = spec.get("threshold", DEFAULT_THRESHOLD)
-        if not isinstance(threshold, (int, float)) or isinstance(threshold, bool) or not (threshold > 0 and math.isfinite(threshold)):
-            raise ManifestError(f"{where}: threshold must be a positive number, got {threshold!r}")
         joints[name] = JointSpec(
             name=name,
             bone=_string(spec.get("bone"), f"{where}: bone"),
-            threshold=float(threshold),
+            threshold=_positive(spec, "threshold", DEFAULT_THRESHOLD, where),
             region=_string(spec.get("region", ""), f"{where}: region", allow_empty=True),
+            power=_positive(spec, "power", 2.0, where),
         )
     return joints
 

@@ -282,3 +282,11 @@ def test_sample_kimono_on_cmu_01_01(tmp_path):
         _assert_backends_agree(garment, range(1, 121, 2))
     garment.kimono.backend = "handler"
     assert not _our_drivers(garment)
+
+
+def test_the_shape_aware_mode_stays_on_the_handler(animated):
+    garment = animated.garment
+    garment.kimono.mode = "fitted"
+    garment.kimono.backend = "drivers"
+    assert not _our_drivers(garment)
+    assert any("Shape-Aware mode is not compiled into drivers" in m for m in runtime.status(garment))

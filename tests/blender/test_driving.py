@@ -338,3 +338,23 @@ def test_a_key_with_its_own_driver_is_written_from_python(animated):
     garment.data.shape_keys.animation_data.drivers.remove(own)
     runtime.invalidate()
     _check_frames(animated, [5, 9])
+
+
+def test_shape_aware_mode_is_exact_at_rest_and_at_each_example(animated):
+    garment = animated.garment
+    garment.kimono.mode = "fitted"
+    for joint in garment.kimono.joints:
+        joint.power = 0.5
+    _check_frames(animated, [4, 9, 14])
+    rig = animated.rig
+    rig.animation_data.action = None
+    for bone in rig.pose.bones:
+        bone.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+    bpy.context.view_layer.update()
+    # At rest the rest pose is exact: only the 0-degree examples, which sit at it too, share.
+    values = animated.key_values()
+    assert all(v == 0.0 for name, v in values.items() if name in garment.kimono.targets and not name.endswith("_00"))
+    assert all(v == pytest.approx(0.5) for name, v in values.items() if name.endswith("_00"))
+    assert bpy.ops.kimono.go_to_target_pose(target="ShoulderLeft_40") == {"FINISHED"}
+    bpy.context.view_layer.update()
+    assert animated.key_values()["ShoulderLeft_40"] == pytest.approx(1.0, abs=1e-5)

@@ -88,7 +88,7 @@ def test_full_manifest(write):
     loaded = mf.load(path)
     assert list(loaded.joints) == ["ShoulderRight", "ElbowRight"]
     elbow = loaded.joints["ElbowRight"]
-    assert elbow.threshold == 0.05 and elbow.region == "" and elbow.bone == "RightForeArm"
+    assert elbow.threshold == 0.05 and elbow.region == "" and elbow.bone == "RightForeArm" and elbow.power == 2.0
     assert (loaded.obj_up, loaded.obj_scale, loaded.mode, loaded.fallback) == ("Z", 0.01, "smooth", "rest")
     elbow90 = loaded.targets[1]
     np.testing.assert_allclose(elbow90.rotation, [math.sqrt(0.5), math.sqrt(0.5), 0, 0], atol=1e-15)
@@ -197,6 +197,8 @@ BAD_JOINTS = [
     (with_joint(threshold=float("nan")), ["ShoulderRight", "threshold", "nan"]),
     (with_joint(threshold=float("inf")), ["ShoulderRight", "threshold", "inf"]),
     (with_joint(threshold=True), ["ShoulderRight", "threshold", "True"]),
+    (with_joint(power=0), ["ShoulderRight", "power", "0"]),
+    (with_joint(power="0.5"), ["ShoulderRight", "power", "'0.5'"]),
     (with_joint(bone=""), ["ShoulderRight", "bone", "''"]),
     (with_joint(bone=None), ["ShoulderRight", "bone", "None"]),
     (with_joint(region=3), ["ShoulderRight", "region", "3"]),
@@ -304,3 +306,11 @@ def test_parse_without_a_file():
 
 def test_manifest_error_is_a_value_error():
     assert issubclass(ManifestError, ValueError)
+
+
+def test_mode_fitted_and_a_joints_power(write):
+    data = full_example()
+    data["mode"] = "fitted"
+    data["joints"]["ElbowRight"]["power"] = 0.5
+    loaded = mf.load(write(data))
+    assert loaded.mode == "fitted" and loaded.joints["ElbowRight"].power == 0.5
