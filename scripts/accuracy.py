@@ -14,9 +14,10 @@ Ways: ``skinning`` (every key 0), ``nearest`` (each joint's nearest example alon
 ``smooth``, both with the thresholds ``kimono_addon.core.fidelity.auto_thresholds`` picks
 (``paper_auto``, ``smooth_auto``), and ``smooth_rest``: ``smooth`` with the rest pose added to
 every joint as a 0th example whose shape is the base mesh (a measured what-if, not a mode).
-``fitted_cv``: the shape-aware fit, a Shepard power per garment (0.25-4, rest examples
-included) chosen on the other validation poses by their sleeves' error, measured on the pose
-left out. For leave-one-out also ``own``: the held-out target's own key alone, the floor any ratios can
+``fitted_cv``: mode ``fitted`` (shape-aware: the rest pose as an example), each joint's Shepard
+power (0.25-4, by coordinate descent: ``fidelity.fit_powers``) chosen on the other validation
+poses by their sleeves' error, measured on the pose left out; ``fitted_one_cv`` the same with
+one power for every joint. For leave-one-out also ``own``: the held-out target's own key alone, the floor any ratios can
 reach with keys limited to their regions. Errors are per-vertex distances in mm on the evaluated
 garment (Armature modifier after the keys), over the sleeves (vertices with a joint-region
 weight > 0) and over the whole garment.
@@ -45,6 +46,7 @@ import numpy as np  # noqa: E402
 ASSETS = os.path.join(REPO, "assets", "kimono")
 WAYS = ("skinning", "nearest", "paper", "smooth", "paper_auto", "smooth_auto", "smooth_rest")
 POWERS = (0.25, 0.5, 1.0, 2.0, 4.0)  # Shepard powers the shape-aware fit chooses from
+FITTED = ("fitted_cv", "fitted_one_cv")  # mode fitted, a power per joint / one for all joints
 
 
 def build_scene(directory):
@@ -204,9 +206,9 @@ def main(argv=None):
             cases.append(("leave_one_out", entry["name"], bones, read_truth(os.path.join(ASSETS, entry["shape"])),
                           names.index(entry["name"])))
 
-        errors = {s: {w: [] for w in WAYS + ("fitted_cv", "own")} for s in ("t_pose", "validation", "leave_one_out")}
-        kernels = {p: fidelity.KernelDatabase(databases["smooth"], power=p, rest=True) for p in POWERS}
-        by_power = {}
+        errors = {s: {w: [] for w in WAYS + FITTED + ("own",)} for s in ("t_pose", "validation", "leave_one_out")}
+        kernels = {p: fidelity.with_power(databases["smooth"], p) for p in POWERS}
+        stored = {}  # (set, pose) -> (base, columns, truth, ratios by power): for the shape-aware fit
         per_pose = []
         heat = None
         check = None
@@ -224,10 +226,9 @@ def main(argv=None):
                 if name == args.heatmap_pose:
                     heat = heat or {}
                     heat[way] = e
-            for power in POWERS:
-                r = fidelity.ratios_without(kernels[power], held_out, rotations) if held_out is not None \
-                    else kernels[power].evaluate(rotations).ratios
-                by_power.setdefault((set_name, name), {})[power] = fidelity.vertex_errors(fidelity.blend(base, cols, r), truth)
+            ratios_by_power = {power: (fidelity.ratios_without(kernels[power], held_out, rotations) if held_out is not None
+                                       else kernels[power].evaluate(rotations).ratios) for power in POWERS}
+            stored[(set_name, name)] = (base, np.asarray(cols, dtype=np.float32), truth, ratios_by_power)
             if check is None and set_name == "validation" and bones:
                 r = way_ratios(databases, "paper", rotations)
                 direct = scene.evaluated({n: float(v) for n, v in zip(names, r)})
@@ -236,25 +237,31 @@ def main(argv=None):
             print(f"{set_name:13s} {name:18s} " + " ".join(
                 f"{w}={row['ways'][w]['sleeves']['mean']:.1f}" for w in WAYS), file=sys.stderr, flush=True)
 
-        # Shape-aware fit: the kernel's power (one for every joint, rest example included) chosen
-        # to minimise the sleeves' mean error on the other validation poses, then used on the pose
-        # left out (cross-validation over poses); leave-one-out uses the power fitted on all of them.
+        # Shape-aware fit: mode fitted's power per joint, chosen to minimise the sleeves' mean error
+        # on the other validation poses, then used on the pose left out (cross-validation over
+        # poses); leave-one-out and the T-pose use the powers fitted on all of them.
         names_v = [c[1] for c in cases if c[0] == "validation"]
+        joint_of = [t.joint for t in base_db.targets]
 
-        def score(power, poses):
-            return float(np.mean([np.mean(by_power[("validation", n)][power][sleeves]) for n in poses]))
+        def fit(poses, sweeps):
+            return fidelity.fit_powers([stored[("validation", n)] for n in poses], joint_of, POWERS, sleeves, sweeps)
 
-        fitted_powers = {}
-        for n in names_v:
-            others = [m for m in names_v if m != n] or names_v
-            best = min(POWERS, key=lambda p: score(p, others))
-            fitted_powers[n] = best
-            errors["validation"]["fitted_cv"].append(by_power[("validation", n)][best])
-        overall = min(POWERS, key=lambda p: score(p, names_v)) if names_v else 2.0
-        for c in cases:
-            if c[0] != "validation":
-                errors[c[0]]["fitted_cv"].append(by_power[(c[0], c[1])][overall])
-        power_scores = {str(p): score(p, names_v) * 1000.0 for p in POWERS} if names_v else {}
+        def fitted_errors(key, powers):
+            base, cols, truth, by_power = stored[key]
+            return fidelity.vertex_errors(fidelity.blend(base, cols, fidelity.combine_powers(by_power, joint_of, powers)), truth)
+
+        fitted_powers, overall = {}, {}
+        for way, sweeps in (("fitted_cv", 2), ("fitted_one_cv", 0)):  # per joint, and one power for all
+            fitted_powers[way] = {}
+            for n in names_v:
+                fitted_powers[way][n] = fit([m for m in names_v if m != n] or names_v, sweeps)
+                errors["validation"][way].append(fitted_errors(("validation", n), fitted_powers[way][n]))
+            overall[way] = fit(names_v, sweeps) if names_v else {j.name: 2.0 for j in base_db.joints}
+            for c in cases:
+                if c[0] != "validation":
+                    errors[c[0]][way].append(fitted_errors((c[0], c[1]), overall[way]))
+        power_scores = {str(p): float(np.mean([np.mean(fitted_errors(("validation", n), dict.fromkeys(joint_of, p))[sleeves])
+                                               for n in names_v])) * 1000.0 for p in POWERS} if names_v else {}
         summary = {s: {w: {"sleeves": fidelity.pooled_stats(errors[s][w], sleeves),
                            "garment": fidelity.pooled_stats(errors[s][w])} for w in errors[s] if errors[s][w]}
                    for s in errors}
@@ -294,7 +301,7 @@ def markdown_table(result):
     lines = ["| way | validation sleeves mean / p95 / max | validation garment mean / p95 / max "
              "| leave-one-out sleeves mean / p95 / max | leave-one-out garment mean / p95 / max |",
              "| --- | ---: | ---: | ---: | ---: |"]
-    for way in WAYS + ("fitted_cv", "own"):
+    for way in WAYS + FITTED + ("own",):
         cells = []
         for s in ("validation", "leave_one_out"):
             for part in ("sleeves", "garment"):

@@ -71,8 +71,6 @@ def nearest_only(database):
 def ratios_without(database, held_out, rotations):
     """Ratios over every target (database order) from the database without target ``held_out``,
     whose ratio is 0: the leave-one-out prediction at ``rotations``."""
-    if hasattr(database, "without"):
-        return database.without(held_out).evaluate(rotations).ratios
     keep = [i for i in range(len(database.targets)) if i != held_out]
     reduced = Database(database.joints, [database.targets[i] for i in keep], database.mode, database.fallback)
     result = np.zeros(len(database.targets))
@@ -164,51 +162,46 @@ def with_rest_examples(database):
     return Database(database.joints, tuple(database.targets) + tuple(extra), database.mode, database.fallback)
 
 
-class KernelDatabase:
-    """Shepard ratios of a chosen power, optionally with each joint's rest pose as a 0th example
-    whose shape is the base mesh: ``w_k = ((c - D_k)_+ / (c D_k))^power`` over the similar set,
-    normalised; the nearest example alone when none is similar. ``power = 2`` with
-    ``rest=False`` is the ``smooth`` mode. For fitting (analysis only: not a mode)."""
-
-    def __init__(self, database, power=2.0, rest=True, thresholds=None):
-        self.database, self.power, self.rest = database, float(power), rest
-        self.joints, self.targets = database.joints, database.targets
-        self.thresholds = {j.name: float((thresholds or {}).get(j.name, j.threshold)) for j in database.joints}
-        self._skip = None
-
-    def without(self, held_out):
-        other = KernelDatabase(self.database, self.power, self.rest, self.thresholds)
-        other._skip = held_out
-        return other
-
-    def evaluate(self, rotations):
-        from .quaternion import pose_distance
-
-        ratios = np.zeros(len(self.targets))
-        for joint in self.joints:
-            index = [i for i, t in enumerate(self.targets) if t.joint == joint.name and i != self._skip]
-            if not index:
-                continue
-            q = np.array([self.targets[i].rotation for i in index], dtype=float)
-            if self.rest:
-                q = np.vstack([q, [1.0, 0.0, 0.0, 0.0]])
-            d = np.atleast_1d(pose_distance(rotations[joint.name], q))
-            c = self.thresholds[joint.name]
-            similar = d <= c
-            if not np.any(similar):
-                r = np.zeros(len(d))
-                r[int(np.argmin(d))] = 1.0
-            elif np.any(similar & (d <= 0)):
-                r = (similar & (d <= 0)).astype(float)
-                r /= r.sum()
-            else:
-                nearest = np.min(d[similar])
-                w = np.where(similar, (np.maximum(c - d, 0.0) * (nearest / d)) ** self.power, 0.0)
-                r = w / w.sum() if w.sum() > 0 else similar / similar.sum()
-            ratios[index] = r[:len(index)]
-        return _Ratios(ratios)
+def with_power(database, power):
+    """``database`` in mode ``fitted`` with every joint's Shepard power set to ``power``."""
+    joints = [replace(j, power=float(power)) for j in database.joints]
+    return Database(joints, database.targets, "fitted", database.fallback)
 
 
-class _Ratios:
-    def __init__(self, ratios):
-        self.ratios = ratios
+def combine_powers(ratios_by_power, joint_of, powers):
+    """One ratio vector from per-power ones: each target's ratio at its joint's power.
+    (Mode ``fitted``'s ratios of a joint depend on that joint's power alone.)"""
+    joint_of = np.asarray(joint_of)
+    result = np.zeros(len(joint_of))
+    for joint, power in powers.items():
+        mask = joint_of == joint
+        result[mask] = np.asarray(ratios_by_power[power])[mask]
+    return result
+
+
+def fit_powers(cases, joint_of, candidates, mask=None, sweeps=2):
+    """Per joint the power of mode ``fitted`` with the least mean vertex error over ``cases``.
+
+    ``cases``: (base, columns, truth, ratios_by_power) per pose, ``ratios_by_power[p]`` the
+    ratios with every joint at power ``p``; ``mask``: the vertices scored (all when None).
+    Coordinate descent from the best single power, joint by joint, ``sweeps`` times; a tie keeps
+    the power already chosen. Returns ``{joint: power}``."""
+    joints = list(dict.fromkeys(joint_of))
+
+    def score(powers):
+        errors = []
+        for base, columns, truth, by_power in cases:
+            e = vertex_errors(blend(base, columns, combine_powers(by_power, joint_of, powers)), truth)
+            errors.append(np.mean(e if mask is None else e[mask]))
+        return float(np.mean(errors))
+
+    best = min(candidates, key=lambda p: score({j: p for j in joints}))
+    powers = {j: best for j in joints}
+    for _ in range(sweeps):
+        for joint in joints:
+            current = score(powers)
+            for p in candidates:
+                trial = score(dict(powers, **{joint: p}))
+                if trial < current:
+                    powers, current = dict(powers, **{joint: p}), trial
+    return powers

@@ -122,20 +122,29 @@ def test_rest_examples_give_the_base_shape_at_rest_and_blend_towards_it():
     assert half[0] == pytest.approx(0.5, abs=0.01)  # halfway to S13: the rest example has the other half
 
 
-def test_kernel_database_power_2_without_rest_is_smooth():
-    database = spaced_database("smooth")
-    kernel = fidelity.KernelDatabase(database, power=2.0, rest=False)
-    for angle in (0, 7, 20, 33.3, 58, 80):
-        rotations = {"ShoulderLeft": turn(angle), "ElbowLeft": turn(angle * 0.5, (0, 0, 1))}
-        assert np.allclose(kernel.evaluate(rotations).ratios, database.evaluate(rotations).ratios, atol=1e-12)
-        assert np.allclose(fidelity.ratios_without(kernel, 2, rotations), fidelity.ratios_without(database, 2, rotations),
-                           atol=1e-12)
-
-
-def test_kernel_database_with_rest_and_low_power_mixes_more_evenly():
+def test_fitted_with_a_low_power_mixes_more_evenly_and_is_exact_at_rest():
     database = spaced_database("smooth")
     at = {"ShoulderLeft": turn(17), "ElbowLeft": turn(0)}
-    steep = fidelity.KernelDatabase(database, power=4.0).evaluate(at).ratios
-    flat = fidelity.KernelDatabase(database, power=0.5).evaluate(at).ratios
+    steep = fidelity.with_power(database, 4.0).evaluate(at).ratios
+    flat = fidelity.with_power(database, 0.5).evaluate(at).ratios
     assert steep[0] > flat[0] and flat[1] > steep[1]
-    assert not np.any(fidelity.KernelDatabase(database).evaluate({"ShoulderLeft": turn(0), "ElbowLeft": turn(0)}).ratios)
+    assert not np.any(fidelity.with_power(database, 2.0).evaluate({"ShoulderLeft": turn(0), "ElbowLeft": turn(0)}).ratios)
+    # leave-one-out keeps the powers
+    held_out = fidelity.ratios_without(fidelity.with_power(database, 0.5), 1, at)
+    assert held_out[1] == 0.0 and held_out[0] > 0.0
+
+
+
+def test_fit_powers_finds_each_joints_own_power():
+    # Two joints, two targets each; the truth is each joint's blend at its own power.
+    joint_of = ["A", "A", "B", "B"]
+    rng = np.random.default_rng(3)
+    columns = rng.normal(size=(4, 50, 3))
+    by_power = {p: np.array([0.3 + 0.1 * p, 0.1, 0.5 - 0.05 * p, 0.2 * p]) for p in (0.5, 1.0, 2.0)}
+    truth_powers = {"A": 0.5, "B": 2.0}
+    base = rng.normal(size=(50, 3))
+    truth = fidelity.blend(base, columns, fidelity.combine_powers(by_power, joint_of, truth_powers))
+    cases = [(base, columns, truth, by_power)]
+    assert fidelity.fit_powers(cases, joint_of, (0.5, 1.0, 2.0)) == truth_powers
+    # one power for all would have been worse
+    assert fidelity.combine_powers(by_power, joint_of, {"A": 1.0, "B": 1.0}).tolist() == by_power[1.0].tolist()
