@@ -4,8 +4,9 @@
                                       [--cmu-frames 1:120] [--demo-frames 48]
 
 Motions: the demo's T-pose -> A-pose (``scripts/demo_scene.py animate``) and CMU clip 01_01
-retargeted onto the kimono's armature. Ways: ``skinning``, ``nearest``, ``paper``, ``smooth``
-and ``smooth_rest`` (see ``scripts/accuracy.py``). Per frame and way, with live driving off:
+retargeted onto the kimono's armature. Ways: ``skinning``, ``nearest``, ``paper``, ``smooth``,
+``smooth_rest`` (see ``scripts/accuracy.py``) and ``fitted`` (mode ``fitted``, power 0.5). Per
+frame and way, with live driving off:
 the key values the way gives at the evaluated pose, the evaluated garment, and
 
 * **popping**: the largest change of any key value and of any vertex from the previous frame,
@@ -31,7 +32,8 @@ import numpy as np  # noqa: E402
 
 import accuracy  # noqa: E402
 
-WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "paper_guard", "smooth_guard")
+WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "fitted", "paper_guard", "smooth_guard")
+FITTED_POWER = 0.5  # mode fitted's power for every joint, as scripts/accuracy.py fits it
 GUARDED = {"paper_guard": "paper", "smooth_guard": "smooth"}  # with the body guard (Shrinkwrap) on
 CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
@@ -238,6 +240,7 @@ def main(argv=None):
             databases = {m: Database(base_db.joints, base_db.targets, m, "nearest") for m in ("paper", "smooth")}
             databases["nearest"] = fidelity.nearest_only(databases["paper"])
             databases["smooth_rest"] = fidelity.with_rest_examples(databases["smooth"])
+            databases["fitted"] = fidelity.with_power(databases["smooth"], FITTED_POWER)
             body = None if args.no_penetration else bpy.data.objects.get("Body")
             if not args.no_guard:
                 from kimono_addon.blender import fidelity_ops
