@@ -63,6 +63,7 @@ def mirror_targets(garment, source_side="Right", tolerance=None):
             mirrored_regions.add(region)
         mirrored = settings.joints.get(other_joint) or settings.joints.add()
         mirrored.name, mirrored.bone, mirrored.threshold, mirrored.region = other_joint, other_bone, joint.threshold, region
+        mirrored.power = joint.power
         name = mirror_name(target.name)
         if name == target.name:
             name = f"{target.name}_mirror"
