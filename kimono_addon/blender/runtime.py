@@ -168,7 +168,7 @@ def _drive(entry, garment, rotations):
         return last[2]
     ratios = _ratios(entry, known)
     wanted = values.tolist()
-    if _merge(entry, known, ratios, wanted):
+    if _merge(known, entry.database.targets, ratios, wanted, entry.key_list):
         _widen_sliders(key, entry.key_indices, ratios)
         # Blender then copies the whole Key (every block's coordinates) to its evaluated copy.
         blocks.foreach_set("value", wanted)
@@ -191,20 +191,13 @@ def _drive_carried(entry, garment, blocks, known):
         invalidate()
         return _drive(entry, garment, known)
     ratios = _ratios(entry, known)
-    if entry.sent is None:
+    first = entry.sent is None
+    if first:  # start from the keys as they are, for joints not known yet
         blocks.foreach_get("value", entry.values)
         entry.sent = [entry.values[i].item() for i in entry.key_list]
-        changed = True
-    else:
-        changed = False
-    sent = entry.sent
-    for k, (target, ratio) in enumerate(zip(entry.database.targets, ratios)):
-        if target.joint in known:
-            changed = changed or abs(sent[k] - ratio) > WRITE_TOLERANCE
-            sent[k] = ratio
-    if changed:
+    if _merge(known, entry.database.targets, ratios, entry.sent, range(len(entry.sent))) or first:
         _widen_sliders(garment.data.shape_keys, entry.key_indices, ratios)
-        ratio_drivers.write(garment, sent)
+        ratio_drivers.write(garment, entry.sent)
         global writes
         writes += 1
     entry.last = (known, None, ratios)
@@ -229,11 +222,11 @@ def _ratios(entry, known):
     return database.evaluate(full).ratios.tolist()
 
 
-def _merge(entry, known, ratios, values):
-    """Put the ratios of the known joints' targets into ``values`` (all key values); True when
-    any moved by more than the write tolerance."""
+def _merge(known, targets, ratios, values, indices):
+    """Put the ratios of the known joints' targets into ``values`` at ``indices`` (one per
+    target); True when any moved by more than the write tolerance."""
     changed = False
-    for index, target, ratio in zip(entry.key_list, entry.database.targets, ratios):
+    for index, target, ratio in zip(indices, targets, ratios):
         if target.joint in known:
             changed = changed or abs(values[index] - ratio) > WRITE_TOLERANCE
             values[index] = ratio
