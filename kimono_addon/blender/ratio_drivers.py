@@ -55,7 +55,7 @@ def ensure(garment, names):
         reads = _reads(fcurve, garment)
         if reads is None:
             return f"shape key {name!r} already has a driver: its value is written from Python instead"
-        ready = ready and reads == _element(index)
+        ready = ready and reads == _element(index) and not fcurve.mute and fcurve.driver.is_valid
     values = garment.get(PROPERTY)
     if ready and values is not None and len(values) == len(names):
         return None

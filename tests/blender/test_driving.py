@@ -315,15 +315,21 @@ def test_ratios_reach_the_keys_through_plain_drivers(animated):
     assert animated.key_values() == values
 
 
-def test_drivers_removed_by_hand_are_noticed(animated):
+@pytest.mark.parametrize("how", ["removed", "muted"])
+def test_drivers_removed_or_muted_by_hand_are_noticed(animated, how):
     bpy.context.scene.frame_set(4)
     garment = animated.garment
     for fcurve in _carrier_drivers(garment):
-        garment.data.shape_keys.animation_data.drivers.remove(fcurve)
+        if how == "removed":
+            garment.data.shape_keys.animation_data.drivers.remove(fcurve)
+        else:
+            fcurve.mute = True
     with _post_handler_writes() as post_writes:
         bpy.context.scene.frame_set(5)  # the post handler sees the keys stay behind and writes them
         bpy.context.scene.frame_set(6)
-    assert post_writes[0] == 1 and len(_carrier_drivers(garment)) == len(garment.kimono.targets)
+    carriers = _carrier_drivers(garment)
+    assert post_writes[0] == 1 and len(carriers) == len(garment.kimono.targets)
+    assert not any(f.mute for f in carriers) and not any(post_writes[1:])
     _check_frames(animated, [9, 12])
 
 
