@@ -95,8 +95,8 @@ class Database:
         d_sorted = quaternion.unit_pose_distance(inputs[self._segment], self._sorted_examples)
         if self.mode == "fitted":
             rest = quaternion.unit_pose_distance(inputs[self._used_joints], np.tile(quaternion.IDENTITY, (self._used_count, 1)))
-            r_sorted = _segment_fitted(d_sorted, rest, self._thresholds, self._powers, self._segment_of_used,
-                                       self._starts, self._used_count)
+            r_sorted = _segment_shepard(d_sorted, self._thresholds, self._powers, self._segment_of_used,
+                                        self._starts, self._used_count, rest)  # ratios.fitted_ratios
         else:
             r_sorted = _segment_ratios(d_sorted, self._thresholds, self._segment_of_used, self._starts,
                                        self._used_count, self.mode, self.fallback)
@@ -139,7 +139,7 @@ class Database:
                 half = _half_angle(aw, ax, ay, az, bw, bx, by, bz)
                 d.append(half * half)
             if self.mode == "fitted":
-                r = _plain_fitted(d, rest_half * rest_half, c, power)
+                r = _plain_shepard(d, c, power, rest_half * rest_half)
             else:
                 r = _plain_ratios(d, c, self.mode, self.fallback)
             for example, ratio in zip(chosen, r):
@@ -199,20 +199,34 @@ def _segment_ratios(d, c, segment, starts, count, mode, fallback):
 
 def _segment_smooth(d, c, segment, starts, count, fallback):
     """``ratios.smooth_ratios`` for every joint at once."""
-    nearest = np.minimum.reduceat(d, starts)[segment]
-    limit = np.maximum(c, 2.0 * nearest)  # ratios.reach
-    similar = d <= limit
-    n = np.bincount(segment, similar, count)[segment]
-    exact = similar & (d <= 0.0)
-    n_exact = np.bincount(segment, exact, count)[segment]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w = np.where(similar & (n_exact == 0), ((limit - d) * (nearest / d)) ** 2, 0.0)
-        total = np.bincount(segment, w, count)[segment]
-        shared = np.where(n_exact > 0, exact / n_exact, 1.0 / n)
-        r = np.where(similar, np.where((n_exact == 0) & (total > 0), w / total, shared), 0.0)
+    r = _segment_shepard(d, c, 2.0, segment, starts, count)
     if fallback == "rest":
-        r = r * np.clip(2.0 - nearest / c, 0.0, 1.0)  # ratios.rest_fade
+        r = r * np.clip(2.0 - np.minimum.reduceat(d, starts)[segment] / c, 0.0, 1.0)  # ratios.rest_fade
     return r
+
+
+def _segment_shepard(d, c, power, segment, starts, count, rest=None):
+    """``ratios._shepard`` for every joint at once: ``power`` one number or one per target,
+    ``rest`` (one per used joint) an extra entry per joint whose share goes to no target."""
+    nearest_used = np.minimum.reduceat(d, starts)
+    if rest is not None:
+        nearest_used = np.minimum(nearest_used, rest)
+    limit_used = np.maximum(c[starts], 2.0 * nearest_used)  # ratios.reach
+    nearest, limit = nearest_used[segment], limit_used[segment]
+    similar = d <= limit
+    rest_similar = np.zeros(count, dtype=bool) if rest is None else rest <= limit_used
+    exact = similar & (d <= 0.0)
+    n_exact = np.bincount(segment, exact, count) + (rest_similar & (rest <= 0.0) if rest is not None else 0)
+    n_similar = np.bincount(segment, similar, count) + rest_similar
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = np.where(similar & (n_exact[segment] == 0), ((limit - d) * (nearest / d)) ** power, 0.0)
+        total = np.bincount(segment, w, count)
+        if rest is not None:
+            rest_power = power[starts] if np.ndim(power) else power
+            total = total + np.where(rest_similar & (n_exact == 0), ((limit_used - rest) * (nearest_used / rest)) ** rest_power, 0.0)
+        total = total[segment]
+        shared = np.where(n_exact[segment] > 0, exact / n_exact[segment], 1.0 / n_similar[segment])
+        return np.where(similar, np.where((n_exact[segment] == 0) & (total > 0), w / total, shared), 0.0)
 
 
 def _plain_ratios(d, c, mode, fallback):
@@ -241,53 +255,19 @@ def _plain_smooth(d, c, fallback):
     """``_segment_smooth`` for one joint, in plain Python, operation for operation."""
     if not d:
         return []
-    nearest = min(d)
-    limit = max(c, 2.0 * nearest)
-    similar = [x <= limit for x in d]
-    n = sum(similar)
-    exact = [s and x <= 0.0 for x, s in zip(d, similar)]
-    n_exact = sum(exact)
-    if n_exact:
-        return [1.0 / n_exact if e else 0.0 for e in exact]
-    w = [((limit - x) * (nearest / x)) ** 2 if s else 0.0 for x, s in zip(d, similar)]
-    total = 0.0
-    for x in w:
-        total += x
-    if total > 0:
-        r = [x / total if s else 0.0 for x, s in zip(w, similar)]
-    else:
-        r = [1.0 / n if s else 0.0 for s in similar]
+    r = _plain_shepard(d, c, 2.0)
     if fallback == "rest":
-        fade = min(max(2.0 - nearest / c, 0.0), 1.0)
+        fade = min(max(2.0 - min(d) / c, 0.0), 1.0)
         r = [x * fade for x in r]
     return r
 
 
-def _segment_fitted(d, rest, c, power, segment, starts, count):
-    """``ratios.fitted_ratios`` for every joint at once; ``rest``: per used joint its difference
-    to the rest pose."""
-    nearest_used = np.minimum(np.minimum.reduceat(d, starts), rest)
-    limit_used = np.maximum(c[starts], 2.0 * nearest_used)  # ratios.reach
-    nearest, limit = nearest_used[segment], limit_used[segment]
-    similar = d <= limit
-    rest_similar = rest <= limit_used
-    exact = similar & (d <= 0.0)
-    n_exact = np.bincount(segment, exact, count) + (rest_similar & (rest <= 0.0))
-    n_similar = np.bincount(segment, similar, count) + rest_similar
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w = np.where(similar & (n_exact[segment] == 0), ((limit - d) * (nearest / d)) ** power, 0.0)
-        w_rest = np.where(rest_similar & (n_exact == 0), ((limit_used - rest) * (nearest_used / rest)) ** power[starts], 0.0)
-        total = (np.bincount(segment, w, count) + w_rest)[segment]
-        shared = np.where(n_exact[segment] > 0, exact / n_exact[segment], 1.0 / n_similar[segment])
-        return np.where(similar, np.where((n_exact[segment] == 0) & (total > 0), w / total, shared), 0.0)
-
-
-def _plain_fitted(d, rest, c, power):
-    """``_segment_fitted`` for one joint, in plain Python, operation for operation."""
-    nearest = min(min(d, default=math.inf), rest)
+def _plain_shepard(d, c, power, rest=None):
+    """``_segment_shepard`` for one joint, in plain Python, operation for operation."""
+    nearest = min(d, default=math.inf) if rest is None else min(min(d, default=math.inf), rest)
     limit = max(c, 2.0 * nearest)
     similar = [x <= limit for x in d]
-    rest_similar = rest <= limit
+    rest_similar = rest is not None and rest <= limit
     exact = [s and x <= 0.0 for x, s in zip(d, similar)]
     n_exact = sum(exact) + (rest_similar and rest <= 0.0)
     n_similar = sum(similar) + rest_similar
@@ -297,7 +277,8 @@ def _plain_fitted(d, rest, c, power):
     total = 0.0
     for x in w:
         total += x
-    total += ((limit - rest) * (nearest / rest)) ** power if rest_similar else 0.0
+    if rest_similar:
+        total += ((limit - rest) * (nearest / rest)) ** power
     if total > 0:
         return [x / total if s else 0.0 for x, s in zip(w, similar)]
     return [1.0 / n_similar if s else 0.0 for s in similar]

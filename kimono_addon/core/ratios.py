@@ -71,26 +71,11 @@ def smooth_ratios(distances, threshold, fallback="nearest"):
     distances = np.asarray(distances, dtype=float)
     if fallback not in FALLBACKS:
         raise ValueError(f"fallback {fallback!r} is not one of {FALLBACKS}")
-    ratios = np.zeros_like(distances)
     if not distances.size:
-        return ratios
-    nearest = float(np.min(distances))
-    limit = reach(nearest, threshold)
-    similar = distances <= limit
-    exact = similar & (distances <= 0.0)
-    if np.any(exact):
-        ratios[exact] = 1.0 / np.count_nonzero(exact)
-        return ratios
-    # Scaled by (C * D_min)^2, which the normalisation cancels, so that tiny distances cannot
-    # overflow to inf (and inf / inf to NaN): every scaled weight is at most C^2.
-    weights = np.where(similar, (np.maximum(limit - distances, 0.0) * (nearest / np.where(similar, distances, 1.0))) ** 2, 0.0)
-    total = float(np.sum(weights))
-    if total > 0.0:
-        ratios = weights / total
-    else:  # underflow only: the nearest always has weight (C - D_min)^2 >= D_min^2
-        ratios[similar] = 1.0 / np.count_nonzero(similar)
+        return np.zeros_like(distances)
+    ratios = _shepard(distances, threshold, 2.0)
     if fallback == "rest":
-        ratios = ratios * rest_fade(nearest, threshold)
+        ratios = ratios * rest_fade(float(np.min(distances)), threshold)
     return ratios
 
 
@@ -102,19 +87,29 @@ def fitted_ratios(distances, rest_distance, threshold, power=2.0):
     rest pose is exact (all ratios 0), each example is exact at its own pose, and the ratios are
     continuous in the pose everywhere. ``rest_distance``: the pose difference to the rest pose.
     The power (2 is ``smooth``'s) is what ``scripts/accuracy.py`` fits to shape error."""
-    distances = np.asarray(distances, dtype=float)
-    every = np.append(distances, float(rest_distance))
-    nearest = float(np.min(every))
+    every = np.append(np.asarray(distances, dtype=float), float(rest_distance))
+    return _shepard(every, threshold, power)[:-1]
+
+
+def _shepard(distances, threshold, power):
+    """Normalised weights ``((C - D)_+ / (C * D))^power`` over the entries within
+    ``C = reach(D_min, c)``; entries at ``D = 0`` share everything equally."""
+    ratios = np.zeros_like(distances)
+    nearest = float(np.min(distances))
     limit = reach(nearest, threshold)
-    similar = every <= limit
-    exact = similar & (every <= 0.0)
+    similar = distances <= limit
+    exact = similar & (distances <= 0.0)
     if np.any(exact):
-        return (exact / np.count_nonzero(exact))[:-1]
-    weights = np.where(similar, (np.maximum(limit - every, 0.0) * (nearest / every)) ** power, 0.0)
+        ratios[exact] = 1.0 / np.count_nonzero(exact)
+        return ratios
+    # Scaled by (C * D_min)^power, which the normalisation cancels, so that tiny distances cannot
+    # overflow to inf (and inf / inf to NaN): every scaled weight is at most C^power.
+    weights = np.where(similar, (np.maximum(limit - distances, 0.0) * (nearest / np.where(similar, distances, 1.0))) ** power, 0.0)
     total = float(np.sum(weights))
-    if total <= 0.0:
-        return (similar / np.count_nonzero(similar))[:-1]
-    return (weights / total)[:-1]
+    if total > 0.0:
+        return weights / total
+    ratios[similar] = 1.0 / np.count_nonzero(similar)  # underflow only: the nearest has (C - D_min)^power > 0
+    return ratios
 
 
 def blend_ratios(distances, threshold, mode="paper", fallback="nearest"):
