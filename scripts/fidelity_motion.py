@@ -12,8 +12,9 @@ the key values the way gives at the evaluated pose, the evaluated garment, and
 * **popping**: the largest change of any key value and of any vertex from the previous frame,
   beside what the motion itself moves (the largest joint turn, and the largest vertex step of
   skinning alone);
-* **penetration**: garment vertices inside the posed body (signed distance to the nearest body
-  surface point, with ``mathutils.bvhtree``, negative inside): how many and how deep.
+* **penetration**: garment vertices inside the posed body (distance to the nearest body surface
+  point with ``mathutils.bvhtree``, inside where a ray from the vertex leaves the body more
+  often than it enters it): how many and how deep.
 """
 import argparse
 import json
@@ -38,15 +39,53 @@ GUARDED = {"paper_guard": "paper", "smooth_guard": "smooth"}  # with the body gu
 CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
 
+RAY_NUDGE = 1e-5  # metres past each hit before the next cast: far below the 2 mm that matters
+
+
+def body_surface(body, depsgraph):
+    """A BVH over the evaluated body's triangles, in body space."""
+    mesh = body.evaluated_get(depsgraph).data
+    mesh.calc_loop_triangles()
+    vertices = np.empty(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", vertices)
+    triangles = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("vertices", triangles)
+    return surface_tree(vertices.reshape(-1, 3), triangles.reshape(-1, 3))
+
+
+def surface_tree(vertices, triangles):
+    from mathutils.bvhtree import BVHTree
+
+    return BVHTree.FromPolygons(np.asarray(vertices).tolist(), np.asarray(triangles).tolist(), all_triangles=True)
+
+
 def signed_depths(tree, points):
-    """Per point its signed distance to the nearest body surface point (negative inside)."""
+    """Per point its distance to the nearest body surface point, negative inside the body.
+
+    Inside is where the body winds around the point: a ray leaving it crosses the surface
+    outward once more than inward (for a clean closed mesh this is the winding number of
+    ``core.winding``, which the tests check it against). The side of the nearest triangle is
+    not used: a bent elbow folds the skin into itself and a hand pushed into the belly
+    overlaps it, and there the nearest surface faces either way."""
     from mathutils import Vector
 
     out = np.empty(len(points))
+    skew = Vector((1e-3, 2e-3, 3e-3))  # keeps the ray off the axis-aligned edges of a mesh
     for i, p in enumerate(points):  # analysis only, never per frame in the add-on
-        location, normal, _, _ = tree.find_nearest(Vector(p))
-        d = Vector(p) - location
-        out[i] = d.length if d.dot(normal) >= 0 else -d.length
+        origin = Vector(p)
+        nearest = tree.find_nearest(origin)[0]
+        away = origin - nearest
+        distance = away.length
+        direction = (away.normalized() if distance > 1e-9 else Vector((0.0, 0.0, 1.0))) + skew
+        direction.normalize()
+        crossings = 0
+        for _ in range(256):
+            hit, normal, _, _ = tree.ray_cast(origin, direction)
+            if hit is None:
+                break
+            crossings += 1 if normal.dot(direction) > 0 else -1
+            origin = hit + direction * RAY_NUDGE
+        out[i] = -distance if crossings > 0 else distance
     return out
 
 
@@ -78,11 +117,7 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
             joint_step.append(max(math.degrees(2 * math.sqrt(quaternion.pose_distance(rotations[j], previous_rotation[j])))
                                   for j in rotations))
         previous_rotation = rotations
-        tree = None
-        if body is not None:
-            from mathutils.bvhtree import BVHTree
-
-            tree = BVHTree.FromObject(body, depsgraph)
+        surface = None if body is None else body_surface(body, depsgraph)
         for way in WAYS:
             if way in GUARDED and guard is None:
                 continue
@@ -97,10 +132,10 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
                 rows[way]["key_step"].append(float(np.max(np.abs(r - pr))) if count else 0.0)
                 rows[way]["vertex_step"].append(float(np.max(np.linalg.norm(co - pco, axis=1))))
             previous[way] = (r, co)
-            if tree is not None:
+            if surface is not None:
                 world = co @ np.array(garment.matrix_world)[:3, :3].T + np.array(garment.matrix_world)[:3, 3]
                 local = (world - np.array(body.matrix_world)[:3, 3]) @ np.linalg.inv(np.array(body.matrix_world)[:3, :3]).T
-                depth = signed_depths(tree, local)
+                depth = signed_depths(surface, local)
                 rows[way]["inside"].append(int(np.count_nonzero(depth < -inside_tolerance)))
                 rows[way]["deepest_mm"].append(float(max(0.0, -np.min(depth)) * 1000.0))
                 rows[way]["inside_sleeves"].append(int(np.count_nonzero(depth[sleeves] < -inside_tolerance)))

@@ -81,3 +81,21 @@ def test_signed_depths_are_negative_inside_a_closed_mesh(blank):
     tree = BVHTree.FromObject(cube, bpy.context.evaluated_depsgraph_get())
     depths = fidelity_motion.signed_depths(tree, np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 1.25], [0.9, 0.0, 0.0]]))
     assert depths == pytest.approx([-0.5, 0.25, -0.1], abs=1e-6)
+
+
+def test_signed_depths_follow_the_winding_number_where_body_parts_overlap(blank):
+    # A hand pushed into a belly: two closed boxes overlapping, in one mesh, and a thin
+    # 6 degree wedge like a fingertip. The side of the nearest triangle is wrong for some points
+    # here; the ray count must agree with the exact winding number everywhere.
+    import fidelity_motion
+    from closed_meshes import box, joined, wedge
+
+    from kimono_addon.core.winding import winding_numbers
+
+    v, t = joined(box((0.0, 0.0, 0.0), (1.0, 1.0, 1.0)), box((0.5, 0.15, 0.05), (1.0, 0.6, 0.8)),
+                  wedge((1.2, 0.0, 0.0)))
+    points = np.random.default_rng(3).uniform([-0.8, -0.8, -0.8], [1.6, 0.8, 0.8], (400, 3))
+    depth = fidelity_motion.signed_depths(fidelity_motion.surface_tree(v, t), points)
+    winding = winding_numbers(points, v, t)
+    assert np.any(winding > 1.5) and np.any((winding > 0.5) & (winding < 1.5)) and np.any(winding < 0.5)
+    assert np.array_equal(depth < 0, winding > 0.5)

@@ -7,8 +7,9 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-if REPO_ROOT not in sys.path:
-    sys.path.insert(0, REPO_ROOT)
+for path in (REPO_ROOT, os.path.join(REPO_ROOT, "tests")):  # tests/: shared test meshes
+    if path not in sys.path:
+        sys.path.insert(0, path)
 
 settings.register_profile(
     "core",
