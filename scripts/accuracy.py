@@ -17,7 +17,9 @@ every joint as a 0th example whose shape is the base mesh (a measured what-if, n
 ``fitted_cv``: mode ``fitted`` (shape-aware: the rest pose as an example), each joint's Shepard
 power (0.25-4, by coordinate descent: ``fidelity.fit_powers``) chosen on the other validation
 poses by their sleeves' error, measured on the pose left out; ``fitted_one_cv`` the same with
-one power for every joint. For leave-one-out also ``own``: the held-out target's own key alone, the floor any ratios can
+one power for every joint; ``fitted_auto`` with the powers the add-on's **Automatic Powers**
+picks (``fidelity.auto_powers``: leave-one-out over the targets in key space, no validation
+shape seen). For leave-one-out also ``own``: the held-out target's own key alone, the floor any ratios can
 reach with keys limited to their regions. Errors are per-vertex distances in mm on the evaluated
 garment (Armature modifier after the keys), over the sleeves (vertices with a joint-region
 weight > 0) and over the whole garment.
@@ -45,8 +47,7 @@ import numpy as np  # noqa: E402
 
 ASSETS = os.path.join(REPO, "assets", "kimono")
 WAYS = ("skinning", "nearest", "paper", "smooth", "paper_auto", "smooth_auto", "smooth_rest")
-POWERS = (0.25, 0.5, 1.0, 2.0, 4.0)  # Shepard powers the shape-aware fit chooses from
-FITTED = ("fitted_cv", "fitted_one_cv")  # mode fitted, a power per joint / one for all joints
+FITTED = ("fitted_cv", "fitted_one_cv", "fitted_auto")  # mode fitted: see the docstring
 
 
 def build_scene(directory):
@@ -207,7 +208,7 @@ def main(argv=None):
                           names.index(entry["name"])))
 
         errors = {s: {w: [] for w in WAYS + FITTED + ("own",)} for s in ("t_pose", "validation", "leave_one_out")}
-        kernels = {p: fidelity.with_power(databases["smooth"], p) for p in POWERS}
+        kernels = {p: fidelity.with_power(databases["smooth"], p) for p in fidelity.POWERS}
         stored = {}  # (set, pose) -> (base, columns, truth, ratios by power): for the shape-aware fit
         per_pose = []
         heat = None
@@ -227,7 +228,7 @@ def main(argv=None):
                     heat = heat or {}
                     heat[way] = e
             ratios_by_power = {power: (fidelity.ratios_without(kernels[power], held_out, rotations) if held_out is not None
-                                       else kernels[power].evaluate(rotations).ratios) for power in POWERS}
+                                       else kernels[power].evaluate(rotations).ratios) for power in fidelity.POWERS}
             stored[(set_name, name)] = (base, np.asarray(cols, dtype=np.float32), truth, ratios_by_power)
             if check is None and set_name == "validation" and bones:
                 r = way_ratios(databases, "paper", rotations)
@@ -244,7 +245,7 @@ def main(argv=None):
         joint_of = [t.joint for t in base_db.targets]
 
         def fit(poses, sweeps):
-            return fidelity.fit_powers([stored[("validation", n)] for n in poses], joint_of, POWERS, sleeves, sweeps)
+            return fidelity.fit_powers([stored[("validation", n)] for n in poses], joint_of, fidelity.POWERS, sleeves, sweeps)
 
         def fitted_errors(key, powers):
             base, cols, truth, by_power = stored[key]
@@ -260,8 +261,12 @@ def main(argv=None):
             for c in cases:
                 if c[0] != "validation":
                     errors[c[0]][way].append(fitted_errors((c[0], c[1]), overall[way]))
+        auto_powers = fidelity.auto_powers(databases["smooth"], deltas, weights)
+        fitted_powers["fitted_auto"] = {j: c["power"] for j, c in auto_powers.items()}
+        for c in cases:
+            errors[c[0]]["fitted_auto"].append(fitted_errors((c[0], c[1]), fitted_powers["fitted_auto"]))
         power_scores = {str(p): float(np.mean([np.mean(fitted_errors(("validation", n), dict.fromkeys(joint_of, p))[sleeves])
-                                               for n in names_v])) * 1000.0 for p in POWERS} if names_v else {}
+                                               for n in names_v])) * 1000.0 for p in fidelity.POWERS} if names_v else {}
         summary = {s: {w: {"sleeves": fidelity.pooled_stats(errors[s][w], sleeves),
                            "garment": fidelity.pooled_stats(errors[s][w])} for w in errors[s] if errors[s][w]}
                    for s in errors}
@@ -278,7 +283,7 @@ def main(argv=None):
                  "validation": "validation.json poses present, not in the database",
                  "leave_one_out": "each target predicted by the database without it, at its own pose"},
             "superposition_check_mm": check,
-            "fitted": {"powers_tried": list(POWERS), "validation_sleeve_mean_mm_by_power": power_scores,
+            "fitted": {"powers_tried": list(fidelity.POWERS), "validation_sleeve_mean_mm_by_power": power_scores,
                        "power_per_held_out_pose": fitted_powers, "power_on_all_validation": overall},
             "thresholds": {"manifest": {j.name: j.threshold for j in base_db.joints},
                            "auto": {m: chosen[m] for m in chosen}},

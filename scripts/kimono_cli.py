@@ -282,6 +282,10 @@ def cmd_build(args):
         from kimono_addon.blender import fidelity_ops
 
         print("automatic thresholds: " + fidelity_ops.describe(fidelity_ops.choose_thresholds(garment)))
+    if getattr(args, "auto_powers", False):
+        from kimono_addon.blender import fidelity_ops
+
+        print("automatic powers: " + fidelity_ops.describe(fidelity_ops.choose_powers(garment)))
     _frame_range_from_action(bpy.context.scene, armature)
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.out))
     print(f"wrote {args.out}: garment {garment.name!r} with {len(garment.kimono.targets)} targets, "
@@ -591,6 +595,9 @@ def _parser():
     build.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     build.add_argument("--auto-thresholds", action="store_true",
                        help="set each joint's threshold to the one with the least leave-one-out error (see README, Fidelity)")
+    build.add_argument("--auto-powers", action="store_true",
+                       help="set each joint's power of mode fitted to the one with the least leave-one-out error "
+                            "(after --auto-thresholds; the mode is not changed)")
     build.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to a BVH armature")
 
     evaluate = commands.add_parser("evaluate", help="write per-frame rotations, distances, ratios and key values (JSON lines)")

@@ -1,5 +1,6 @@
-"""Automatic thresholds: per joint, the value that minimises the leave-one-out error of its
-examples in key space (``kimono_addon.core.fidelity.auto_thresholds``)."""
+"""Automatic thresholds and powers: per joint, the value that minimises the leave-one-out error
+of its examples in key space (``kimono_addon.core.fidelity.auto_thresholds`` and
+``auto_powers``), and the body guard."""
 import bpy
 import numpy as np
 
@@ -21,27 +22,38 @@ def key_space(garment, database):
 def choose_thresholds(garment, apply=True):
     """Pick every joint's threshold for ``garment`` (and set them when ``apply``): the
     ``fidelity.auto_thresholds`` result, per joint."""
+    return _choose(garment, fidelity.auto_thresholds, "threshold", apply)
+
+
+def choose_powers(garment, apply=True):
+    """Pick every joint's power of mode ``fitted`` (and set them when ``apply``): the
+    ``fidelity.auto_powers`` result, per joint. The mode itself is left as it is."""
+    return _choose(garment, fidelity.auto_powers, "power", apply)
+
+
+def _choose(garment, fit, key, apply):
     database = runtime.database_of(garment)
-    key = garment.data.shape_keys
-    missing = [t.name for t in database.targets if key is None or t.name not in key.key_blocks]
+    shape_keys = garment.data.shape_keys
+    missing = [t.name for t in database.targets if shape_keys is None or t.name not in shape_keys.key_blocks]
     if missing:
         raise ValueError(f"shape keys missing for targets: {', '.join(missing)}")
     deltas, weights = key_space(garment, database)
-    chosen = fidelity.auto_thresholds(database, deltas, weights)
+    chosen = fit(database, deltas, weights)
     if apply:
         for joint in garment.kimono.joints:
             if joint.name in chosen:
-                joint.threshold = chosen[joint.name]["threshold"]
+                setattr(joint, key, chosen[joint.name][key])
     return chosen
 
 
 def describe(chosen):
     parts = []
     for name, c in chosen.items():
+        key = "threshold" if "threshold" in c else "power"
         if c["error_mm"] is None:
-            parts.append(f"{name} {c['threshold']:.4g} (kept: fewer than two examples or no region)")
+            parts.append(f"{name} {c[key]:.4g} (kept: fewer than two examples or no region)")
         else:
-            parts.append(f"{name} {c['current']:.4g} -> {c['threshold']:.4g} "
+            parts.append(f"{name} {c['current']:.4g} -> {c[key]:.4g} "
                          f"(leave-one-out {c['current_error_mm']:.2f} -> {c['error_mm']:.2f} mm)")
     return "; ".join(parts)
 
@@ -113,21 +125,17 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class KIMONO_OT_auto_thresholds(bpy.types.Operator):
-    """Set each joint's threshold to the value that predicts its examples best when each is left out in turn"""
-
-    bl_idname = "kimono.auto_thresholds"
-    bl_label = "Automatic Thresholds"
+class _ChooseOperator:
     bl_options = {"REGISTER", "UNDO"}
+    choose = None
 
     @classmethod
     def poll(cls, context):
         return garment_with_targets(context) is not None
 
     def execute(self, context):
-        garment = context.object
         try:
-            chosen = choose_thresholds(garment)
+            chosen = type(self).choose(context.object)
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -135,4 +143,20 @@ class KIMONO_OT_auto_thresholds(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (KIMONO_OT_auto_thresholds, KIMONO_OT_add_body_guard)
+class KIMONO_OT_auto_thresholds(_ChooseOperator, bpy.types.Operator):
+    """Set each joint's threshold to the value that predicts its examples best when each is left out in turn"""
+
+    bl_idname = "kimono.auto_thresholds"
+    bl_label = "Automatic Thresholds"
+    choose = staticmethod(choose_thresholds)
+
+
+class KIMONO_OT_auto_powers(_ChooseOperator, bpy.types.Operator):
+    """Set each joint's Shape-Aware power to the value that predicts its examples best when each is left out in turn"""
+
+    bl_idname = "kimono.auto_powers"
+    bl_label = "Automatic Powers"
+    choose = staticmethod(choose_powers)
+
+
+classes = (KIMONO_OT_auto_thresholds, KIMONO_OT_auto_powers, KIMONO_OT_add_body_guard)

@@ -42,6 +42,7 @@ class KIMONO_PT_garment(bpy.types.Panel):
         row.operator("kimono.clear_bake", text="Clear Bake", icon="X")
         row = layout.row(align=True)
         row.operator("kimono.auto_thresholds", text="Auto Thresholds", icon="DRIVER_DISTANCE")
+        row.operator("kimono.auto_powers", text="Auto Powers", icon="SMOOTHCURVE")
         row.operator("kimono.add_body_guard", text="Body Guard", icon="MOD_SHRINKWRAP")
         self._draw_joints(layout, garment, settings)
         if settings.targets:

@@ -79,7 +79,7 @@ def ratios_without(database, held_out, rotations):
     return result
 
 
-def joint_loo_errors(database, joint, deltas, weights, threshold=None):
+def joint_loo_errors(database, joint, deltas, weights):
     """Leave-one-out in key space for one joint's examples.
 
     For each target k of ``joint``, at its own rotation, the database without k predicts the
@@ -88,8 +88,6 @@ def joint_loo_errors(database, joint, deltas, weights, threshold=None):
     ``{target name: mean vertex error over the region (metres)}``; a joint with one example has
     nothing to leave out and gives ``{}``.
     """
-    if threshold is not None:
-        database = with_thresholds(database, {joint: threshold})
     weights = np.asarray(weights, dtype=float)
     region = weights > 0
     indices = [i for i, t in enumerate(database.targets) if t.joint == joint]
@@ -131,24 +129,51 @@ def auto_thresholds(database, deltas, region_weights, candidates=None):
     "current_error_mm"}}``; joints with fewer than two examples or no region keep their threshold
     (``error_mm`` is then None). Ties go to the smallest threshold.
     """
+    def tried(joint):
+        given = candidates.get(joint.name) if candidates else None
+        return candidate_thresholds(database, joint.name) if given is None else given
+
+    return _best_per_joint(database, deltas, region_weights, "threshold", tried,
+                           lambda joint, value: with_thresholds(database, {joint: value}))
+
+
+# Mode fitted's powers tried: 1/D^p with p from a quarter (nearly flat) to four (nearest-like).
+POWERS = (0.25, 0.5, 1.0, 2.0, 4.0)
+
+
+def auto_powers(database, deltas, region_weights, candidates=POWERS):
+    """Per joint, mode ``fitted``'s power minimising the mean leave-one-out error of its
+    examples: each is held out in turn and predicted from the others and the rest pose. The
+    held-out examples are the garment's own targets, so this runs in Blender on any garment.
+    Same return as ``auto_thresholds`` with ``"power"``; ties go to the smallest power."""
+    fitted = Database(database.joints, database.targets, "fitted", database.fallback)
+
+    def with_joint_power(joint, value):
+        joints = [replace(j, power=float(value)) if j.name == joint else j for j in fitted.joints]
+        return Database(joints, fitted.targets, "fitted", fitted.fallback)
+
+    return _best_per_joint(fitted, deltas, region_weights, "power", lambda joint: candidates, with_joint_power)
+
+
+def _best_per_joint(database, deltas, region_weights, key, tried, variant):
+    """Per joint, the value of ``tried(joint)`` whose ``variant(joint name, value)`` database
+    has the least mean leave-one-out error (ties: the smallest value)."""
     result = {}
     for joint in database.joints:
+        current_value = getattr(joint, key)
         weights = region_weights.get(joint.name)
-        tried = candidates.get(joint.name) if candidates else None
-        if tried is None:
-            tried = candidate_thresholds(database, joint.name)
         current = joint_loo_errors(database, joint.name, deltas, weights) if weights is not None else {}
         if not current:
-            result[joint.name] = {"threshold": joint.threshold, "error_mm": None,
-                                  "current": joint.threshold, "current_error_mm": None}
+            result[joint.name] = {key: current_value, "error_mm": None, "current": current_value,
+                                  "current_error_mm": None}
             continue
         scores = []
-        for c in np.sort(np.asarray(tried, dtype=float)):
-            errors = joint_loo_errors(database, joint.name, deltas, weights, threshold=float(c))
-            scores.append((float(np.mean(list(errors.values()))), float(c)))
-        best_error = min(s[0] for s in scores)
-        best = min(c for e, c in scores if e <= best_error * (1 + 1e-9))
-        result[joint.name] = {"threshold": best, "error_mm": best_error * 1000.0, "current": joint.threshold,
+        for value in np.sort(np.asarray(tried(joint), dtype=float)):
+            errors = joint_loo_errors(variant(joint.name, float(value)), joint.name, deltas, weights)
+            scores.append((float(np.mean(list(errors.values()))), float(value)))
+        best_error = min(e for e, _ in scores)
+        best = min(v for e, v in scores if e <= best_error * (1 + 1e-9))
+        result[joint.name] = {key: best, "error_mm": best_error * 1000.0, "current": current_value,
                               "current_error_mm": float(np.mean(list(current.values()))) * 1000.0}
     return result
 

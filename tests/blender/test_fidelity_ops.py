@@ -1,10 +1,12 @@
-"""The automatic-threshold operator and the CLI's build --auto-thresholds."""
+"""The automatic-threshold and -power operators, the CLI's build --auto-thresholds
+--auto-powers, and the body guard."""
 import json
 import os
 import subprocess
 import sys
 
 import bpy
+import numpy as np
 import pytest
 
 from kimono_addon.blender import fidelity_ops, runtime
@@ -29,7 +31,25 @@ def test_operator_sets_the_thresholds_core_chooses(example):
     assert runtime.database_of(garment).joints[0].threshold == garment.kimono.joints[0].threshold
 
 
-def test_operator_refuses_a_garment_whose_keys_are_gone(example):
+def test_operator_sets_the_powers_core_chooses_and_keeps_the_mode(example):
+    example.import_targets()
+    garment = example.garment
+    garment.kimono.mode = "smooth"
+    database = runtime.database_of(garment)
+    deltas, weights = fidelity_ops.key_space(garment, database)
+    expected = fidelity.auto_powers(database, deltas, weights)
+    assert bpy.ops.kimono.auto_powers() == {"FINISHED"}
+    assert garment.kimono.mode == "smooth"
+    for joint in garment.kimono.joints:
+        assert joint.power == pytest.approx(expected[joint.name]["power"])
+    scored = [c for c in expected.values() if c["error_mm"] is not None]
+    assert scored and all(c["error_mm"] <= c["current_error_mm"] + 1e-9 for c in scored)
+    garment.kimono.mode = "fitted"
+    assert [j.power for j in runtime.database_of(garment).joints] == [j.power for j in garment.kimono.joints]
+
+
+@pytest.mark.parametrize("operator, setting", [("auto_thresholds", "threshold"), ("auto_powers", "power")])
+def test_operator_refuses_a_garment_whose_keys_are_gone(example, operator, setting):
     example.import_targets()
     garment = example.garment
     # The operator, as from the UI: Object.shape_key_remove from Python crashes Blender 4.5 and
@@ -37,20 +57,22 @@ def test_operator_refuses_a_garment_whose_keys_are_gone(example):
     garment.active_shape_key_index = 1
     with bpy.context.temp_override(object=garment, active_object=garment):
         assert bpy.ops.object.shape_key_remove() == {"FINISHED"}
-    before = [j.threshold for j in garment.kimono.joints]
+    before = [getattr(j, setting) for j in garment.kimono.joints]
     with pytest.raises(RuntimeError, match="shape keys missing"):
-        bpy.ops.kimono.auto_thresholds()
-    assert [j.threshold for j in garment.kimono.joints] == before
+        getattr(bpy.ops.kimono, operator)()
+    assert [getattr(j, setting) for j in garment.kimono.joints] == before
 
 
-def test_cli_build_with_auto_thresholds(tmp_path):
+def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
     out = tmp_path / "kimono.blend"
     done = subprocess.run([sys.executable, CLI, "build", "--garment", "Kimono", "--manifest",
                            os.path.join(KIMONO, "manifest.json"), "--armature", os.path.join(KIMONO, "base.blend"),
-                           "--out", str(out), "--auto-thresholds"], capture_output=True, text=True, timeout=120)
+                           "--out", str(out), "--auto-thresholds", "--auto-powers"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     line = next(l for l in done.stdout.splitlines() if l.startswith("automatic thresholds:"))
     assert "ShoulderLeft 0.024 -> " in line and "ElbowRight 0.056 -> " in line
+    powers = next(l for l in done.stdout.splitlines() if l.startswith("automatic powers:"))
+    assert "ShoulderLeft 2 -> " in powers and "leave-one-out" in powers
     evaluated = subprocess.run([sys.executable, CLI, "evaluate", str(out), "--frames", "1:1"],
                                capture_output=True, text=True, timeout=120)
     assert evaluated.returncode == 0, evaluated.stderr
@@ -61,22 +83,17 @@ def test_cli_build_with_auto_thresholds(tmp_path):
 
 
 def _inside_sleeves(garment, body):
-    from mathutils import Vector
-    from mathutils.bvhtree import BVHTree
+    """How many sleeve vertices are inside the body, and the deepest (the analysis's measure;
+    the body and garment stand at the origin unrotated)."""
+    import fidelity_motion
 
     from kimono_addon.blender import scene_data
 
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    tree = BVHTree.FromObject(body, depsgraph)
-    mesh = garment.evaluated_get(depsgraph).data
-    co = scene_data.vertex_positions(mesh)
+    co = scene_data.vertex_positions(garment.evaluated_get(depsgraph).data)
     sleeves = scene_data.group_weights(garment, [j.region for j in garment.kimono.joints]).max(axis=1) > 0
-    depths = []
-    for p in co[sleeves]:
-        location, normal, _, distance = tree.find_nearest(Vector(p))
-        if (Vector(p) - location).dot(normal) < 0:
-            depths.append(distance)
-    return len(depths), max(depths, default=0.0)
+    depth = fidelity_motion.signed_depths(fidelity_motion.body_surface(body, depsgraph), co[sleeves])
+    return int(np.count_nonzero(depth < 0)), float(max(0.0, -depth.min()))
 
 
 def test_body_guard_keeps_the_sleeves_outside_the_body(tmp_path):

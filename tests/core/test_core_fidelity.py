@@ -148,3 +148,22 @@ def test_fit_powers_finds_each_joints_own_power():
     assert fidelity.fit_powers(cases, joint_of, (0.5, 1.0, 2.0)) == truth_powers
     # one power for all would have been worse
     assert fidelity.combine_powers(by_power, joint_of, {"A": 1.0, "B": 1.0}).tolist() == by_power[1.0].tolist()
+
+
+def test_auto_powers_pick_the_fitted_power_with_the_least_leave_one_out_error():
+    # Uneven spacing: a held-out example's neighbours are at different distances, so the power
+    # decides their shares; offsets curved in the angle, so neither end of the range is exact.
+    database = spaced_database("smooth", angles=(10, 18, 40, 52, 70))
+    deltas = linear_deltas(database) ** 2
+    weights = {"ShoulderLeft": np.ones(50), "ElbowLeft": np.ones(50)}
+    picked = fidelity.auto_powers(database, deltas, weights)
+    shoulder = picked["ShoulderLeft"]
+    by_power = {}
+    for p in fidelity.POWERS:
+        errors = fidelity.joint_loo_errors(fidelity.with_power(database, p), "ShoulderLeft", deltas, weights["ShoulderLeft"])
+        by_power[p] = np.mean(list(errors.values())) * 1000.0
+    assert shoulder["error_mm"] == pytest.approx(min(by_power.values()))
+    assert by_power[shoulder["power"]] == pytest.approx(shoulder["error_mm"])
+    assert len(set(np.round(list(by_power.values()), 9))) > 1  # the power matters here
+    assert shoulder["current"] == 2.0 and shoulder["current_error_mm"] == pytest.approx(by_power[2.0])
+    assert picked["ElbowLeft"] == {"power": 2.0, "error_mm": None, "current": 2.0, "current_error_mm": None}
