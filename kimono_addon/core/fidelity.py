@@ -139,25 +139,32 @@ def auto_thresholds(database, deltas, region_weights, candidates=None):
 
 # Mode fitted's powers tried: 1/D^p with p from a quarter (nearly flat) to four (nearest-like).
 POWERS = (0.25, 0.5, 1.0, 2.0, 4.0)
+POWER_TIE = 1e-3  # relative: leave-one-out scores this close are the same for choosing a power
 
 
 def auto_powers(database, deltas, region_weights, candidates=POWERS):
     """Per joint, mode ``fitted``'s power minimising the mean leave-one-out error of its
     examples: each is held out in turn and predicted from the others and the rest pose. The
     held-out examples are the garment's own targets, so this runs in Blender on any garment.
-    Same return as ``auto_thresholds`` with ``"power"``; ties go to the smallest power."""
+    Same return as ``auto_thresholds`` with ``"power"``. Powers within ``POWER_TIE`` of the best
+    score tie, and a tie keeps the current power: with evenly spaced examples each held-out one
+    sits midway between two others, where every power gives both a half, and the scores differ
+    only by rounding."""
     fitted = Database(database.joints, database.targets, "fitted", database.fallback)
 
     def with_joint_power(joint, value):
         joints = [replace(j, power=float(value)) if j.name == joint else j for j in fitted.joints]
         return Database(joints, fitted.targets, "fitted", fitted.fallback)
 
-    return _best_per_joint(fitted, deltas, region_weights, "power", lambda joint: candidates, with_joint_power)
+    return _best_per_joint(fitted, deltas, region_weights, "power", lambda joint: candidates, with_joint_power,
+                           tie=POWER_TIE, keep_current=True)
 
 
-def _best_per_joint(database, deltas, region_weights, key, tried, variant):
+def _best_per_joint(database, deltas, region_weights, key, tried, variant, tie=1e-9, keep_current=False):
     """Per joint, the value of ``tried(joint)`` whose ``variant(joint name, value)`` database
-    has the least mean leave-one-out error (ties: the smallest value)."""
+    has the least mean leave-one-out error. Scores within ``tie`` (relative) of the best tie;
+    a tie goes to the current value when ``keep_current`` and it is among them, else to the
+    smallest value."""
     result = {}
     for joint in database.joints:
         current_value = getattr(joint, key)
@@ -171,10 +178,15 @@ def _best_per_joint(database, deltas, region_weights, key, tried, variant):
         for value in np.sort(np.asarray(tried(joint), dtype=float)):
             errors = joint_loo_errors(variant(joint.name, float(value)), joint.name, deltas, weights)
             scores.append((float(np.mean(list(errors.values()))), float(value)))
+        current_error = float(np.mean(list(current.values())))
         best_error = min(e for e, _ in scores)
-        best = min(v for e, v in scores if e <= best_error * (1 + 1e-9))
+        tied = [(v, e) for e, v in scores if e <= best_error * (1 + tie)]
+        if keep_current and current_error <= best_error * (1 + tie):
+            best, best_error = current_value, current_error
+        else:
+            best, best_error = min(tied)
         result[joint.name] = {key: best, "error_mm": best_error * 1000.0, "current": current_value,
-                              "current_error_mm": float(np.mean(list(current.values()))) * 1000.0}
+                              "current_error_mm": current_error * 1000.0}
     return result
 
 

@@ -167,3 +167,12 @@ def test_auto_powers_pick_the_fitted_power_with_the_least_leave_one_out_error():
     assert len(set(np.round(list(by_power.values()), 9))) > 1  # the power matters here
     assert shoulder["current"] == 2.0 and shoulder["current_error_mm"] == pytest.approx(by_power[2.0])
     assert picked["ElbowLeft"] == {"power": 2.0, "error_mm": None, "current": 2.0, "current_error_mm": None}
+
+
+def test_auto_powers_keep_the_current_power_where_leave_one_out_cannot_tell_them_apart():
+    # Evenly spaced examples: each held-out one sits midway between two others (the rest pose
+    # counting as one), where every power gives both a half.
+    database = spaced_database("smooth")
+    deltas = linear_deltas(database) ** 2
+    picked = fidelity.auto_powers(database, deltas, {"ShoulderLeft": np.ones(50)})["ShoulderLeft"]
+    assert picked["power"] == 2.0 and picked["error_mm"] == picked["current_error_mm"]
