@@ -21,7 +21,8 @@ Every scene runs in a fresh process (the bpy wheel), so peak memory is per scene
                median-frame-time / baked median-frame-time in the same repeat);
   body guard   on the sample kimono, the handler backend with the body guard (a Shrinkwrap
                modifier, ``kimono.add_body_guard``) against the baked run, both with the body
-               shown, which the guard needs evaluated.
+               shown, which the guard needs evaluated; limited to the joints' regions (the
+               operator's default) and on the whole garment.
 
 Scenes: the sample kimono (assets/kimono, driven by CMU 01_01 retargeted) when its assets are
 complete, and a synthetic garment that scales in targets (18 -> 180), joints (4 -> 16) and
@@ -276,18 +277,21 @@ def measure(config):
     if body is not None:
         from kimono_addon.blender import fidelity_ops
 
-        guard = fidelity_ops.add_body_guard(garment, body)
-        objects["guard"], objects["baked_body"] = garment, copies["baked"]
+        guard = fidelity_ops.add_body_guard(garment, body, regions_only=True)
+        guard_group = guard.vertex_group
+        objects["guard"] = objects["guard_all"] = garment
+        objects["baked_body"] = copies["baked"]
     buffers = {label: np.empty(len(obj.data.vertices) * 3) for label, obj in objects.items()}
 
     def activate(label):
         for other_label, obj in objects.items():
             obj.hide_viewport = objects[label] is not obj
         # The handler runs on every driven garment, hidden or not: drive only while it is measured.
-        garment.kimono.enabled = label in ("handler", "guard")
+        garment.kimono.enabled = label in ("handler", "guard", "guard_all")
         if guard is not None:
-            guard.show_viewport = label == "guard"
-            body.hide_viewport = label not in ("guard", "baked_body")
+            guard.show_viewport = label in ("guard", "guard_all")
+            guard.vertex_group = "" if label == "guard_all" else guard_group  # "": the whole garment
+            body.hide_viewport = label not in ("guard", "guard_all", "baked_body")
         writing["mode"] = label if label.startswith("write_") else None
         bpy.context.view_layer.update()
 
@@ -310,7 +314,7 @@ def measure(config):
     block = config.get("block", 8)
     labels = ["baked", "handler", "drivers", "skinning", "write_tagged", "write_evaluated"]
     if guard is not None:
-        labels += ["guard", "baked_body"]
+        labels += ["guard", "guard_all", "baked_body"]
     times_of = {label: [[] for _ in range(config["repeats"])] for label in labels}
     handler_us = []
     turn = 0
@@ -341,11 +345,12 @@ def measure(config):
         result[f"{label}_ratio_spread"] = [min(ratios), max(ratios)]  # over repeats: the noise
     result["full_frame_ratio_vs_baked"] = result.pop("handler_ratio_vs_baked")
     if guard is not None:
-        ratios = [m / b for m, b in zip(medians["guard"], medians["baked_body"])]
         result["baked_body_ms_median"] = statistics.median(medians["baked_body"]) * 1e3
-        result["guard_ms_median"] = statistics.median(medians["guard"]) * 1e3
-        result["guard_ratio_vs_baked_body"] = statistics.median(ratios)
-        result["guard_ratio_spread"] = [min(ratios), max(ratios)]
+        for label in ("guard", "guard_all"):
+            ratios = [m / b for m, b in zip(medians[label], medians["baked_body"])]
+            result[f"{label}_ms_median"] = statistics.median(medians[label]) * 1e3
+            result[f"{label}_ratio_vs_baked_body"] = statistics.median(ratios)
+            result[f"{label}_ratio_spread"] = [min(ratios), max(ratios)]
     if config["cloth_frames"]:
         # The simulation steps frame by frame from the cache's start: the first frames, once.
         times, _ = run("cloth", list(range(1, config["cloth_frames"] + 2)))
@@ -375,7 +380,8 @@ def _worker(config):
           f"drivers x{result['drivers_ratio_vs_baked']:.2f}, skinning x{result['skinning_ratio_vs_baked']:.2f}, "
           f"tagged write x{result['write_tagged_ratio_vs_baked']:.2f}, evaluated write x{result['write_evaluated_ratio_vs_baked']:.2f}"
           + (f", cloth x{result['cloth_ratio_vs_baked']:.0f}" if "cloth_ratio_vs_baked" in result else "")
-          + (f", body guard x{result['guard_ratio_vs_baked_body']:.2f} of baked with the body"
+          + (f", body guard x{result['guard_ratio_vs_baked_body']:.2f} (regions) / "
+             f"x{result['guard_all_ratio_vs_baked_body']:.2f} (whole garment) of baked with the body"
              if "guard_ratio_vs_baked_body" in result else ""),
           file=sys.stderr, flush=True)
     return result

@@ -33,13 +33,17 @@ import numpy as np  # noqa: E402
 
 import accuracy  # noqa: E402
 
-WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "fitted", "paper_guard", "smooth_guard")
+WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "fitted", "paper_guard", "smooth_guard",
+        "smooth_guard_all")
 FITTED_POWER = 0.5  # mode fitted's power for every joint, as scripts/accuracy.py fits it
-GUARDED = {"paper_guard": "paper", "smooth_guard": "smooth"}  # with the body guard (Shrinkwrap) on
+# With the body guard (Shrinkwrap) on: the mode, and whether the guard is limited to the regions.
+GUARDED = {"paper_guard": ("paper", True), "smooth_guard": ("smooth", True), "smooth_guard_all": ("smooth", False)}
 CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
 
+GOAL_DEPTH = 0.002  # the issue's bound: no garment vertex deeper in the body than this
 RAY_NUDGE = 1e-5  # metres past each hit before the next cast: far below the 2 mm that matters
+SAME_CROSSING = 1e-4  # metres: hits closer than this to the last counted one are the same crossing
 
 
 def body_surface(body, depsgraph):
@@ -78,15 +82,32 @@ def signed_depths(tree, points):
         distance = away.length
         direction = (away.normalized() if distance > 1e-9 else Vector((0.0, 0.0, 1.0))) + skew
         direction.normalize()
-        crossings = 0
+        crossings, last = 0, None
         for _ in range(256):
             hit, normal, _, _ = tree.ray_cast(origin, direction)
             if hit is None:
                 break
-            crossings += 1 if normal.dot(direction) > 0 else -1
+            # A grazing ray finds the triangle it just crossed again a few microns on (float32
+            # BVH): hits that close to the last one are the same crossing.
+            if last is None or (hit - last).length > SAME_CROSSING:
+                crossings += 1 if normal.dot(direction) > 0 else -1
+                last = hit
             origin = hit + direction * RAY_NUDGE
         out[i] = -distance if crossings > 0 else distance
     return out
+
+
+def buried_nearest(tree, points):
+    """How many of ``points`` have a nearest body surface point that is itself inside the body
+    (1 mm either side of it is inside): a fold of skin buried where the body meets itself."""
+    from mathutils import Vector
+
+    count = 0
+    for p in points:
+        location, normal = tree.find_nearest(Vector(p))[:2]
+        sides = np.array([location + normal * 0.001, location - normal * 0.001])
+        count += bool(np.all(signed_depths(tree, sides) < 0))
+    return count
 
 
 def run_motion(label, scene_obj, databases, names, start, end, body, inside_tolerance):
@@ -100,11 +121,13 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
     previous = {w: None for w in WAYS}
     previous_rotation = None
     rows = {w: {"key_step": [], "vertex_step": [], "inside": [], "deepest_mm": [], "ms": [],
-                "inside_sleeves": [], "deepest_sleeves_mm": []} for w in WAYS}
+                "inside_sleeves": [], "deepest_sleeves_mm": [], "deep_buried_nearest": [],
+                "deeper_than_2mm": []} for w in WAYS}
     from kimono_addon.blender import scene_data
 
     sleeves = scene_data.group_weights(garment, [j.region for j in databases["paper"].joints]).max(axis=1) > 0
     guard = garment.modifiers.get("KimonoBodyGuard")
+    guard_group = guard.vertex_group if guard is not None else ""
     joint_step = []
     frames = list(range(start, end + 1))
     for frame in frames:
@@ -123,7 +146,8 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
                 continue
             if guard is not None:
                 guard.show_viewport = way in GUARDED
-            r = accuracy.way_ratios(databases, GUARDED.get(way, way), rotations)[:count]
+                guard.vertex_group = guard_group if GUARDED.get(way, (None, True))[1] else ""
+            r = accuracy.way_ratios(databases, GUARDED.get(way, (way,))[0], rotations)[:count]
             began = time.perf_counter()
             co = scene_obj.evaluated({n: float(v) for n, v in zip(names, r)})
             rows[way]["ms"].append((time.perf_counter() - began) * 1000.0)
@@ -137,9 +161,12 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
                 local = (world - np.array(body.matrix_world)[:3, 3]) @ np.linalg.inv(np.array(body.matrix_world)[:3, :3]).T
                 depth = signed_depths(surface, local)
                 rows[way]["inside"].append(int(np.count_nonzero(depth < -inside_tolerance)))
+                rows[way]["deeper_than_2mm"].append(int(np.count_nonzero(depth < -GOAL_DEPTH)))
                 rows[way]["deepest_mm"].append(float(max(0.0, -np.min(depth)) * 1000.0))
                 rows[way]["inside_sleeves"].append(int(np.count_nonzero(depth[sleeves] < -inside_tolerance)))
                 rows[way]["deepest_sleeves_mm"].append(float(max(0.0, -np.min(depth[sleeves])) * 1000.0))
+                if way in GUARDED:
+                    rows[way]["deep_buried_nearest"].append(buried_nearest(surface, local[depth < -GOAL_DEPTH]))
         print(f"{label} frame {frame}/{end}", file=sys.stderr, flush=True)
     summary = {}
     skin_steps = rows["skinning"]["vertex_step"]
@@ -164,6 +191,11 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
                           "max_inside_sleeves": max(rows[way]["inside_sleeves"]),
                           "max_depth_sleeves_mm": max(rows[way]["deepest_sleeves_mm"]),
                           "max_depth_sleeves_frame": frames[int(np.argmax(rows[way]["deepest_sleeves_mm"]))]})
+            deep = rows[way]["deeper_than_2mm"]
+            entry.update({"max_deeper_than_2mm": max(deep), "frames_deeper_than_2mm": int(np.count_nonzero(deep)),
+                          "deeper_than_2mm_total": int(sum(deep))})
+        if rows[way]["deep_buried_nearest"]:
+            entry["deeper_than_2mm_with_buried_nearest"] = int(sum(rows[way]["deep_buried_nearest"]))
         summary[way] = entry
     return {"frames": [start, end], "max_joint_step_deg": max(joint_step) if joint_step else 0.0,
             "max_skinning_vertex_step_mm": max(skin_steps) * 1000.0 if skin_steps else 0.0,
@@ -209,11 +241,11 @@ def plot(path, results):
         frames = np.arange(res["frames"][0], res["frames"][1] + 1)
         for way in WAYS:
             rows = res["per_frame"][way]
-            if rows["deepest_sleeves_mm"] and way != "nearest":
-                axes[0][col].plot(frames, rows["deepest_sleeves_mm"], label=way, lw=1)
+            if rows["deepest_mm"] and way != "nearest":
+                axes[0][col].plot(frames, rows["deepest_mm"], label=way, lw=1)
             if rows["key_step"] and way not in GUARDED and way != "skinning":
                 axes[1][col].plot(frames[1:], rows["key_step"], label=way, lw=1)
-        axes[0][col].set_title(f"{label}: deepest sleeve vertex inside the body", fontsize=9)
+        axes[0][col].set_title(f"{label}: deepest garment vertex inside the body", fontsize=9)
         axes[0][col].set_ylabel("depth (mm)")
         axes[1][col].set_title(f"{label}: largest key-value change from the previous frame", fontsize=9)
         axes[1][col].set_xlabel("frame")
@@ -280,7 +312,7 @@ def main(argv=None):
             if not args.no_guard:
                 from kimono_addon.blender import fidelity_ops
 
-                fidelity_ops.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset)
+                fidelity_ops.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset, regions_only=True)
             if body is not None:
                 for obj in bpy.context.scene.objects:
                     if obj.type == "MESH" and obj is not body and obj is not scene_obj.garment:
@@ -307,6 +339,13 @@ def main(argv=None):
                   f"{s.get('max_inside', '–')} / {s.get('max_inside_sleeves', '–')} | "
                   f"{s.get('max_depth_mm', float('nan')):.1f} / {s.get('max_depth_sleeves_mm', float('nan')):.1f} | "
                   f"{s['median_update_ms']:.1f} |")
+        for way, s in res["summary"].items():
+            if "max_deeper_than_2mm" in s:
+                print(f"{way}: deeper than 2 mm in {s['frames_deeper_than_2mm']} frames, at most "
+                      f"{s['max_deeper_than_2mm']} vertices a frame"
+                      + (f"; {s['deeper_than_2mm_with_buried_nearest']} of all {s['deeper_than_2mm_total']} "
+                         "such vertex-frames have a buried nearest body point"
+                         if "deeper_than_2mm_with_buried_nearest" in s else ""))
         print("largest key step when sampled 1 / 4 / 16 times per frame: " + "; ".join(
             f"{w} " + " / ".join(f"{res['key_step_by_sampling'][n][w]['max_key_step']:.3f}" for n in ("1", "4", "16"))
             for w in res["key_step_by_sampling"]["1"]))

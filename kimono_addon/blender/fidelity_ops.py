@@ -61,11 +61,12 @@ def describe(chosen):
 GUARD = "KimonoBodyGuard"  # the Shrinkwrap modifier's name and its vertex group's
 
 
-def add_body_guard(garment, body, offset=0.003, regions_only=True):
+def add_body_guard(garment, body, offset=0.003, regions_only=False):
     """Keep the garment out of ``body``: a Shrinkwrap modifier after the skinning, nearest
     surface point, *outside* mode (only vertices inside the body move, to ``offset`` outside),
-    limited to the joints' regions (vertex group ``KimonoBodyGuard``: 1 where any joint region
-    is > 0) or to the whole garment. Blender evaluates it natively every frame; returns it."""
+    on the whole garment or limited to the joints' regions (vertex group ``KimonoBodyGuard``:
+    1 where any joint region is > 0; cheaper, but legs then walk through the skirt). Blender
+    evaluates it natively every frame; returns it."""
     if body is None or body.type != "MESH":
         raise ValueError("the body must be a mesh object")
     if body == garment:
@@ -102,8 +103,9 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
     body: bpy.props.StringProperty(name="Body", description="The body mesh the garment must stay outside of")
     offset: bpy.props.FloatProperty(name="Offset", default=0.003, min=0.0, soft_max=0.02, unit="LENGTH",
                                     description="Distance outside the body a vertex that was inside is moved to")
-    regions_only: bpy.props.BoolProperty(name="Regions Only", default=True,
-                                         description="Only the vertices of the joints' regions (the sleeves)")
+    regions_only: bpy.props.BoolProperty(name="Regions Only", default=False,
+                                         description="Only the vertices of the joints' regions (the sleeves): "
+                                                     "cheaper, but the legs then pass through the skirt")
 
     @classmethod
     def poll(cls, context):

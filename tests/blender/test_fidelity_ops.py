@@ -82,9 +82,9 @@ def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
     assert all(joints[name]["threshold"] != pytest.approx(manifest[name]["threshold"]) for name in manifest)
 
 
-def _inside_sleeves(garment, body):
-    """How many sleeve vertices are inside the body, and the deepest (the analysis's measure;
-    the body and garment stand at the origin unrotated)."""
+def _inside(garment, body, sleeves_only=True):
+    """How many sleeve (or garment) vertices are inside the body, and the deepest (the
+    analysis's measure; the body and garment stand at the origin unrotated)."""
     import fidelity_motion
 
     from kimono_addon.blender import scene_data
@@ -92,11 +92,11 @@ def _inside_sleeves(garment, body):
     depsgraph = bpy.context.evaluated_depsgraph_get()
     co = scene_data.vertex_positions(garment.evaluated_get(depsgraph).data)
     sleeves = scene_data.group_weights(garment, [j.region for j in garment.kimono.joints]).max(axis=1) > 0
-    depth = fidelity_motion.signed_depths(fidelity_motion.body_surface(body, depsgraph), co[sleeves])
+    depth = fidelity_motion.signed_depths(fidelity_motion.body_surface(body, depsgraph), co[sleeves] if sleeves_only else co)
     return int(np.count_nonzero(depth < 0)), float(max(0.0, -depth.min()))
 
 
-def test_body_guard_keeps_the_sleeves_outside_the_body(tmp_path):
+def test_body_guard_keeps_the_garment_outside_the_body(tmp_path):
     import accuracy
 
     bpy.ops.wm.open_mainfile(filepath=accuracy.build_scene(str(tmp_path)))
@@ -107,15 +107,20 @@ def test_body_guard_keeps_the_sleeves_outside_the_body(tmp_path):
     scene.pose(bones)
     ratios = database.evaluate(accuracy.joint_rotations(database, bones)).ratios
     scene.evaluated({t.name: float(r) for t, r in zip(database.targets, ratios)})
-    count, _ = _inside_sleeves(garment, body)
+    count, _ = _inside(garment, body)
     assert count > 100  # the blend alone leaves sleeve vertices inside the body
     bpy.context.view_layer.objects.active = garment
-    assert bpy.ops.kimono.add_body_guard(body="Body", offset=0.003) == {"FINISHED"}
+    assert bpy.ops.kimono.add_body_guard(body="Body", offset=0.003, regions_only=True) == {"FINISHED"}
     modifier = garment.modifiers[-1]
     assert modifier.type == "SHRINKWRAP" and modifier.wrap_mode == "OUTSIDE" and modifier.vertex_group == "KimonoBodyGuard"
     assert garment.modifiers[0].type == "ARMATURE"
     bpy.context.view_layer.update()
-    count, deepest = _inside_sleeves(garment, body)
+    count, deepest = _inside(garment, body)
+    assert deepest < 0.002, (count, deepest)
+    assert bpy.ops.kimono.add_body_guard(body="Body") == {"FINISHED"}  # default: the whole garment
+    assert garment.modifiers[-1] == modifier and modifier.vertex_group == ""
+    bpy.context.view_layer.update()
+    count, deepest = _inside(garment, body, sleeves_only=False)
     assert deepest < 0.002, (count, deepest)
     with pytest.raises(RuntimeError, match="another object"):
         bpy.ops.kimono.add_body_guard(body="Kimono")
