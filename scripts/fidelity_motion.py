@@ -43,7 +43,7 @@ CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
 GOAL_DEPTH = 0.002  # the bound: no garment vertex deeper in the body than this
 RAY_NUDGE = 1e-5  # metres past each hit before the next cast: far below the 2 mm that matters
-SAME_CROSSING = 1e-4  # metres: hits closer than this to the last counted one are the same crossing
+SAME_CROSSING = 1e-4  # metres: a hit this close to the last, the same way through, is the same crossing
 
 
 def body_surface(body, depsgraph):
@@ -82,16 +82,18 @@ def signed_depths(tree, points):
         distance = away.length
         direction = (away.normalized() if distance > 1e-9 else Vector((0.0, 0.0, 1.0))) + skew
         direction.normalize()
-        crossings, last = 0, None
+        crossings, last, last_sign = 0, None, 0
         for _ in range(256):
             hit, normal, _, _ = tree.ray_cast(origin, direction)
             if hit is None:
                 break
-            # A grazing ray finds the triangle it just crossed again a few microns on (float32
-            # BVH): hits that close to the last one are the same crossing.
-            if last is None or (hit - last).length > SAME_CROSSING:
-                crossings += 1 if normal.dot(direction) > 0 else -1
-                last = hit
+            sign = 1 if normal.dot(direction) > 0 else -1
+            # A grazing ray finds the surface it just crossed again a few microns on (float32
+            # BVH): a hit that close to the last one, the same way through, is that crossing.
+            # (Leaving one part and entering another can be that close: between two toes.)
+            if last is None or sign != last_sign or (hit - last).length > SAME_CROSSING:
+                crossings += sign
+                last, last_sign = hit, sign
             origin = hit + direction * RAY_NUDGE
         out[i] = -distance if crossings > 0 else distance
     return out

@@ -99,3 +99,19 @@ def test_signed_depths_follow_the_winding_number_where_body_parts_overlap(blank)
     winding = winding_numbers(points, v, t)
     assert np.any(winding > 1.5) and np.any((winding > 0.5) & (winding < 1.5)) and np.any(winding < 0.5)
     assert np.array_equal(depth < 0, winding > 0.5)
+
+
+def test_signed_depths_count_two_parts_a_hair_apart_as_two_crossings(blank):
+    # Leaving one part and entering the next 40 microns on (two toes touching) are two
+    # crossings, not one surface found twice: the point above both is outside.
+    import fidelity_motion
+    from closed_meshes import box, joined
+
+    from kimono_addon.core.winding import winding_numbers
+
+    v, t = joined(box((0.0, 0.0, 1.01), (1.0, 1.0, 1.0)),  # 2 mm above the point: its nearest surface
+                  box((0.0, 0.0, 0.25), (1.0, 1.0, 0.5)), box((0.0, 0.0, -0.25002), (1.0, 1.0, 0.49996)))
+    points = np.array([[0.1, 0.05, 0.508], [0.1, 0.05, 0.2], [0.1, 0.05, -0.2]])
+    depth = fidelity_motion.signed_depths(fidelity_motion.surface_tree(v, t), points)
+    assert np.array_equal(depth < 0, winding_numbers(points, v, t) > 0.5)
+    assert depth[0] > 0 and depth[1] < 0 and depth[2] < 0
