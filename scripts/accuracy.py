@@ -265,6 +265,10 @@ def main(argv=None):
         fitted_powers["fitted_auto"] = {j: c["power"] for j, c in auto_powers.items()}
         for c in cases:
             errors[c[0]]["fitted_auto"].append(fitted_errors((c[0], c[1]), fitted_powers["fitted_auto"]))
+        if heat is not None and ("validation", args.heatmap_pose) in stored:
+            for way in FITTED:
+                powers = fitted_powers[way]
+                heat[way] = fitted_errors(("validation", args.heatmap_pose), powers.get(args.heatmap_pose, powers))
         power_scores = {str(p): float(np.mean([np.mean(fitted_errors(("validation", n), dict.fromkeys(joint_of, p))[sleeves])
                                                for n in names_v])) * 1000.0 for p in fidelity.POWERS} if names_v else {}
         summary = {s: {w: {"sleeves": fidelity.pooled_stats(errors[s][w], sleeves),
@@ -323,7 +327,7 @@ def write_heatmap(path, basis, heat, pose_name, sleeves):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ways = [w for w in WAYS if w in heat]
+    ways = [w for w in WAYS + FITTED if w in heat]
     top = max(float(np.percentile(heat[w], 99)) for w in ways) * 1000.0
     columns = (len(ways) + 1) // 2
     fig, axes = plt.subplots(2, columns, figsize=(2.6 * columns, 6.4), dpi=90)
