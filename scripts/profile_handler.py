@@ -97,7 +97,8 @@ def main():
     profiler.print_stats(stream=text, output_unit=1e-6, stripzeros=True)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as handle:
-        handle.write(text.getvalue())
+        # Paths relative to the repository: the report names files, not this checkout.
+        handle.write(text.getvalue().replace(ROOT + os.sep, ""))
     print(text.getvalue().split("\n\n")[0])
     print(f"wrote {args.out}")
     kimono_addon.unregister()
