@@ -21,8 +21,8 @@ Every scene runs in a fresh process (the bpy wheel), so peak memory is per scene
                median-frame-time / baked median-frame-time in the same repeat);
   body guard   on the sample kimono, the handler backend with the body guard (a Shrinkwrap
                modifier, ``kimono.add_body_guard``) against the baked run, both with the body
-               shown, which the guard needs evaluated; limited to the joints' regions (the
-               operator's default) and on the whole garment.
+               shown, which the guard needs evaluated; on the whole garment (the operator's
+               default) and limited to the joints' regions.
 
 Scenes: the sample kimono (assets/kimono, driven by CMU 01_01 retargeted) when its assets are
 complete, and a synthetic garment that scales in targets (18 -> 180), joints (4 -> 16) and

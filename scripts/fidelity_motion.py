@@ -41,7 +41,7 @@ GUARDED = {"paper_guard": ("paper", True), "smooth_guard": ("smooth", True), "sm
 CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
 
-GOAL_DEPTH = 0.002  # the issue's bound: no garment vertex deeper in the body than this
+GOAL_DEPTH = 0.002  # the goal: no garment vertex deeper in the body than this (metres)
 RAY_NUDGE = 1e-5  # metres past each hit before the next cast: far below the 2 mm that matters
 SAME_CROSSING = 1e-4  # metres: a hit this close to the last, the same way through, is the same crossing
 
@@ -146,10 +146,11 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
         for way in WAYS:
             if way in GUARDED and guard is None:
                 continue
+            mode, regions_only = GUARDED.get(way, (way, True))
             if guard is not None:
                 guard.show_viewport = way in GUARDED
-                guard.vertex_group = guard_group if GUARDED.get(way, (None, True))[1] else ""
-            r = accuracy.way_ratios(databases, GUARDED.get(way, (way,))[0], rotations)[:count]
+                guard.vertex_group = guard_group if regions_only else ""
+            r = accuracy.way_ratios(databases, mode, rotations)[:count]
             began = time.perf_counter()
             co = scene_obj.evaluated({n: float(v) for n, v in zip(names, r)})
             rows[way]["ms"].append((time.perf_counter() - began) * 1000.0)
