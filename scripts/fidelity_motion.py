@@ -63,6 +63,11 @@ def surface_tree(vertices, triangles):
     return BVHTree.FromPolygons(np.asarray(vertices).tolist(), np.asarray(triangles).tolist(), all_triangles=True)
 
 
+# Offsets added to a ray's direction: off the axis-aligned edges of a mesh, and apart enough
+# that a second and third ray do not graze the same edge as the first.
+RAY_SKEWS = ((1e-3, 2e-3, 3e-3), (0.21, -0.13, 0.07), (-0.09, 0.17, -0.23))
+
+
 def signed_depths(tree, points):
     """Per point its distance to the nearest body surface point, negative inside the body.
 
@@ -70,33 +75,40 @@ def signed_depths(tree, points):
     outward once more than inward (for a clean closed mesh this is the winding number of
     ``core.winding``, which the tests check it against). The side of the nearest triangle is
     not used: a bent elbow folds the skin into itself and a hand pushed into the belly
-    overlaps it, and there the nearest surface faces either way."""
+    overlaps it, and there the nearest surface faces either way. A ray through an edge where
+    the skin creases (the groin) can miss a crossing, so two rays decide, and a third when
+    they disagree."""
     from mathutils import Vector
 
     out = np.empty(len(points))
-    skew = Vector((1e-3, 2e-3, 3e-3))  # keeps the ray off the axis-aligned edges of a mesh
     for i, p in enumerate(points):  # analysis only, never per frame in the add-on
         origin = Vector(p)
-        nearest = tree.find_nearest(origin)[0]
-        away = origin - nearest
+        away = origin - tree.find_nearest(origin)[0]
         distance = away.length
-        direction = (away.normalized() if distance > 1e-9 else Vector((0.0, 0.0, 1.0))) + skew
-        direction.normalize()
-        crossings, last, last_sign = 0, None, 0
-        for _ in range(256):
-            hit, normal, _, _ = tree.ray_cast(origin, direction)
-            if hit is None:
-                break
-            sign = 1 if normal.dot(direction) > 0 else -1
-            # A grazing ray finds the surface it just crossed again a few microns on (float32
-            # BVH): a hit that close to the last one, the same way through, is that crossing.
-            # (Leaving one part and entering another can be that close: between two toes.)
-            if last is None or sign != last_sign or (hit - last).length > SAME_CROSSING:
-                crossings += sign
-                last, last_sign = hit, sign
-            origin = hit + direction * RAY_NUDGE
-        out[i] = -distance if crossings > 0 else distance
+        away = away.normalized() if distance > 1e-9 else Vector((0.0, 0.0, 1.0))
+        votes = [_leaves_more_than_enters(tree, origin, away + Vector(skew)) for skew in RAY_SKEWS[:2]]
+        if votes[0] != votes[1]:
+            votes.append(_leaves_more_than_enters(tree, origin, away + Vector(RAY_SKEWS[2])))
+        out[i] = -distance if sum(votes) * 2 > len(votes) else distance
     return out
+
+
+def _leaves_more_than_enters(tree, origin, direction):
+    direction = direction.normalized()
+    crossings, last, last_sign = 0, None, 0
+    for _ in range(256):
+        hit, normal, _, _ = tree.ray_cast(origin, direction)
+        if hit is None:
+            break
+        sign = 1 if normal.dot(direction) > 0 else -1
+        # A grazing ray finds the surface it just crossed again a few microns on (float32
+        # BVH): a hit that close to the last one, the same way through, is that crossing.
+        # (Leaving one part and entering another can be that close: between two toes.)
+        if last is None or sign != last_sign or (hit - last).length > SAME_CROSSING:
+            crossings += sign
+            last, last_sign = hit, sign
+        origin = hit + direction * RAY_NUDGE
+    return crossings > 0
 
 
 def buried_nearest(tree, points):
