@@ -79,44 +79,59 @@ def ratios_without(database, held_out, rotations):
     return result
 
 
-def joint_loo_errors(database, joint, deltas, weights):
+def joint_loo_errors(database, joint, deltas, weights, without=None):
     """Leave-one-out in key space for one joint's examples.
 
     For each target k of ``joint``, at its own rotation, the database without k predicts the
     region's offset ``sum_m beta_m w d_m``; the truth is ``w d_k`` (``deltas``: ``(K, V, 3)``
     rest-space key offsets in database order; ``weights``: ``(V,)`` the joint's region). Returns
     ``{target name: mean vertex error over the region (metres)}``; a joint with one example has
-    nothing to leave out and gives ``{}``.
+    nothing to leave out and gives ``{}``. ``without(k, rotations)`` gives the ratios (database
+    order) with target k held out, so ways of blending that are not a ``Database`` mode are
+    scored the same way (default: ``ratios_without`` of ``database``).
     """
+    if without is None:
+        def without(k, rotations):
+            return ratios_without(database, k, rotations)
     weights = np.asarray(weights, dtype=float)
     region = weights > 0
     indices = [i for i, t in enumerate(database.targets) if t.joint == joint]
     if len(indices) < 2 or not np.any(region):
         return {}
-    scaled = np.asarray(deltas, dtype=float)[:, region] * weights[region][None, :, None]
+    indices = np.array(indices)
+    # Only the joint's own targets' offsets (row a: target indices[a]); no other ever enters.
+    scaled = (np.asarray(deltas)[indices[:, None], np.flatnonzero(region)[None, :]].astype(float, copy=False)
+              * weights[region][None, :, None])
     rest = {j.name: (1.0, 0.0, 0.0, 0.0) for j in database.joints}
     result = {}
-    for k in indices:
+    for a, k in enumerate(indices.tolist()):
         rotations = dict(rest, **{joint: database.targets[k].rotation})
-        beta = ratios_without(database, k, rotations)
-        mine = [i for i in indices if i != k]
-        predicted = np.tensordot(beta[mine], scaled[mine], axes=1)
-        result[database.targets[k].name] = float(np.mean(vertex_errors(predicted, scaled[k])))
+        beta = without(k, rotations)
+        others = np.arange(len(indices)) != a
+        predicted = np.tensordot(beta[indices[others]], scaled[others], axes=1)
+        result[database.targets[k].name] = float(np.mean(vertex_errors(predicted, scaled[a])))
     return result
+
+
+def example_differences(database, joint):
+    """The pose differences between every two of ``joint``'s examples (each pair twice; empty
+    below two examples): the spacing a joint's candidate thresholds or kernel widths follow."""
+    from .quaternion import pose_distance
+
+    q = np.array([t.rotation for t in database.targets if t.joint == joint], dtype=float).reshape(-1, 4)
+    if len(q) < 2:
+        return np.zeros(0)
+    d = pose_distance(q[:, None, :], q[None, :, :])
+    return d[~np.eye(len(q), dtype=bool)]
 
 
 def candidate_thresholds(database, joint, count=48):
     """Thresholds worth trying for ``joint``: from half its closest examples' pose difference to
     twice its farthest, log-spaced, with the joint's current threshold among them."""
-    examples = [t.rotation for t in database.targets if t.joint == joint]
     current = next(j.threshold for j in database.joints if j.name == joint)
-    if len(examples) < 2:
+    off = example_differences(database, joint)
+    if not off.size:
         return np.array([current])
-    from .quaternion import pose_distance
-
-    q = np.array(examples, dtype=float)
-    d = pose_distance(q[:, None, :], q[None, :, :])
-    off = d[~np.eye(len(q), dtype=bool)]
     low, high = max(float(np.min(off)) * 0.5, 1e-9), max(float(np.max(off)) * 2.0, 1e-8)
     return np.unique(np.append(np.geomspace(low, high, count), current))
 
