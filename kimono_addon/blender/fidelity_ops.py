@@ -5,7 +5,7 @@ import bpy
 import numpy as np
 
 from ..core import fidelity
-from . import runtime, scene_data
+from . import exposed_skin, runtime, scene_data
 from .operators import garment_with_targets
 
 
@@ -61,12 +61,14 @@ def describe(chosen):
 GUARD = "KimonoBodyGuard"  # the Shrinkwrap modifier's name and its vertex group's
 
 
-def add_body_guard(garment, body, offset=0.003, regions_only=False):
+def add_body_guard(garment, body, offset=0.003, regions_only=False, exposed_only=True):
     """Keep the garment out of ``body``: a Shrinkwrap modifier after the skinning, nearest
     surface point, *outside* mode (only vertices inside the body move, to ``offset`` outside),
     on the whole garment or limited to the joints' regions (vertex group ``KimonoBodyGuard``:
-    1 where any joint region is > 0; cheaper, but legs then walk through the skirt). Blender
-    evaluates it natively every frame; returns it."""
+    1 where any joint region is > 0; cheaper, but legs then walk through the skirt). With
+    ``exposed_only`` its target is the body without the skin buried where the body meets itself
+    (``exposed_skin``), else the body itself. Blender evaluates it natively every frame;
+    returns it."""
     if body is None or body.type != "MESH":
         raise ValueError("the body must be a mesh object")
     if body == garment:
@@ -80,7 +82,7 @@ def add_body_guard(garment, body, offset=0.003, regions_only=False):
         scene_data.set_group_weights(garment, GUARD, (weights > 0).any(axis=1).astype(float))
         group_name = GUARD
     modifier = garment.modifiers.get(GUARD) or garment.modifiers.new(GUARD, "SHRINKWRAP")
-    modifier.target = body
+    modifier.target = exposed_skin.exposed_skin(body) if exposed_only else body
     modifier.wrap_method = "NEAREST_SURFACEPOINT"
     modifier.wrap_mode = "OUTSIDE"
     modifier.offset = offset
@@ -106,6 +108,11 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
     regions_only: bpy.props.BoolProperty(name="Regions Only", default=False,
                                          description="Only the vertices of the joints' regions (the sleeves): "
                                                      "cheaper, but the legs then pass through the skirt")
+    exposed_only: bpy.props.BoolProperty(name="Exposed Skin Only", default=True,
+                                         description="Guard against the body without the skin buried where it meets "
+                                                     "itself (an arm pressed into the side), so that cloth caught "
+                                                     "between the two is pushed out of both; a ray per body vertex "
+                                                     "each frame")
 
     @classmethod
     def poll(cls, context):
@@ -118,7 +125,7 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
             self.report({"ERROR"}, f"no object named {self.body!r}")
             return {"CANCELLED"}
         try:
-            add_body_guard(garment, body, self.offset, self.regions_only)
+            add_body_guard(garment, body, self.offset, self.regions_only, self.exposed_only)
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}

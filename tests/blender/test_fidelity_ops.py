@@ -130,3 +130,40 @@ def test_body_guard_refuses_a_missing_body(example):
     example.import_targets()
     with pytest.raises(RuntimeError, match="no object named"):
         bpy.ops.kimono.add_body_guard(body="NoSuchBody")
+
+
+def _mesh_object(name, vertices, faces):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata([tuple(v) for v in vertices], [], [tuple(f) for f in faces])
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
+    # A trunk (box from -0.6 to 0.6) with an arm (box from 0.5 to 1.1) pushed into its side, one
+    # mesh, as skinning leaves a body. A garment vertex at x = 0.45 is inside the trunk; its
+    # nearest surface is the arm's buried end at 0.5, whose side it is outside of.
+    from closed_meshes import box, joined
+
+    vertices, triangles = joined(box(size=(1.2, 1.2, 1.2)), box(centre=(0.8, 0.0, 0.0), size=(0.6, 0.2, 0.2)))
+    body = _mesh_object("Body", vertices, triangles)
+    garment = _mesh_object("Cloth", [(0.45, 0.0, 0.0), (0.0, 0.0, 1.5)], [])
+
+    def guarded(**options):
+        fidelity_ops.add_body_guard(garment, body, 0.003, **options)
+        bpy.context.view_layer.update()
+        mesh = garment.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+        return np.array([v.co[:] for v in mesh.vertices])
+
+    assert guarded(exposed_only=False)[0] == pytest.approx((0.45, 0.0, 0.0))  # left inside the trunk
+    co = guarded()  # the default: the exposed skin only
+    helper = bpy.data.objects["Body Exposed Skin"]
+    assert garment.modifiers["KimonoBodyGuard"].target == helper and helper.hide_viewport and helper.hide_render
+    assert co[0] == pytest.approx((0.603, 0.0, 0.0), abs=1e-5)  # out of the trunk, through its side
+    assert co[1] == pytest.approx((0.0, 0.0, 1.5))  # outside already: not moved
+    exposed = helper.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    kept = np.array([v.co[:] for v in exposed.vertices])
+    assert len(kept) == 12 and np.all(np.abs(kept[:, 0] - 0.5) > 1e-6)  # the arm's four buried corners dropped
+    fidelity_ops.add_body_guard(garment, body, 0.003)  # again: the same helper, not a second one
+    assert [o.name for o in bpy.data.objects if o.name.startswith("Body Exposed")] == ["Body Exposed Skin"]

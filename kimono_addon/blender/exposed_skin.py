@@ -1,0 +1,96 @@
+"""The body's exposed skin, for the body guard to keep the garment outside of.
+
+Where a posed body meets itself (an upper arm pressed into the side, a thigh bent into the
+belly), linear blend skinning pushes one part's skin inside the other. Shrinkwrap in outside
+mode reads the side of the *nearest* surface, and a garment vertex caught between the two parts
+is outside the buried skin it is nearest to, so it stays inside the body. This helper object
+holds the body without that skin: geometry nodes cast a ray from each body vertex along its
+normal, and a vertex whose ray first meets the surface from the inside is buried and dropped.
+Blender evaluates it every frame, in C, before the guard (it is the guard's target); it stays
+hidden, and is evaluated even so because the guard depends on it.
+"""
+import bpy
+
+TREE = "KimonoExposedSkin"  # the node group; one for every body (the body is its input)
+MODIFIER = "KimonoExposedSkin"
+RAY_LENGTH = 1.0  # metres: across any part of a body, so a ray from deep in a fold still gets out
+NUDGE = 1e-4  # metres off the skin before the ray starts, so it does not hit its own triangle
+
+
+def helper_name(body):
+    return f"{body.name} Exposed Skin"
+
+
+def exposed_skin(body):
+    """The helper object for ``body`` (made on first use, reused after): a mesh object at the
+    world origin whose geometry nodes give ``body``'s posed surface without its buried skin."""
+    name = helper_name(body)
+    helper = bpy.data.objects.get(name)
+    if helper is None:
+        helper = bpy.data.objects.new(name, bpy.data.meshes.new(name))
+        for collection in body.users_collection:
+            collection.objects.link(helper)
+    helper.hide_viewport = helper.hide_render = True
+    helper.hide_select = True
+    modifier = helper.modifiers.get(MODIFIER) or helper.modifiers.new(MODIFIER, "NODES")
+    modifier.node_group = _tree()
+    modifier[_body_socket(modifier.node_group).identifier] = body
+    return helper
+
+
+def _body_socket(tree):
+    return next(item for item in tree.interface.items_tree if item.item_type == "SOCKET" and item.in_out == "INPUT")
+
+
+def _tree():
+    tree = bpy.data.node_groups.get(TREE)
+    if tree is not None and tree.bl_idname == "GeometryNodeTree":
+        return tree
+    tree = bpy.data.node_groups.new(TREE, "GeometryNodeTree")
+    tree.interface.new_socket("Body", in_out="INPUT", socket_type="NodeSocketObject")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    nodes, link = tree.nodes, tree.links.new
+    group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    info = nodes.new("GeometryNodeObjectInfo")
+    info.transform_space = "RELATIVE"  # the helper sits at the origin: the body's surface in world space
+    link(group_in.outputs[0], info.inputs["Object"])
+    body = info.outputs["Geometry"]
+    position, normal = nodes.new("GeometryNodeInputPosition").outputs[0], nodes.new("GeometryNodeInputNormal").outputs[0]
+    start = _vector_math(nodes, link, "MULTIPLY_ADD", normal, (NUDGE,) * 3, position)
+    ray = nodes.new("GeometryNodeRaycast")
+    link(body, ray.inputs["Target Geometry"])
+    link(start, ray.inputs["Source Position"])
+    link(normal, ray.inputs["Ray Direction"])
+    ray.inputs["Ray Length"].default_value = RAY_LENGTH
+    # The ray leaves the vertex's own part; meeting the next surface from behind (its normal
+    # along the ray) means it runs inside another part: the vertex is buried.
+    facing = _vector_math(nodes, link, "DOT_PRODUCT", ray.outputs["Hit Normal"], normal, output=1)
+    from_inside = nodes.new("FunctionNodeCompare")
+    from_inside.data_type, from_inside.operation = "FLOAT", "GREATER_THAN"
+    link(facing, from_inside.inputs[0])
+    from_inside.inputs[1].default_value = 0.0
+    buried = nodes.new("FunctionNodeBooleanMath")
+    buried.operation = "AND"
+    link(ray.outputs["Is Hit"], buried.inputs[0])
+    link(from_inside.outputs["Result"], buried.inputs[1])
+    drop = nodes.new("GeometryNodeDeleteGeometry")
+    drop.domain = "POINT"
+    link(body, drop.inputs["Geometry"])
+    link(buried.outputs[0], drop.inputs["Selection"])
+    link(drop.outputs["Geometry"], group_out.inputs[0])
+    return tree
+
+
+def _vector_math(nodes, link, operation, a, b, c=None, output=0):
+    """A Vector Math node on ``a``, ``b`` (and ``c``): sockets are linked, values set. Its output
+    by index (0 the vector, 1 the value): by name, Blender finds only the one in use."""
+    node = nodes.new("ShaderNodeVectorMath")
+    node.operation = operation
+    for socket, value in zip(node.inputs, (a, b, c)):
+        if value is None:
+            continue
+        if isinstance(value, bpy.types.NodeSocket):
+            link(value, socket)
+        else:
+            socket.default_value = value
+    return node.outputs[output]
