@@ -19,10 +19,17 @@ power (0.25-4, by coordinate descent: ``fidelity.fit_powers``) chosen on the oth
 poses by their sleeves' error, measured on the pose left out; ``fitted_one_cv`` the same with
 one power for every joint; ``fitted_auto`` with the powers the add-on's **Automatic Powers**
 picks (``fidelity.auto_powers``: leave-one-out over the targets in key space, no validation
-shape seen). For leave-one-out also ``own``: the held-out target's own key alone, the floor any ratios can
-reach with keys limited to their regions. Errors are per-vertex distances in mm on the evaluated
-garment (Armature modifier after the keys), over the sleeves (vertices with a joint-region
-weight > 0) and over the whole garment.
+shape seen). Two measured what-ifs for the shape-aware ratios (``WHAT_IFS``, both fitted like
+``fitted_auto``, by leave-one-out over the targets in key space: ``kimono_addon.core.kernels``):
+``rbf_loo``, Gaussian RBF interpolation per joint with the rest pose as example 0, its width and
+regularisation chosen per joint; ``fitted_scales``, mode ``fitted`` at power 0.5 on every joint
+(the power ``fitted_one_cv`` settles on) with a scale per example on its pose difference, chosen
+by coordinate descent. On the leave-one-out set these fits (and ``fitted_auto``'s) have seen the
+held-out target, so their leave-one-out figures flatter them. For leave-one-out also ``own``: the
+held-out target's own key alone, the floor any ratios can reach with keys limited to their
+regions. Errors are per-vertex distances in mm on the evaluated garment (Armature modifier
+after the keys), over the sleeves (vertices with a joint-region weight > 0) and over the whole
+garment.
 
 At a fixed pose the evaluated garment is linear in the key values (relative keys, then linear
 blend skinning), so per pose the script evaluates Blender once with every key at 0 and once per
@@ -48,6 +55,8 @@ import numpy as np  # noqa: E402
 ASSETS = os.path.join(REPO, "assets", "kimono")
 WAYS = ("skinning", "nearest", "paper", "smooth", "paper_auto", "smooth_auto", "smooth_rest")
 FITTED = ("fitted_cv", "fitted_one_cv", "fitted_auto")  # mode fitted: see the docstring
+WHAT_IFS = ("rbf_loo", "fitted_scales")  # kimono_addon.core.kernels: see the docstring
+SCALES_POWER = 0.5  # fitted_scales' power on every joint
 
 
 def build_scene(directory):
@@ -155,7 +164,7 @@ def main(argv=None):
     import bpy
 
     from kimono_addon.blender import runtime
-    from kimono_addon.core import fidelity
+    from kimono_addon.core import fidelity, kernels
     import kimono_cli
 
     kimono_cli._load_addon()
@@ -184,6 +193,14 @@ def main(argv=None):
                 databases[mode], {j: v["threshold"] for j, v in picked.items()})
 
         databases["smooth_rest"] = fidelity.with_rest_examples(databases["smooth"])
+        rbf_fit = kernels.fit_rbf(base_db, deltas, weights)
+        rbf_params = {j: (c["width"], c["regularisation"]) for j, c in rbf_fit.items()}
+        scales, scales_fit = kernels.fit_scales(base_db, deltas, weights, SCALES_POWER)
+        what_ifs = {  # (rotations, held-out target or None) -> ratios
+            "rbf_loo": lambda rotations, k: kernels.rbf_database_ratios(base_db, rotations, rbf_params, k),
+            "fitted_scales": lambda rotations, k: kernels.scaled_database_ratios(base_db, rotations, scales,
+                                                                                 SCALES_POWER, k),
+        }
         cases, missing = [], []
         validation_path = os.path.join(ASSETS, "validation.json")
         validation = (json.load(open(validation_path)) if os.path.isfile(validation_path)
@@ -207,8 +224,8 @@ def main(argv=None):
             cases.append(("leave_one_out", entry["name"], bones, read_truth(os.path.join(ASSETS, entry["shape"])),
                           names.index(entry["name"])))
 
-        errors = {s: {w: [] for w in WAYS + FITTED + ("own",)} for s in ("t_pose", "validation", "leave_one_out")}
-        kernels = {p: fidelity.with_power(databases["smooth"], p) for p in fidelity.POWERS}
+        errors = {s: {w: [] for w in WAYS + FITTED + WHAT_IFS + ("own",)} for s in ("t_pose", "validation", "leave_one_out")}
+        fitted_dbs = {p: fidelity.with_power(databases["smooth"], p) for p in fidelity.POWERS}
         stored = {}  # (set, pose) -> (base, columns, truth, ratios by power): for the shape-aware fit
         per_pose = []
         heat = None
@@ -218,8 +235,13 @@ def main(argv=None):
             base, cols = scene.columns(base_db)
             rotations = joint_rotations(base_db, bones)
             row = {"set": set_name, "pose": name, "ways": {}}
-            for way in WAYS + (("own",) if held_out is not None else ()):
-                r = np.eye(len(names))[held_out] if way == "own" else way_ratios(databases, way, rotations, held_out)
+            for way in WAYS + WHAT_IFS + (("own",) if held_out is not None else ()):
+                if way == "own":
+                    r = np.eye(len(names))[held_out]
+                elif way in what_ifs:
+                    r = what_ifs[way](rotations, held_out)
+                else:
+                    r = way_ratios(databases, way, rotations, held_out)
                 e = fidelity.vertex_errors(fidelity.blend(base, cols, r), truth)
                 errors[set_name][way].append(e)
                 row["ways"][way] = {"sleeves": fidelity.error_stats(e, sleeves), "garment": fidelity.error_stats(e),
@@ -227,8 +249,8 @@ def main(argv=None):
                 if name == args.heatmap_pose:
                     heat = heat or {}
                     heat[way] = e
-            ratios_by_power = {power: (fidelity.ratios_without(kernels[power], held_out, rotations) if held_out is not None
-                                       else kernels[power].evaluate(rotations).ratios) for power in fidelity.POWERS}
+            ratios_by_power = {power: (fidelity.ratios_without(fitted_dbs[power], held_out, rotations) if held_out is not None
+                                       else fitted_dbs[power].evaluate(rotations).ratios) for power in fidelity.POWERS}
             stored[(set_name, name)] = (base, np.asarray(cols, dtype=np.float32), truth, ratios_by_power)
             if check is None and set_name == "validation" and bones:
                 r = way_ratios(databases, "paper", rotations)
@@ -236,7 +258,7 @@ def main(argv=None):
                 check = float(np.max(fidelity.vertex_errors(direct, fidelity.blend(base, cols, r))) * 1000.0)
             per_pose.append(row)
             print(f"{set_name:13s} {name:18s} " + " ".join(
-                f"{w}={row['ways'][w]['sleeves']['mean']:.1f}" for w in WAYS), file=sys.stderr, flush=True)
+                f"{w}={row['ways'][w]['sleeves']['mean']:.1f}" for w in WAYS + WHAT_IFS), file=sys.stderr, flush=True)
 
         # Shape-aware fit: mode fitted's power per joint, chosen to minimise the sleeves' mean error
         # on the other validation poses, then used on the pose left out (cross-validation over
@@ -285,11 +307,21 @@ def main(argv=None):
             "validation_poses": [c[1] for c in cases if c[0] == "validation"],
         "sets": {"t_pose": "the rest T-pose, truth the draped base mesh (kimono_rest.obj.gz)",
                  "validation": "validation.json poses present, not in the database",
-                 "leave_one_out": "each target predicted by the database without it, at its own pose"},
+                 "leave_one_out": "each target predicted by the database without it, at its own pose "
+                                  "(fitted_auto, rbf_loo and fitted_scales fitted on all targets, it included)"},
             "superposition_check_mm": check,
             "fitted": {"powers_tried": list(fidelity.POWERS), "validation_sleeve_mean_mm_by_power": power_scores,
                        "power_per_held_out_pose": fitted_powers, "power_on_all_validation": overall,
                        "auto_powers": auto_powers},
+            "what_ifs": {
+                "rbf_loo": {"regularisations_tried": list(kernels.RBF_REGULARISATIONS),
+                            "widths_tried": {j.name: kernels.rbf_widths(base_db, j.name).tolist()
+                                             for j in base_db.joints if rbf_fit[j.name]["error_mm"] is not None},
+                            "per_joint": rbf_fit},
+                "fitted_scales": {"power": SCALES_POWER, "candidates": list(kernels.SCALES),
+                                  "sweeps": kernels.SCALE_SWEEPS,
+                                  "scales": {n: float(v) for n, v in zip(names, scales)}, "per_joint": scales_fit},
+            },
             "thresholds": {"manifest": {j.name: j.threshold for j in base_db.joints},
                            "auto": {m: chosen[m] for m in chosen}},
             "summary": summary,
@@ -311,7 +343,7 @@ def markdown_table(result):
     lines = ["| way | validation sleeves mean / p95 / max | validation garment mean / p95 / max "
              "| leave-one-out sleeves mean / p95 / max | leave-one-out garment mean / p95 / max |",
              "| --- | ---: | ---: | ---: | ---: |"]
-    for way in WAYS + FITTED + ("own",):
+    for way in WAYS + FITTED + WHAT_IFS + ("own",):
         cells = []
         for s in ("validation", "leave_one_out"):
             for part in ("sleeves", "garment"):
@@ -327,10 +359,11 @@ def write_heatmap(path, basis, heat, pose_name, sleeves):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ways = [w for w in WAYS + FITTED if w in heat]
+    ways = [w for w in WAYS + FITTED + WHAT_IFS if w in heat]
     top = max(float(np.percentile(heat[w], 99)) for w in ways) * 1000.0
-    columns = (len(ways) + 1) // 2
-    fig, axes = plt.subplots(2, columns, figsize=(2.6 * columns, 6.4), dpi=90)
+    rows = 2 if len(ways) <= 10 else 3  # panels about as wide as tall
+    columns = -(-len(ways) // rows)
+    fig, axes = plt.subplots(rows, columns, figsize=(2.6 * columns, 2.9 * rows), dpi=90, squeeze=False)
     axes = axes.ravel()
     for ax in axes[len(ways):]:
         ax.axis("off")
