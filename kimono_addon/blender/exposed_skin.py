@@ -22,19 +22,23 @@ def helper_name(body):
 
 
 def exposed_skin(body):
-    """The helper object for ``body`` (made on first use, reused after): a mesh object at the
-    world origin whose geometry nodes give ``body``'s posed surface without its buried skin."""
-    name = helper_name(body)
-    helper = bpy.data.objects.get(name)
+    """The helper object for ``body`` (made on first use, reused after, also when the body has
+    been renamed): a mesh object at the world origin whose geometry nodes give ``body``'s posed
+    surface without its buried skin."""
+    tree = _tree()
+    socket = _body_socket(tree).identifier
+    helper = next((obj for obj in bpy.data.objects if obj.modifiers.get(MODIFIER) is not None
+                   and obj.modifiers[MODIFIER].get(socket) == body), None)
     if helper is None:
+        name = helper_name(body)
         helper = bpy.data.objects.new(name, bpy.data.meshes.new(name))
         for collection in body.users_collection:
             collection.objects.link(helper)
     helper.hide_viewport = helper.hide_render = True
     helper.hide_select = True
     modifier = helper.modifiers.get(MODIFIER) or helper.modifiers.new(MODIFIER, "NODES")
-    modifier.node_group = _tree()
-    modifier[_body_socket(modifier.node_group).identifier] = body
+    modifier.node_group = tree
+    modifier[socket] = body
     return helper
 
 

@@ -95,8 +95,15 @@ def add_body_guard(garment, body, offset=0.003, regions_only=False, exposed_only
     return modifier
 
 
+def selected_body(garment, selected):
+    """The one selected mesh other than ``garment`` (the usual pick: garment active, body
+    selected too), else None."""
+    others = [o for o in selected if o is not garment and o.type == "MESH"]
+    return others[0] if len(others) == 1 else None
+
+
 class KIMONO_OT_add_body_guard(bpy.types.Operator):
-    """Keep the garment out of the body: a Shrinkwrap modifier (outside mode) after the skinning, limited to the joints' regions"""
+    """Keep the garment out of the body: a Shrinkwrap modifier (outside mode) after the skinning, against the body's exposed skin"""
 
     bl_idname = "kimono.add_body_guard"
     bl_label = "Add Body Guard"
@@ -118,8 +125,23 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
     def poll(cls, context):
         return garment_with_targets(context) is not None
 
+    def invoke(self, context, event):
+        # From the tab: the body is the other selected mesh, if there is one; the dialog shows it.
+        if not self.body:
+            self.body = getattr(selected_body(context.object, context.selected_objects), "name", "")
+        return context.window_manager.invoke_props_dialog(self)
+
+    def draw(self, context):
+        layout = self.layout
+        layout.prop_search(self, "body", context.scene, "objects")
+        for name in ("offset", "regions_only", "exposed_only"):
+            layout.prop(self, name)
+
     def execute(self, context):
         garment = context.object
+        if not self.body:
+            self.report({"ERROR"}, "choose the body mesh the garment must stay outside of")
+            return {"CANCELLED"}
         body = bpy.data.objects.get(self.body)
         if body is None:
             self.report({"ERROR"}, f"no object named {self.body!r}")

@@ -130,6 +130,19 @@ def test_body_guard_refuses_a_missing_body(example):
     example.import_targets()
     with pytest.raises(RuntimeError, match="no object named"):
         bpy.ops.kimono.add_body_guard(body="NoSuchBody")
+    with pytest.raises(RuntimeError, match="choose the body"):
+        bpy.ops.kimono.add_body_guard()  # from the tab's button, nothing chosen in its dialog
+    assert "KimonoBodyGuard" not in example.garment.modifiers
+
+
+def test_body_guard_picks_the_other_selected_mesh(blank):
+    garment = _mesh_object("Cloth", [(0.0, 0.0, 0.0)], [])
+    body = _mesh_object("Body", [(0.0, 0.0, 0.0)], [])
+    rig = bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig"))
+    assert fidelity_ops.selected_body(garment, [garment, body, rig]) == body
+    assert fidelity_ops.selected_body(garment, [garment]) is None
+    other = _mesh_object("Other", [(0.0, 0.0, 0.0)], [])
+    assert fidelity_ops.selected_body(garment, [garment, body, other]) is None  # which one: the dialog asks
 
 
 def _mesh_object(name, vertices, faces):
@@ -165,5 +178,6 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     exposed = helper.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     kept = np.array([v.co[:] for v in exposed.vertices])
     assert len(kept) == 12 and np.all(np.abs(kept[:, 0] - 0.5) > 1e-6)  # the arm's four buried corners dropped
+    body.name = "Torso"
     fidelity_ops.add_body_guard(garment, body, 0.003)  # again: the same helper, not a second one
-    assert [o.name for o in bpy.data.objects if o.name.startswith("Body Exposed")] == ["Body Exposed Skin"]
+    assert [o.name for o in bpy.data.objects if "Exposed" in o.name] == ["Body Exposed Skin"]
