@@ -5,7 +5,9 @@ belly), linear blend skinning pushes one part's skin inside the other. Shrinkwra
 mode reads the side of the *nearest* surface, and a garment vertex caught between the two parts
 is outside the buried skin it is nearest to, so it stays inside the body. This helper object
 holds the body without that skin: geometry nodes cast a ray from each body vertex along its
-normal, and a vertex whose ray first meets the surface from the inside is buried and dropped.
+normal, and a vertex whose ray first meets the surface from the inside is buried and dropped,
+with the ring of vertices beside it (their faces are partly buried, and a ray from the edge of a
+buried patch can slip out between the two parts).
 Blender evaluates it every frame, in C, before the guard (it is the guard's target); it stays
 hidden, and is evaluated even so because the guard depends on it.
 """
@@ -15,6 +17,7 @@ TREE = "KimonoExposedSkin"  # the node group; one for every body (the body is it
 MODIFIER = "KimonoExposedSkin"
 RAY_LENGTH = 1.0  # metres: across any part of a body, so a ray from deep in a fold still gets out
 NUDGE = 1e-4  # metres off the skin before the ray starts, so it does not hit its own triangle
+GROW = 1  # rings of vertices dropped around the buried ones
 
 
 def helper_name(body):
@@ -77,10 +80,19 @@ def _tree():
     buried.operation = "AND"
     link(ray.outputs["Is Hit"], buried.inputs[0])
     link(from_inside.outputs["Result"], buried.inputs[1])
+    # Grown by GROW rings: averaging over neighbours is above 0 wherever one of them is buried.
+    grow = nodes.new("GeometryNodeBlurAttribute")
+    grow.data_type = "FLOAT"
+    link(buried.outputs[0], grow.inputs["Value"])
+    grow.inputs["Iterations"].default_value = GROW
+    near_buried = nodes.new("FunctionNodeCompare")
+    near_buried.data_type, near_buried.operation = "FLOAT", "GREATER_THAN"
+    link(grow.outputs["Value"], near_buried.inputs[0])
+    near_buried.inputs[1].default_value = 0.0
     drop = nodes.new("GeometryNodeDeleteGeometry")
     drop.domain = "POINT"
     link(body, drop.inputs["Geometry"])
-    link(buried.outputs[0], drop.inputs["Selection"])
+    link(near_buried.outputs["Result"], drop.inputs["Selection"])
     link(drop.outputs["Geometry"], group_out.inputs[0])
     return tree
 

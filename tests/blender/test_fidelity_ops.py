@@ -153,14 +153,32 @@ def _mesh_object(name, vertices, faces):
     return obj
 
 
-def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
-    # A trunk (box from -0.6 to 0.6) with an arm (box from 0.5 to 1.1) pushed into its side, one
-    # mesh, as skinning leaves a body. A garment vertex at x = 0.45 is inside the trunk; its
-    # nearest surface is the arm's buried end at 0.5, whose side it is outside of.
-    from closed_meshes import box, joined
+def _arm(rings_x, half=0.1):
+    """A closed square tube along x with a ring of four vertices at each of ``rings_x``."""
+    square = [(-half, -half), (half, -half), (half, half), (-half, half)]
+    vertices = [(x, y, z) for x in rings_x for y, z in square]
+    faces = [(4 * r + i, 4 * r + (i + 1) % 4, 4 * (r + 1) + (i + 1) % 4, 4 * (r + 1) + i)
+             for r in range(len(rings_x) - 1) for i in range(4)]
+    last = 4 * (len(rings_x) - 1)
+    return vertices, faces + [(3, 2, 1, 0), (last, last + 1, last + 2, last + 3)]
 
-    vertices, triangles = joined(box(size=(1.2, 1.2, 1.2)), box(centre=(0.8, 0.0, 0.0), size=(0.6, 0.2, 0.2)))
-    body = _mesh_object("Body", vertices, triangles)
+
+def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
+    # A trunk (box from -0.6 to 0.6) with an arm (rings at x = 0.5, 0.8, 1.1) pushed into its
+    # side, one mesh, as skinning leaves a body. A garment vertex at x = 0.45 is inside the
+    # trunk; its nearest surface is the arm's buried end at 0.5, whose side it is outside of.
+    import bmesh
+    from closed_meshes import box
+
+    trunk_vertices, trunk_triangles = box(size=(1.2, 1.2, 1.2))
+    arm_vertices, arm_faces = _arm((0.5, 0.8, 1.1))
+    body = _mesh_object("Body", list(map(tuple, trunk_vertices)) + arm_vertices,
+                        [tuple(t) for t in trunk_triangles] + [tuple(8 + i for i in f) for f in arm_faces])
+    mesh = bmesh.new()
+    mesh.from_mesh(body.data)
+    bmesh.ops.recalc_face_normals(mesh, faces=mesh.faces)  # outwards, whatever the winding above
+    mesh.to_mesh(body.data)
+    mesh.free()
     garment = _mesh_object("Cloth", [(0.45, 0.0, 0.0), (0.0, 0.0, 1.5)], [])
 
     def guarded(**options):
@@ -177,7 +195,8 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     assert co[1] == pytest.approx((0.0, 0.0, 1.5))  # outside already: not moved
     exposed = helper.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     kept = np.array([v.co[:] for v in exposed.vertices])
-    assert len(kept) == 12 and np.all(np.abs(kept[:, 0] - 0.5) > 1e-6)  # the arm's four buried corners dropped
+    # Dropped: the arm's buried ring at 0.5 (its rays run inside the trunk) and the ring beside it.
+    assert len(kept) == 12 and sorted(set(np.round(kept[:, 0], 6))) == [-0.6, 0.6, 1.1]
     body.name = "Torso"
     fidelity_ops.add_body_guard(garment, body, 0.003)  # again: the same helper, not a second one
     assert [o.name for o in bpy.data.objects if "Exposed" in o.name] == ["Body Exposed Skin"]
