@@ -14,6 +14,7 @@ hidden, and is evaluated even so because the guard depends on it.
 import bpy
 
 TREE = "KimonoExposedSkin"  # the node group; one for every body (the body is its input)
+TAG, VERSION = "kimono_exposed_skin", 1  # the node group's tag, and the version of its nodes
 MODIFIER = "KimonoExposedSkin"
 RAY_LENGTH = 1.0  # metres: across any part of a body, so a ray from deep in a fold still gets out
 NUDGE = 1e-4  # metres off the skin before the ray starts, so it does not hit its own triangle
@@ -50,12 +51,21 @@ def _body_socket(tree):
 
 
 def _tree():
-    tree = bpy.data.node_groups.get(TREE)
-    if tree is not None and tree.bl_idname == "GeometryNodeTree":
-        return tree
-    tree = bpy.data.node_groups.new(TREE, "GeometryNodeTree")
-    tree.interface.new_socket("Body", in_out="INPUT", socket_type="NodeSocketObject")
-    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    """The node group, found by its tag (not its name, which a user may take); its nodes are
+    rebuilt when a file holds an older version of them."""
+    tree = next((t for t in bpy.data.node_groups if t.get(TAG) is not None), None)
+    if tree is None:
+        tree = bpy.data.node_groups.new(TREE, "GeometryNodeTree")
+        tree.interface.new_socket("Body", in_out="INPUT", socket_type="NodeSocketObject")
+        tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    if tree.get(TAG) != VERSION:
+        tree.nodes.clear()
+        _build(tree)
+        tree[TAG] = VERSION
+    return tree
+
+
+def _build(tree):
     nodes, link = tree.nodes, tree.links.new
     group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
     info = nodes.new("GeometryNodeObjectInfo")
@@ -94,7 +104,6 @@ def _tree():
     link(body, drop.inputs["Geometry"])
     link(near_buried.outputs["Result"], drop.inputs["Selection"])
     link(drop.outputs["Geometry"], group_out.inputs[0])
-    return tree
 
 
 def _vector_math(nodes, link, operation, a, b, c=None, output=0):

@@ -198,5 +198,9 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     # Dropped: the arm's buried ring at 0.5 (its rays run inside the trunk) and the ring beside it.
     assert len(kept) == 12 and sorted(set(np.round(kept[:, 0], 6))) == [-0.6, 0.6, 1.1]
     body.name = "Torso"
+    tree = helper.modifiers[0].node_group
+    tree["kimono_exposed_skin"] = 0  # as a file from an older version would hold it
+    tree.nodes.clear()
     fidelity_ops.add_body_guard(garment, body, 0.003)  # again: the same helper, not a second one
     assert [o.name for o in bpy.data.objects if "Exposed" in o.name] == ["Body Exposed Skin"]
+    assert helper.modifiers[0].node_group == tree and len(tree.nodes) > 5  # rebuilt in place
