@@ -286,10 +286,28 @@ def cmd_build(args):
         from kimono_addon.blender import fidelity_ops
 
         print("automatic powers: " + fidelity_ops.describe(fidelity_ops.choose_powers(garment)))
+    if getattr(args, "body_guard", None):
+        _add_body_guard(garment, args.body_guard)
     _frame_range_from_action(bpy.context.scene, armature)
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.out))
     print(f"wrote {args.out}: garment {garment.name!r} with {len(garment.kimono.targets)} targets, "
           f"armature {armature.name!r}, frames {bpy.context.scene.frame_start}-{bpy.context.scene.frame_end}")
+
+
+def _add_body_guard(garment, body_name):
+    import bpy
+
+    from kimono_addon.blender import fidelity_ops
+
+    body = bpy.data.objects.get(body_name)
+    if body is None:
+        meshes = sorted(o.name for o in bpy.data.objects if o.type == "MESH" and o != garment)
+        raise CliError(f"--body-guard: no object named {body_name!r} (meshes: {', '.join(meshes) or 'none'})")
+    try:
+        fidelity_ops.add_body_guard(garment, body)
+    except ValueError as error:
+        raise CliError(f"--body-guard: {error}") from None
+    print(f"body guard: {garment.name!r} kept outside {body.name!r}'s exposed skin")
 
 
 def _frame_range_from_action(scene, armature):
@@ -599,6 +617,9 @@ def _parser():
                        help="set each joint's power of mode fitted to the one with the least leave-one-out error "
                             "(after --auto-thresholds; the mode is not changed)")
     build.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to a BVH armature")
+    build.add_argument("--body-guard", metavar="BODY",
+                       help="keep the garment outside this mesh (in the --armature .blend): the body guard, "
+                            "as the tab's Body Guard with its defaults")
 
     evaluate = commands.add_parser("evaluate", help="write per-frame rotations, distances, ratios and key values (JSON lines)")
     scene_arguments(evaluate)

@@ -67,8 +67,10 @@ def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
     out = tmp_path / "kimono.blend"
     done = subprocess.run([sys.executable, CLI, "build", "--garment", "Kimono", "--manifest",
                            os.path.join(KIMONO, "manifest.json"), "--armature", os.path.join(KIMONO, "base.blend"),
-                           "--out", str(out), "--auto-thresholds", "--auto-powers"], capture_output=True, text=True, timeout=120)
+                           "--out", str(out), "--auto-thresholds", "--auto-powers", "--body-guard", "Body"],
+                          capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
+    assert "body guard: 'Kimono' kept outside 'Body'" in done.stdout
     line = next(l for l in done.stdout.splitlines() if l.startswith("automatic thresholds:"))
     assert "ShoulderLeft 0.024 -> " in line and "ElbowRight 0.056 -> " in line
     powers = next(l for l in done.stdout.splitlines() if l.startswith("automatic powers:"))
@@ -80,6 +82,18 @@ def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
     joints = json.loads(first)["database"]["joints"]
     manifest = json.load(open(os.path.join(KIMONO, "manifest.json")))["joints"]
     assert all(joints[name]["threshold"] != pytest.approx(manifest[name]["threshold"]) for name in manifest)
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    guard = bpy.data.objects["Kimono"].modifiers["KimonoBodyGuard"]
+    assert guard.target == bpy.data.objects["Body Exposed Skin"]  # saved with the scene
+
+
+def test_cli_build_refuses_a_missing_body(tmp_path):
+    out = tmp_path / "kimono.blend"
+    done = subprocess.run([sys.executable, CLI, "build", "--garment", "Kimono", "--manifest",
+                           os.path.join(KIMONO, "manifest.json"), "--armature", os.path.join(KIMONO, "base.blend"),
+                           "--out", str(out), "--body-guard", "Bdoy"], capture_output=True, text=True, timeout=120)
+    assert done.returncode != 0 and "no object named 'Bdoy' (meshes: Body)" in done.stderr
+    assert not out.exists()
 
 
 def _inside(garment, body, sleeves_only=True):
