@@ -21,8 +21,9 @@ Every scene runs in a fresh process (the bpy wheel), so peak memory is per scene
                median-frame-time / baked median-frame-time in the same repeat);
   body guard   on the sample kimono, the handler backend with the body guard (a Shrinkwrap
                modifier, ``kimono.add_body_guard``) against the baked run, both with the body
-               shown, which the guard needs evaluated; on the whole garment (the operator's
-               default) and limited to the joints' regions.
+               shown, which the guard needs evaluated: against the body's exposed skin on the
+               whole garment (the operator's default, ``guard_all``) and limited to the joints'
+               regions (``guard``), and against the whole body surface (``guard_body``).
 
 Scenes: the sample kimono (assets/kimono, driven by CMU 01_01 retargeted) when its assets are
 complete, and a synthetic garment that scales in targets (18 -> 180), joints (4 -> 16) and
@@ -50,6 +51,10 @@ LIMIT = 1.25
 
 # ---------------------------------------------------------------------------------------------
 # Scenes (inside a worker process)
+
+# The body guard's settings measured: label -> (regions only, against the exposed skin only).
+GUARDS = {"guard_all": (False, True), "guard": (True, True), "guard_body": (False, False)}
+
 
 def build_synthetic(vertices=15000, joints=4, targets=18, frames=48):
     """A grid garment cut into one strip per joint, each strip skinned to its joint bone and
@@ -278,8 +283,9 @@ def measure(config):
         from kimono_addon.blender import fidelity_ops
 
         guard = fidelity_ops.add_body_guard(garment, body, regions_only=True)
-        guard_group = guard.vertex_group
-        objects["guard"] = objects["guard_all"] = garment
+        guard_group, exposed = guard.vertex_group, guard.target
+        for label in GUARDS:
+            objects[label] = garment
         objects["baked_body"] = copies["baked"]
     buffers = {label: np.empty(len(obj.data.vertices) * 3) for label, obj in objects.items()}
 
@@ -287,11 +293,13 @@ def measure(config):
         for other_label, obj in objects.items():
             obj.hide_viewport = objects[label] is not obj
         # The handler runs on every driven garment, hidden or not: drive only while it is measured.
-        garment.kimono.enabled = label in ("handler", "guard", "guard_all")
+        garment.kimono.enabled = label == "handler" or label in GUARDS
         if guard is not None:
-            guard.show_viewport = label in ("guard", "guard_all")
-            guard.vertex_group = "" if label == "guard_all" else guard_group  # "": the whole garment
-            body.hide_viewport = label not in ("guard", "guard_all", "baked_body")
+            regions_only, exposed_only = GUARDS.get(label, (False, True))
+            guard.show_viewport = label in GUARDS
+            guard.vertex_group = guard_group if regions_only else ""  # "": the whole garment
+            guard.target = exposed if exposed_only else body
+            body.hide_viewport = label not in GUARDS and label != "baked_body"
         writing["mode"] = label if label.startswith("write_") else None
         bpy.context.view_layer.update()
 
@@ -314,7 +322,7 @@ def measure(config):
     block = config.get("block", 8)
     labels = ["baked", "handler", "drivers", "skinning", "write_tagged", "write_evaluated"]
     if guard is not None:
-        labels += ["guard", "guard_all", "baked_body"]
+        labels += [*GUARDS, "baked_body"]
     times_of = {label: [[] for _ in range(config["repeats"])] for label in labels}
     handler_us = []
     turn = 0
@@ -346,7 +354,7 @@ def measure(config):
     result["full_frame_ratio_vs_baked"] = result.pop("handler_ratio_vs_baked")
     if guard is not None:
         result["baked_body_ms_median"] = statistics.median(medians["baked_body"]) * 1e3
-        for label in ("guard", "guard_all"):
+        for label in GUARDS:
             ratios = [m / b for m, b in zip(medians[label], medians["baked_body"])]
             result[f"{label}_ms_median"] = statistics.median(medians[label]) * 1e3
             result[f"{label}_ratio_vs_baked_body"] = statistics.median(ratios)
@@ -380,8 +388,9 @@ def _worker(config):
           f"drivers x{result['drivers_ratio_vs_baked']:.2f}, skinning x{result['skinning_ratio_vs_baked']:.2f}, "
           f"tagged write x{result['write_tagged_ratio_vs_baked']:.2f}, evaluated write x{result['write_evaluated_ratio_vs_baked']:.2f}"
           + (f", cloth x{result['cloth_ratio_vs_baked']:.0f}" if "cloth_ratio_vs_baked" in result else "")
-          + (f", body guard x{result['guard_ratio_vs_baked_body']:.2f} (regions) / "
-             f"x{result['guard_all_ratio_vs_baked_body']:.2f} (whole garment) of baked with the body"
+          + (f", body guard x{result['guard_all_ratio_vs_baked_body']:.2f} (whole garment) / "
+             f"x{result['guard_ratio_vs_baked_body']:.2f} (regions) / x{result['guard_body_ratio_vs_baked_body']:.2f} "
+             f"(whole garment, whole body surface) of baked with the body"
              if "guard_ratio_vs_baked_body" in result else ""),
           file=sys.stderr, flush=True)
     return result

@@ -1,12 +1,15 @@
 """Popping and body penetration of the sample kimono over smooth motions, per way of shaping it.
 
     python scripts/fidelity_motion.py [--out bench/motion.json] [--plot docs/penetration.png]
-                                      [--cmu-frames 1:120] [--demo-frames 48]
+                                      [--cmu-frames 1:120] [--demo-frames 48] [--replot]
 
 Motions: the demo's T-pose -> A-pose (``scripts/demo_scene.py animate``) and CMU clip 01_01
 retargeted onto the kimono's armature. Ways: ``skinning``, ``nearest``, ``paper``, ``smooth``,
-``smooth_rest`` (see ``scripts/accuracy.py``) and ``fitted`` (mode ``fitted``, power 0.5). Per
-frame and way, with live driving off:
+``smooth_rest`` (see ``scripts/accuracy.py``) and ``fitted`` (mode ``fitted``, power 0.5); and
+with the body guard (``kimono.add_body_guard``): ``paper_guard`` and ``smooth_guard`` (its
+default: the whole garment, against the body's exposed skin), ``smooth_guard_regions`` (the
+joints' regions only) and ``smooth_guard_body`` (against the whole body surface, buried skin
+included). Per frame and way, with live driving off:
 the key values the way gives at the evaluated pose, the evaluated garment, and
 
 * **popping**: the largest change of any key value and of any vertex from the previous frame,
@@ -34,10 +37,12 @@ import numpy as np  # noqa: E402
 import accuracy  # noqa: E402
 
 WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "fitted", "paper_guard", "smooth_guard",
-        "smooth_guard_all")
+        "smooth_guard_regions", "smooth_guard_body")
 FITTED_POWER = 0.5  # mode fitted's power for every joint, as scripts/accuracy.py fits it
-# With the body guard (Shrinkwrap) on: the mode, and whether the guard is limited to the regions.
-GUARDED = {"paper_guard": ("paper", True), "smooth_guard": ("smooth", True), "smooth_guard_all": ("smooth", False)}
+# With the body guard (Shrinkwrap) on: the mode, whether the guard is limited to the regions, and
+# whether it targets the body's exposed skin (the default) or the whole body surface.
+GUARDED = {"paper_guard": ("paper", False, True), "smooth_guard": ("smooth", False, True),
+           "smooth_guard_regions": ("smooth", True, True), "smooth_guard_body": ("smooth", False, False)}
 CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
 
@@ -142,6 +147,7 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
     sleeves = scene_data.group_weights(garment, [j.region for j in databases["paper"].joints]).max(axis=1) > 0
     guard = garment.modifiers.get("KimonoBodyGuard")
     guard_group = guard.vertex_group if guard is not None else ""
+    exposed = guard.target if guard is not None else None
     joint_step = []
     frames = list(range(start, end + 1))
     for frame in frames:
@@ -158,10 +164,15 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
         for way in WAYS:
             if way in GUARDED and guard is None:
                 continue
-            mode, regions_only = GUARDED.get(way, (way, True))
+            mode, regions_only, exposed_only = GUARDED.get(way, (way, True, True))
             if guard is not None:
                 guard.show_viewport = way in GUARDED
                 guard.vertex_group = guard_group if regions_only else ""
+                guard.target = exposed if exposed_only else bpy.data.objects["Body"]
+                if way in GUARDED and exposed_only:
+                    # In playback the body moves every frame and the exposed skin is rebuilt with
+                    # it: rebuild it for each guarded way, so that each pays for it.
+                    exposed.update_tag(refresh={"DATA"})
             r = accuracy.way_ratios(databases, mode, rotations)[:count]
             began = time.perf_counter()
             co = scene_obj.evaluated({n: float(v) for n, v in zip(names, r)})
@@ -246,28 +257,32 @@ def key_refinement(rig, databases, names, start, end, divisions=(1, 4, 16)):
 
 
 def plot(path, results):
+    """Per motion: the deepest garment vertex per frame without the guard and with it (where
+    the 2 mm goal is read), and the largest key step."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, len(results), figsize=(5.2 * len(results), 5.6), dpi=80, squeeze=False)
+    fig, axes = plt.subplots(3, len(results), figsize=(5.2 * len(results), 8.0), dpi=80, squeeze=False)
     for col, (label, res) in enumerate(results.items()):
         frames = np.arange(res["frames"][0], res["frames"][1] + 1)
         for way in WAYS:
             rows = res["per_frame"][way]
             if rows["deepest_mm"] and way != "nearest":
-                axes[0][col].plot(frames, rows["deepest_mm"], label=way, lw=1)
+                axes[1 if way in GUARDED else 0][col].plot(frames, rows["deepest_mm"], label=way, lw=1)
             if rows["key_step"] and way not in GUARDED and way != "skinning":
-                axes[1][col].plot(frames[1:], rows["key_step"], label=way, lw=1)
+                axes[2][col].plot(frames[1:], rows["key_step"], label=way, lw=1)
         axes[0][col].set_title(f"{label}: deepest garment vertex inside the body", fontsize=9)
-        axes[0][col].set_ylabel("depth (mm)")
-        axes[1][col].set_title(f"{label}: largest key-value change from the previous frame", fontsize=9)
-        axes[1][col].set_xlabel("frame")
-        axes[1][col].set_ylabel("key step")
-        axes[0][col].axhline(2.0, color="k", lw=0.5, ls=":")
-        axes[0][col].legend(fontsize=7)
-        axes[1][col].legend(fontsize=7)
+        axes[1][col].set_title(f"{label}: the same with the body guard (dotted: the 2 mm goal)", fontsize=9)
+        axes[2][col].set_title(f"{label}: largest key-value change from the previous frame", fontsize=9)
+        axes[2][col].set_xlabel("frame")
+        axes[2][col].set_ylabel("key step")
+        for row in (0, 1):
+            axes[row][col].set_ylabel("depth (mm)")
+            axes[row][col].axhline(2.0, color="k", lw=0.5, ls=":")
+        for row in (0, 1, 2):
+            axes[row][col].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -284,7 +299,12 @@ def main(argv=None):
     parser.add_argument("--guard-offset", type=float, default=0.003)
     parser.add_argument("--no-penetration", action="store_true")
     parser.add_argument("--inside-tolerance", type=float, default=0.0, help="metres below the surface still counted outside")
+    parser.add_argument("--replot", action="store_true", help="only draw --plot again from the --out of an earlier run")
     args = parser.parse_args(argv)
+    if args.replot:
+        with open(args.out) as f:
+            plot(args.plot, json.load(f)["motions"])
+        return 0
 
     import bpy
 
@@ -327,7 +347,8 @@ def main(argv=None):
             if not args.no_guard:
                 from kimono_addon.blender import fidelity_ops
 
-                fidelity_ops.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset, regions_only=True)
+                fidelity_ops.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset, regions_only=True,
+                                            exposed_only=True)
             if body is not None:
                 for obj in bpy.context.scene.objects:
                     if obj.type == "MESH" and obj is not body and obj is not scene_obj.garment:
