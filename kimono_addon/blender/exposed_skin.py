@@ -82,28 +82,29 @@ def _build(tree):
     # The ray leaves the vertex's own part; meeting the next surface from behind (its normal
     # along the ray) means it runs inside another part: the vertex is buried.
     facing = _vector_math(nodes, link, "DOT_PRODUCT", ray.outputs["Hit Normal"], normal, output=1)
-    from_inside = nodes.new("FunctionNodeCompare")
-    from_inside.data_type, from_inside.operation = "FLOAT", "GREATER_THAN"
-    link(facing, from_inside.inputs[0])
-    from_inside.inputs[1].default_value = 0.0
     buried = nodes.new("FunctionNodeBooleanMath")
     buried.operation = "AND"
     link(ray.outputs["Is Hit"], buried.inputs[0])
-    link(from_inside.outputs["Result"], buried.inputs[1])
+    link(_above_zero(nodes, link, facing), buried.inputs[1])
     # Grown by GROW rings: averaging over neighbours is above 0 wherever one of them is buried.
     grow = nodes.new("GeometryNodeBlurAttribute")
     grow.data_type = "FLOAT"
     link(buried.outputs[0], grow.inputs["Value"])
     grow.inputs["Iterations"].default_value = GROW
-    near_buried = nodes.new("FunctionNodeCompare")
-    near_buried.data_type, near_buried.operation = "FLOAT", "GREATER_THAN"
-    link(grow.outputs["Value"], near_buried.inputs[0])
-    near_buried.inputs[1].default_value = 0.0
     drop = nodes.new("GeometryNodeDeleteGeometry")
     drop.domain = "POINT"
     link(body, drop.inputs["Geometry"])
-    link(near_buried.outputs["Result"], drop.inputs["Selection"])
+    link(_above_zero(nodes, link, grow.outputs["Value"]), drop.inputs["Selection"])
     link(drop.outputs["Geometry"], group_out.inputs[0])
+
+
+def _above_zero(nodes, link, value):
+    """A Compare node: whether the float ``value`` is above 0; its output."""
+    compare = nodes.new("FunctionNodeCompare")
+    compare.data_type, compare.operation = "FLOAT", "GREATER_THAN"
+    link(value, compare.inputs[0])
+    compare.inputs[1].default_value = 0.0
+    return compare.outputs["Result"]
 
 
 def _vector_math(nodes, link, operation, a, b, c=None, output=0):
