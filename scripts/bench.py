@@ -19,11 +19,13 @@ Every scene runs in a fresh process (the bpy wheel), so peak memory is per scene
                the order rotating, the motion is the same;
                each is reported as a ratio to the baked run (median over repeats of
                median-frame-time / baked median-frame-time in the same repeat);
-  body guard   on the sample kimono, the handler backend with the body guard (a Shrinkwrap
-               modifier, ``kimono.add_body_guard``) against the baked run, both with the body
-               shown, which the guard needs evaluated: against the body's exposed skin on the
-               whole garment (the operator's default, ``guard_all``) and limited to the joints'
-               regions (``guard``), and against the whole body surface (``guard_body``).
+  body guard   on the sample kimono, the handler backend with the body guard
+               (``kimono.add_body_guard``) against the baked run, both with the body shown,
+               which the guard needs evaluated: the operator's default (a Shrinkwrap against the
+               body's exposed skin on the whole garment, then the ray test: ``guard_all``), the
+               same limited to the joints' regions (``guard``), the Shrinkwrap alone
+               (``guard_no_rays``), and a Shrinkwrap alone against the whole body surface
+               (``guard_body``).
 
 Scenes: the sample kimono (assets/kimono, driven by CMU 01_01 retargeted) when its assets are
 complete, and a synthetic garment that scales in targets (18 -> 180), joints (4 -> 16) and
@@ -52,8 +54,10 @@ LIMIT = 1.25
 # ---------------------------------------------------------------------------------------------
 # Scenes (inside a worker process)
 
-# The body guard's settings measured: label -> (regions only, against the exposed skin only).
-GUARDS = {"guard_all": (False, True), "guard": (True, True), "guard_body": (False, False)}
+# The body guard's settings measured: label -> fidelity_ops.switch_body_guard's (regions only,
+# against the exposed skin only, with the ray test).
+GUARDS = {"guard_all": (False, True, True), "guard": (True, True, True), "guard_no_rays": (False, True, False),
+          "guard_body": (False, False, False)}
 
 
 def build_synthetic(vertices=15000, joints=4, targets=18, frames=48):
@@ -283,7 +287,6 @@ def measure(config):
         from kimono_addon.blender import fidelity_ops
 
         guard = fidelity_ops.add_body_guard(garment, body, regions_only=True)
-        guard_group, exposed = guard.vertex_group, guard.target
         for label in GUARDS:
             objects[label] = garment
         objects["baked_body"] = copies["baked"]
@@ -295,10 +298,7 @@ def measure(config):
         # The handler runs on every driven garment, hidden or not: drive only while it is measured.
         garment.kimono.enabled = label == "handler" or label in GUARDS
         if guard is not None:
-            regions_only, exposed_only = GUARDS.get(label, (False, True))
-            guard.show_viewport = label in GUARDS
-            guard.vertex_group = guard_group if regions_only else ""  # "": the whole garment
-            guard.target = exposed if exposed_only else body
+            fidelity_ops.switch_body_guard(garment, body, label in GUARDS, *GUARDS.get(label, (False, True, True)))
             body.hide_viewport = label not in GUARDS and label != "baked_body"
         writing["mode"] = label if label.startswith("write_") else None
         bpy.context.view_layer.update()
@@ -388,9 +388,10 @@ def _worker(config):
           f"drivers x{result['drivers_ratio_vs_baked']:.2f}, skinning x{result['skinning_ratio_vs_baked']:.2f}, "
           f"tagged write x{result['write_tagged_ratio_vs_baked']:.2f}, evaluated write x{result['write_evaluated_ratio_vs_baked']:.2f}"
           + (f", cloth x{result['cloth_ratio_vs_baked']:.0f}" if "cloth_ratio_vs_baked" in result else "")
-          + (f", body guard x{result['guard_all_ratio_vs_baked_body']:.2f} (whole garment) / "
-             f"x{result['guard_ratio_vs_baked_body']:.2f} (regions) / x{result['guard_body_ratio_vs_baked_body']:.2f} "
-             f"(whole garment, whole body surface) of baked with the body"
+          + (f", body guard x{result['guard_all_ratio_vs_baked_body']:.2f} (default) / "
+             f"x{result['guard_ratio_vs_baked_body']:.2f} (regions) / x{result['guard_no_rays_ratio_vs_baked_body']:.2f} "
+             f"(no ray test) / x{result['guard_body_ratio_vs_baked_body']:.2f} "
+             f"(Shrinkwrap on the whole body surface) of baked with the body"
              if "guard_ratio_vs_baked_body" in result else ""),
           file=sys.stderr, flush=True)
     return result

@@ -7,9 +7,10 @@ Motions: the demo's T-pose -> A-pose (``scripts/demo_scene.py animate``) and CMU
 retargeted onto the kimono's armature. Ways: ``skinning``, ``nearest``, ``paper``, ``smooth``,
 ``smooth_rest`` (see ``scripts/accuracy.py``) and ``fitted`` (mode ``fitted``, power 0.5); and
 with the body guard (``kimono.add_body_guard``): ``paper_guard`` and ``smooth_guard`` (its
-default: the whole garment, against the body's exposed skin), ``smooth_guard_regions`` (the
-joints' regions only) and ``smooth_guard_body`` (against the whole body surface, buried skin
-included). Per frame and way, with live driving off:
+default: the whole garment, a Shrinkwrap against the body's exposed skin, then the ray test),
+``smooth_guard_regions`` (the joints' regions only), ``smooth_guard_no_rays`` (the Shrinkwrap
+alone) and ``smooth_guard_body`` (a Shrinkwrap alone against the whole body surface, buried
+skin included). Per frame and way, with live driving off:
 the key values the way gives at the evaluated pose, the evaluated garment, and
 
 * **popping**: the largest change of any key value and of any vertex from the previous frame,
@@ -17,7 +18,9 @@ the key values the way gives at the evaluated pose, the evaluated garment, and
   skinning alone);
 * **penetration**: garment vertices inside the posed body (distance to the nearest body surface
   point with ``mathutils.bvhtree``, inside where a ray from the vertex leaves the body more
-  often than it enters it): how many and how deep.
+  often than it enters it): how many and how deep. With the guard, each vertex the rays put
+  deeper than 2 mm is checked with the exact winding number (``core.winding``): rays cast
+  through an edge of the body can miss a crossing.
 """
 import argparse
 import json
@@ -37,12 +40,15 @@ import numpy as np  # noqa: E402
 import accuracy  # noqa: E402
 
 WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "fitted", "paper_guard", "smooth_guard",
-        "smooth_guard_regions", "smooth_guard_body")
+        "smooth_guard_regions", "smooth_guard_no_rays", "smooth_guard_body")
 FITTED_POWER = 0.5  # mode fitted's power for every joint, as scripts/accuracy.py fits it
-# With the body guard (Shrinkwrap) on: the mode, whether the guard is limited to the regions, and
-# whether it targets the body's exposed skin (the default) or the whole body surface.
-GUARDED = {"paper_guard": ("paper", False, True), "smooth_guard": ("smooth", False, True),
-           "smooth_guard_regions": ("smooth", True, True), "smooth_guard_body": ("smooth", False, False)}
+# With the body guard on: the mode, then fidelity_ops.switch_body_guard's settings: whether the
+# guard is limited to the regions, whether it targets the body's exposed skin (the default) or
+# the whole body surface, and whether the ray test follows the Shrinkwrap (the default).
+GUARDED = {"paper_guard": ("paper", False, True, True), "smooth_guard": ("smooth", False, True, True),
+           "smooth_guard_regions": ("smooth", True, True, True),
+           "smooth_guard_no_rays": ("smooth", False, True, False),
+           "smooth_guard_body": ("smooth", False, False, False)}
 CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
 
@@ -51,15 +57,20 @@ RAY_NUDGE = 1e-5  # metres past each hit before the next cast: far below the 2 m
 SAME_CROSSING = 1e-4  # metres: a hit this close to the last, the same way through, is the same crossing
 
 
-def body_surface(body, depsgraph):
-    """A BVH over the evaluated body's triangles, in body space."""
+def body_triangles(body, depsgraph):
+    """The evaluated body's vertices ``(V, 3)`` and triangles ``(T, 3)``, in body space."""
     mesh = body.evaluated_get(depsgraph).data
     mesh.calc_loop_triangles()
     vertices = np.empty(len(mesh.vertices) * 3)
     mesh.vertices.foreach_get("co", vertices)
     triangles = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
     mesh.loop_triangles.foreach_get("vertices", triangles)
-    return surface_tree(vertices.reshape(-1, 3), triangles.reshape(-1, 3))
+    return vertices.reshape(-1, 3), triangles.reshape(-1, 3)
+
+
+def body_surface(body, depsgraph):
+    """A BVH over the evaluated body's triangles, in body space."""
+    return surface_tree(*body_triangles(body, depsgraph))
 
 
 def surface_tree(vertices, triangles):
@@ -129,6 +140,16 @@ def buried_nearest(tree, points):
     return count
 
 
+def inside_by_winding(body, depsgraph, points):
+    """How many of ``points`` (body space) the evaluated body's exact winding number puts
+    inside it (above one half)."""
+    if len(points) == 0:
+        return 0
+    from kimono_addon.core.winding import winding_numbers
+
+    return int(np.count_nonzero(winding_numbers(points, *body_triangles(body, depsgraph)) > 0.5))
+
+
 def run_motion(label, scene_obj, databases, names, start, end, body, inside_tolerance):
     import bpy
 
@@ -141,13 +162,13 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
     previous_rotation = None
     rows = {w: {"key_step": [], "vertex_step": [], "inside": [], "deepest_mm": [], "ms": [],
                 "inside_sleeves": [], "deepest_sleeves_mm": [], "deep_buried_nearest": [],
-                "deeper_than_2mm": []} for w in WAYS}
+                "deeper_than_2mm": [], "deeper_than_2mm_by_winding": []} for w in WAYS}
     from kimono_addon.blender import scene_data
 
     sleeves = scene_data.group_weights(garment, [j.region for j in databases["paper"].joints]).max(axis=1) > 0
-    guard = garment.modifiers.get("KimonoBodyGuard")
-    guard_group = guard.vertex_group if guard is not None else ""
-    exposed = guard.target if guard is not None else None
+    from kimono_addon.blender import fidelity_ops
+
+    guard = garment.modifiers.get(fidelity_ops.GUARD)
     joint_step = []
     frames = list(range(start, end + 1))
     for frame in frames:
@@ -164,15 +185,13 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
         for way in WAYS:
             if way in GUARDED and guard is None:
                 continue
-            mode, regions_only, exposed_only = GUARDED.get(way, (way, True, True))
+            mode, *settings = GUARDED.get(way, (way, False, True, True))
             if guard is not None:
-                guard.show_viewport = way in GUARDED
-                guard.vertex_group = guard_group if regions_only else ""
-                guard.target = exposed if exposed_only else bpy.data.objects["Body"]
-                if way in GUARDED and exposed_only:
+                fidelity_ops.switch_body_guard(garment, bpy.data.objects["Body"], way in GUARDED, *settings)
+                if way in GUARDED and settings[1]:
                     # In playback the body moves every frame and the exposed skin is rebuilt with
                     # it: rebuild it for each guarded way, so that each pays for it.
-                    exposed.update_tag(refresh={"DATA"})
+                    guard.target.update_tag(refresh={"DATA"})
             r = accuracy.way_ratios(databases, mode, rotations)[:count]
             began = time.perf_counter()
             co = scene_obj.evaluated({n: float(v) for n, v in zip(names, r)})
@@ -192,7 +211,9 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
                 rows[way]["inside_sleeves"].append(int(np.count_nonzero(depth[sleeves] < -inside_tolerance)))
                 rows[way]["deepest_sleeves_mm"].append(float(max(0.0, -np.min(depth[sleeves])) * 1000.0))
                 if way in GUARDED:
-                    rows[way]["deep_buried_nearest"].append(buried_nearest(surface, local[depth < -GOAL_DEPTH]))
+                    deep = local[depth < -GOAL_DEPTH]
+                    rows[way]["deep_buried_nearest"].append(buried_nearest(surface, deep))
+                    rows[way]["deeper_than_2mm_by_winding"].append(inside_by_winding(body, depsgraph, deep))
         print(f"{label} frame {frame}/{end}", file=sys.stderr, flush=True)
     summary = {}
     skin_steps = rows["skinning"]["vertex_step"]
@@ -222,6 +243,10 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
                           "deeper_than_2mm_total": int(sum(deep))})
         if rows[way]["deep_buried_nearest"]:
             entry["deeper_than_2mm_with_buried_nearest"] = int(sum(rows[way]["deep_buried_nearest"]))
+            by_winding = rows[way]["deeper_than_2mm_by_winding"]
+            entry.update({"deeper_than_2mm_by_winding_total": int(sum(by_winding)),
+                          "max_deeper_than_2mm_by_winding": max(by_winding),
+                          "frames_deeper_than_2mm_by_winding": int(np.count_nonzero(by_winding))})
         summary[way] = entry
     return {"frames": [start, end], "max_joint_step_deg": max(joint_step) if joint_step else 0.0,
             "max_skinning_vertex_step_mm": max(skin_steps) * 1000.0 if skin_steps else 0.0,

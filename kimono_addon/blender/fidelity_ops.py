@@ -5,7 +5,7 @@ import bpy
 import numpy as np
 
 from ..core import fidelity
-from . import exposed_skin, runtime, scene_data
+from . import exposed_skin, guard_rays, runtime, scene_data
 from .operators import garment_with_targets
 
 
@@ -61,14 +61,15 @@ def describe(chosen):
 GUARD = "KimonoBodyGuard"  # the Shrinkwrap modifier's name and its vertex group's
 
 
-def add_body_guard(garment, body, offset=0.003, regions_only=False, exposed_only=True):
+def add_body_guard(garment, body, offset=0.003, regions_only=False, exposed_only=True, ray_test=True):
     """Keep the garment out of ``body``: a Shrinkwrap modifier after the skinning, nearest
     surface point, *outside* mode (only vertices inside the body move, to ``offset`` outside),
     on the whole garment or limited to the joints' regions (vertex group ``KimonoBodyGuard``:
     1 where any joint region is > 0; cheaper, but legs then walk through the skirt). With
     ``exposed_only`` its target is the body without the skin buried where the body meets itself
-    (``exposed_skin``), else the body itself. Blender evaluates it natively every frame;
-    returns it."""
+    (``exposed_skin``), else the body itself. With ``ray_test``, a geometry nodes modifier after
+    it moves out what is still inside the body by a count of ray crossings (``guard_rays``).
+    Blender evaluates both natively every frame; returns the Shrinkwrap."""
     if body is None or body.type != "MESH":
         raise ValueError("the body must be a mesh object")
     if body == garment:
@@ -87,12 +88,31 @@ def add_body_guard(garment, body, offset=0.003, regions_only=False, exposed_only
     modifier.wrap_mode = "OUTSIDE"
     modifier.offset = offset
     modifier.vertex_group = group_name
+    modifier.show_viewport = modifier.show_render = True
+    modifiers = [modifier]
+    if ray_test:
+        modifiers.append(guard_rays.add_ray_test(garment, body, modifier.target, offset, group_name))
+    elif guard_rays.MODIFIER in garment.modifiers:
+        garment.modifiers.remove(garment.modifiers[guard_rays.MODIFIER])
     # After the Armature modifier: the body is posed, so must the garment be.
-    index = list(garment.modifiers).index(modifier)
-    if index != len(garment.modifiers) - 1:
-        with bpy.context.temp_override(object=garment):
-            bpy.ops.object.modifier_move_to_index(modifier=modifier.name, index=len(garment.modifiers) - 1)
+    for guard in modifiers:
+        if list(garment.modifiers).index(guard) != len(garment.modifiers) - 1:
+            with bpy.context.temp_override(object=garment):
+                bpy.ops.object.modifier_move_to_index(modifier=guard.name, index=len(garment.modifiers) - 1)
     return modifier
+
+
+def switch_body_guard(garment, body, on=True, regions_only=False, exposed_only=True, ray_test=True):
+    """Switch the garment's body guard, made before by ``add_body_guard`` (with its ray test and,
+    for ``regions_only``, its vertex group), between settings without rebuilding it: for
+    measuring one setting against another."""
+    shrinkwrap, rays = garment.modifiers[GUARD], garment.modifiers[guard_rays.MODIFIER]
+    shrinkwrap.show_viewport = on
+    shrinkwrap.vertex_group = GUARD if regions_only else ""
+    shrinkwrap.target = exposed_skin.exposed_skin(body) if exposed_only else body
+    guard_rays.add_ray_test(garment, body, shrinkwrap.target, shrinkwrap.offset, shrinkwrap.vertex_group)
+    rays.show_viewport = on and ray_test
+    return shrinkwrap
 
 
 def selected_body(garment, selected):
@@ -103,7 +123,7 @@ def selected_body(garment, selected):
 
 
 class KIMONO_OT_add_body_guard(bpy.types.Operator):
-    """Keep the garment out of the body: a Shrinkwrap modifier (outside mode) after the skinning, against the body's exposed skin"""
+    """Keep the garment out of the body: a Shrinkwrap modifier (outside mode) against the body's exposed skin after the skinning, then a ray test for what is still inside"""
 
     bl_idname = "kimono.add_body_guard"
     bl_label = "Add Body Guard"
@@ -120,6 +140,11 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
                                                      "itself (an arm pressed into the side), so that cloth caught "
                                                      "between the two is pushed out of both; a ray per body vertex "
                                                      "each frame")
+    ray_test: bpy.props.BoolProperty(name="Ray Test", default=True,
+                                     description="Then move out what is still inside the body, found by following a "
+                                                 "ray from each garment vertex across the body's skin: catches cloth "
+                                                 "in creases and where the body meets itself; a ray walk per garment "
+                                                 "vertex each frame")
 
     @classmethod
     def poll(cls, context):
@@ -134,7 +159,7 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
     def draw(self, context):
         layout = self.layout
         layout.prop_search(self, "body", context.scene, "objects")
-        for name in ("offset", "regions_only", "exposed_only"):
+        for name in ("offset", "regions_only", "exposed_only", "ray_test"):
             layout.prop(self, name)
 
     def execute(self, context):
@@ -147,7 +172,7 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
             self.report({"ERROR"}, f"no object named {self.body!r}")
             return {"CANCELLED"}
         try:
-            add_body_guard(garment, body, self.offset, self.regions_only, self.exposed_only)
+            add_body_guard(garment, body, self.offset, self.regions_only, self.exposed_only, self.ray_test)
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}

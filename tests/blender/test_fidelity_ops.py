@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 import pytest
 
-from kimono_addon.blender import fidelity_ops, runtime
+from kimono_addon.blender import fidelity_ops, guard_rays, runtime
 from kimono_addon.core import fidelity
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -125,14 +125,15 @@ def test_body_guard_keeps_the_garment_outside_the_body(tmp_path):
     assert count > 100  # the blend alone leaves sleeve vertices inside the body
     bpy.context.view_layer.objects.active = garment
     assert bpy.ops.kimono.add_body_guard(body="Body", offset=0.003, regions_only=True) == {"FINISHED"}
-    modifier = garment.modifiers[-1]
+    modifier, rays = garment.modifiers[-2:]
     assert modifier.type == "SHRINKWRAP" and modifier.wrap_mode == "OUTSIDE" and modifier.vertex_group == "KimonoBodyGuard"
+    assert rays.type == "NODES" and rays.node_group.get("kimono_guard_rays") is not None
     assert garment.modifiers[0].type == "ARMATURE"
     bpy.context.view_layer.update()
     count, deepest = _inside(garment, body)
     assert deepest < 0.002, (count, deepest)
     assert bpy.ops.kimono.add_body_guard(body="Body") == {"FINISHED"}  # default: the whole garment
-    assert garment.modifiers[-1] == modifier and modifier.vertex_group == ""
+    assert list(garment.modifiers[-2:]) == [modifier, rays] and modifier.vertex_group == ""
     bpy.context.view_layer.update()
     count, deepest = _inside(garment, body, sleeves_only=False)
     assert deepest < 0.002, (count, deepest)
@@ -177,15 +178,12 @@ def _arm(rings_x, half=0.1):
     return vertices, faces + [(3, 2, 1, 0), (last, last + 1, last + 2, last + 3)]
 
 
-def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
-    # A trunk (box from -0.6 to 0.6) with an arm (rings at x = 0.5, 0.8, 1.1) pushed into its
-    # side, one mesh, as skinning leaves a body. A garment vertex at x = 0.45 is inside the
-    # trunk; its nearest surface is the arm's buried end at 0.5, whose side it is outside of.
+def _trunk_and_arm():
     import bmesh
     from closed_meshes import box
 
     trunk_vertices, trunk_triangles = box(size=(1.2, 1.2, 1.2))
-    arm_vertices, arm_faces = _arm((0.5, 0.8, 1.1))
+    arm_vertices, arm_faces = _arm((0.5, 0.8, 1.1, 1.4))
     body = _mesh_object("Body", list(map(tuple, trunk_vertices)) + arm_vertices,
                         [tuple(t) for t in trunk_triangles] + [tuple(8 + i for i in f) for f in arm_faces])
     mesh = bmesh.new()
@@ -193,15 +191,54 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     bmesh.ops.recalc_face_normals(mesh, faces=mesh.faces)  # outwards, whatever the winding above
     mesh.to_mesh(body.data)
     mesh.free()
+    return body
+
+
+def _evaluated(obj):
+    bpy.context.view_layer.update()
+    mesh = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    return np.array([v.co[:] for v in mesh.vertices])
+
+
+def _patch(center, half=0.01):
+    """The four corners of a small square facing +x at ``center``, and its face."""
+    x, y, z = center
+    return [(x, y - half, z - half), (x, y + half, z - half), (x, y + half, z + half), (x, y - half, z + half)]
+
+
+def test_ray_test_moves_out_what_is_inside_the_body_by_crossings(blank):
+    # Patches facing +x (the way their rays go): in the trunk at x = 0.45 (the ray crosses into
+    # the arm at 0.5, out of the trunk at 0.6 and out of the arm at 1.4: inside), in the arm and
+    # the trunk both at 0.57 (out of the trunk, out of the arm: inside twice), outside above the
+    # trunk, and in the trunk but given no weight.
+    body = _trunk_and_arm()
+    centers = [(0.45, 0.0, 0.0), (0.57, 0.0, 0.0), (0.0, 0.0, 1.5), (0.0, 0.3, 0.0)]
+    garment = _mesh_object("Cloth", [v for c in centers for v in _patch(c)],
+                           [tuple(range(4 * i, 4 * i + 4)) for i in range(len(centers))])
+    group = garment.vertex_groups.new(name="Guarded")
+    group.add(list(range(12)), 1.0, "REPLACE")
+    guard_rays.add_ray_test(garment, body, body, 0.003, vertex_group="Guarded")
+    co = _evaluated(garment)
+    # To the nearest point of the target (here the body itself), 3 mm along its normal.
+    assert co[0:4, 0] == pytest.approx([0.497] * 4, abs=1e-5)  # the arm's buried end cap, facing -x
+    assert co[4:8, 0] == pytest.approx([0.603] * 4, abs=1e-5)  # the trunk's side
+    assert co[8:] == pytest.approx(np.array([v for c in centers[2:] for v in _patch(c)]))  # not moved
+    assert garment.modifiers["KimonoBodyGuardRays"].node_group.get("kimono_guard_rays") == guard_rays.VERSION
+
+
+def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
+    # A trunk (box from -0.6 to 0.6) with an arm (rings at x = 0.5 ... 1.4) pushed into its
+    # side, one mesh, as skinning leaves a body. A garment vertex at x = 0.45 is inside the
+    # trunk; its nearest surface is the arm's buried end at 0.5, whose side it is outside of.
+    body = _trunk_and_arm()
     garment = _mesh_object("Cloth", [(0.45, 0.0, 0.0), (0.0, 0.0, 1.5)], [])
 
     def guarded(**options):
         fidelity_ops.add_body_guard(garment, body, 0.003, **options)
-        bpy.context.view_layer.update()
-        mesh = garment.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
-        return np.array([v.co[:] for v in mesh.vertices])
+        return _evaluated(garment)
 
-    assert guarded(exposed_only=False)[0] == pytest.approx((0.45, 0.0, 0.0))  # left inside the trunk
+    assert guarded(exposed_only=False, ray_test=False)[0] == pytest.approx((0.45, 0.0, 0.0))  # left inside the trunk
+    assert "KimonoBodyGuardRays" not in garment.modifiers
     co = guarded()  # the default: the exposed skin only
     helper = bpy.data.objects["Body Exposed Skin"]
     assert garment.modifiers["KimonoBodyGuard"].target == helper and helper.hide_viewport and helper.hide_render
@@ -209,8 +246,8 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     assert co[1] == pytest.approx((0.0, 0.0, 1.5))  # outside already: not moved
     exposed = helper.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     kept = np.array([v.co[:] for v in exposed.vertices])
-    # Dropped: the arm's buried ring at 0.5 (its rays run inside the trunk) and the ring beside it.
-    assert len(kept) == 12 and sorted(set(np.round(kept[:, 0], 6))) == [-0.6, 0.6, 1.1]
+    # Dropped: the arm's buried ring at 0.5 (its rays run inside the trunk) and the two beside it.
+    assert len(kept) == 12 and sorted(set(np.round(kept[:, 0], 6))) == [-0.6, 0.6, 1.4]
     body.name = "Torso"
     tree = helper.modifiers[0].node_group
     tree["kimono_exposed_skin"] = 0  # as a file from an older version would hold it

@@ -1,0 +1,97 @@
+"""The body guard's ray test: garment vertices the Shrinkwrap left inside the body, found by
+counting crossings and moved out.
+
+Shrinkwrap in outside mode takes a vertex for inside when it is behind the *nearest* face of its
+target. Against the exposed skin that fails where the nearest face is at the rim of a dropped
+patch, or in the crease between two parts, and faces away from a vertex that is inside. This
+step asks the body itself: a ray from each garment vertex, along the garment's normal (out of
+the body, through few of its parts), is followed across the body's skin, and a vertex is inside
+when the ray leaves the body more often than it enters it (for a closed body that overlaps
+itself, the number of parts around the vertex). Those vertices move to the nearest point of the
+guard's target, ``offset`` along its normal. A geometry nodes modifier after the Shrinkwrap:
+Blender evaluates it every frame, in C.
+"""
+import bpy
+
+from . import node_groups
+
+TREE = "KimonoBodyGuardRays"
+TAG, VERSION = "kimono_guard_rays", 1
+MODIFIER = "KimonoBodyGuardRays"
+CROSSINGS = 12  # surfaces a ray is followed through: most leave the body in 2-4, through it 9
+RAY_LENGTH = 4.0  # metres: beyond any human body
+NUDGE = 1e-5  # metres past a hit before the next cast: far below the 2 mm that matters
+INPUTS = [("Geometry", "NodeSocketGeometry"), ("Body", "NodeSocketObject"), ("Target", "NodeSocketObject"),
+          ("Offset", "NodeSocketFloat"), ("Weight", "NodeSocketFloat")]
+
+
+def add_ray_test(garment, body, target, offset, vertex_group=""):
+    """The ray test modifier on ``garment`` (made or updated): vertices inside ``body`` move to
+    ``offset`` outside ``target``'s nearest point; only where ``vertex_group`` is above 0, when
+    one is given."""
+    tree = node_groups.tagged_tree(TREE, TAG, VERSION, INPUTS, _build)
+    modifier = garment.modifiers.get(MODIFIER) or garment.modifiers.new(MODIFIER, "NODES")
+    modifier.node_group = tree
+    modifier.show_viewport = modifier.show_render = True
+    ids = {name: node_groups.input_identifier(tree, name) for name, _ in INPUTS[1:]}
+    modifier[ids["Body"]], modifier[ids["Target"]], modifier[ids["Offset"]] = body, target, offset
+    modifier[ids["Weight"]] = 1.0
+    modifier[ids["Weight"] + "_use_attribute"] = bool(vertex_group)
+    modifier[ids["Weight"] + "_attribute_name"] = vertex_group
+    garment.update_tag()
+    return modifier
+
+
+def _build(tree):
+    nodes, link = tree.nodes, tree.links.new
+    group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    tree.interface.items_tree["Weight"].default_value = 1.0
+    body = node_groups.object_geometry(nodes, group_in.outputs["Body"])
+    target = node_groups.object_geometry(nodes, group_in.outputs["Target"])
+    position, normal = nodes.new("GeometryNodeInputPosition").outputs[0], nodes.new("GeometryNodeInputNormal").outputs[0]
+
+    # Per vertex, the ray's origin and the crossings so far (+1 out of the body, -1 into it).
+    begin, end = nodes.new("GeometryNodeRepeatInput"), nodes.new("GeometryNodeRepeatOutput")
+    begin.pair_with_output(end)
+    end.repeat_items.new("VECTOR", "Origin")
+    end.repeat_items.new("INT", "Crossings")
+    begin.inputs["Iterations"].default_value = CROSSINGS
+    link(group_in.outputs["Geometry"], begin.inputs["Geometry"])
+    link(position, begin.inputs["Origin"])
+    ray = node_groups.set_inputs(nodes.new("GeometryNodeRaycast"), body)
+    link(begin.outputs["Origin"], ray.inputs["Source Position"])
+    link(normal, ray.inputs["Ray Direction"])
+    ray.inputs["Ray Length"].default_value = RAY_LENGTH
+    hit = ray.outputs["Is Hit"]
+    leaving = node_groups.math(nodes, "SIGN", node_groups.vector_math(nodes, "DOT_PRODUCT", ray.outputs["Hit Normal"],
+                                                                      normal, output=1))
+    crossed = node_groups.math(nodes, "ADD", node_groups.math(nodes, "MULTIPLY", leaving, hit), begin.outputs["Crossings"])
+    link(crossed, end.inputs["Crossings"])
+    # Past the hit; with no hit, the rest of the way is clear: past the ray's end.
+    onward = nodes.new("GeometryNodeSwitch")
+    onward.input_type = "VECTOR"
+    link(hit, onward.inputs["Switch"])
+    link(node_groups.vector_math(nodes, "MULTIPLY_ADD", normal, (RAY_LENGTH,) * 3, begin.outputs["Origin"]),
+         onward.inputs["False"])
+    link(node_groups.vector_math(nodes, "MULTIPLY_ADD", normal, (NUDGE,) * 3, ray.outputs["Hit Position"]),
+         onward.inputs["True"])
+    link(onward.outputs[0], end.inputs["Origin"])
+    link(begin.outputs["Geometry"], end.inputs["Geometry"])
+
+    inside = node_groups.compare(nodes, end.outputs["Crossings"], "GREATER_THAN", 0.5)
+    guarded = node_groups.compare(nodes, group_in.outputs["Weight"], "GREATER_THAN", 0.0)
+    nearest = node_groups.set_inputs(nodes.new("GeometryNodeProximity"), target)
+    nearest.target_element = "FACES"
+    outward = nodes.new("GeometryNodeSampleNearestSurface")
+    outward.data_type = "FLOAT_VECTOR"
+    link(target, outward.inputs["Mesh"])
+    link(normal, outward.inputs["Value"])
+    # Normalised: between the corners of a smooth face the interpolated normal is shorter.
+    unit = node_groups.vector_math(nodes, "NORMALIZE", outward.outputs[0], None)
+    scaled = node_groups.vector_math(nodes, "SCALE", unit, None)
+    link(group_in.outputs["Offset"], scaled.node.inputs["Scale"])
+    moved = nodes.new("GeometryNodeSetPosition")
+    link(end.outputs["Geometry"], moved.inputs["Geometry"])
+    link(node_groups.boolean(nodes, "AND", inside, guarded), moved.inputs["Selection"])
+    link(node_groups.vector_math(nodes, "ADD", nearest.outputs["Position"], scaled), moved.inputs["Position"])
+    link(moved.outputs[0], group_out.inputs[0])
