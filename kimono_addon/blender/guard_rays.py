@@ -7,12 +7,10 @@ patch, or in the crease between two parts, and faces away from a vertex that is 
 step asks the body itself: a ray from each garment vertex, along the garment's normal (out of
 the body, through few of its parts), is followed across the body's skin, and a vertex is inside
 when the ray leaves the body more often than it enters it (for a closed body that overlaps
-itself, the number of parts around the vertex). Those vertices move to the nearest point of the
-guard's target, ``offset`` along its normal. A geometry nodes modifier after the Shrinkwrap:
+itself, the number of parts around the vertex). Those vertices move out past the nearest point
+of the guard's target, along its normal. A geometry nodes modifier after the Shrinkwrap:
 Blender evaluates it every frame, in C.
 """
-import bpy
-
 from . import node_groups
 
 TREE = "KimonoBodyGuardRays"
@@ -26,8 +24,8 @@ INPUTS = [("Geometry", "NodeSocketGeometry"), ("Body", "NodeSocketObject"), ("Ta
 
 
 def add_ray_test(garment, body, target, offset, vertex_group=""):
-    """The ray test modifier on ``garment`` (made or updated): vertices inside ``body`` move to
-    ``offset`` outside ``target``'s nearest point; only where ``vertex_group`` is above 0, when
+    """The ray test modifier on ``garment`` (made or updated): vertices inside ``body`` move
+    ``offset`` out past ``target``'s nearest point; only where ``vertex_group`` is above 0, when
     one is given."""
     tree = node_groups.tagged_tree(TREE, TAG, VERSION, INPUTS, _build)
     modifier = garment.modifiers.get(MODIFIER) or garment.modifiers.new(MODIFIER, "NODES")
@@ -48,50 +46,82 @@ def _build(tree):
     tree.interface.items_tree["Weight"].default_value = 1.0
     body = node_groups.object_geometry(nodes, group_in.outputs["Body"])
     target = node_groups.object_geometry(nodes, group_in.outputs["Target"])
-    position, normal = nodes.new("GeometryNodeInputPosition").outputs[0], nodes.new("GeometryNodeInputNormal").outputs[0]
+    geometry, crossings = _crossings(nodes, group_in.outputs["Geometry"], body)
+    moved = nodes.new("GeometryNodeSetPosition")
+    link(geometry, moved.inputs["Geometry"])
+    link(node_groups.boolean(nodes, "AND", node_groups.compare(nodes, crossings, "GREATER_THAN", 0.5),
+                             node_groups.compare(nodes, group_in.outputs["Weight"], "GREATER_THAN", 0.0)),
+         moved.inputs["Selection"])
+    # Set Position evaluates the position only where selected: the searches behind it run for
+    # the vertices inside alone.
+    link(_out_past_target(nodes, body, target, group_in.outputs["Offset"]), moved.inputs["Position"])
+    link(moved.outputs[0], group_out.inputs[0])
 
-    # Per vertex, the ray's origin and the crossings so far (+1 out of the body, -1 into it).
+
+def _crossings(nodes, geometry, body):
+    """Per vertex, how many more times a ray along its normal leaves ``body`` than enters it:
+    a repeat zone, one cast per crossing. The zone's geometry, and the count (a field)."""
+    link = nodes.id_data.links.new
+    position, normal = nodes.new("GeometryNodeInputPosition").outputs[0], nodes.new("GeometryNodeInputNormal").outputs[0]
     begin, end = nodes.new("GeometryNodeRepeatInput"), nodes.new("GeometryNodeRepeatOutput")
     begin.pair_with_output(end)
     end.repeat_items.new("VECTOR", "Origin")
     end.repeat_items.new("INT", "Crossings")
     begin.inputs["Iterations"].default_value = CROSSINGS
-    link(group_in.outputs["Geometry"], begin.inputs["Geometry"])
+    link(geometry, begin.inputs["Geometry"])
     link(position, begin.inputs["Origin"])
     ray = node_groups.set_inputs(nodes.new("GeometryNodeRaycast"), body)
     link(begin.outputs["Origin"], ray.inputs["Source Position"])
     link(normal, ray.inputs["Ray Direction"])
     ray.inputs["Ray Length"].default_value = RAY_LENGTH
     hit = ray.outputs["Is Hit"]
+    # +1 where the ray leaves through the skin (its normal along the ray), -1 where it enters.
     leaving = node_groups.math(nodes, "SIGN", node_groups.vector_math(nodes, "DOT_PRODUCT", ray.outputs["Hit Normal"],
                                                                       normal, output=1))
     crossed = node_groups.math(nodes, "ADD", node_groups.math(nodes, "MULTIPLY", leaving, hit), begin.outputs["Crossings"])
     link(crossed, end.inputs["Crossings"])
     # Past the hit; with no hit, the rest of the way is clear: past the ray's end.
-    onward = nodes.new("GeometryNodeSwitch")
-    onward.input_type = "VECTOR"
-    link(hit, onward.inputs["Switch"])
-    link(node_groups.vector_math(nodes, "MULTIPLY_ADD", normal, (RAY_LENGTH,) * 3, begin.outputs["Origin"]),
-         onward.inputs["False"])
-    link(node_groups.vector_math(nodes, "MULTIPLY_ADD", normal, (NUDGE,) * 3, ray.outputs["Hit Position"]),
-         onward.inputs["True"])
-    link(onward.outputs[0], end.inputs["Origin"])
+    link(_switch(nodes, "VECTOR", hit,
+                 node_groups.vector_math(nodes, "MULTIPLY_ADD", normal, (NUDGE,) * 3, ray.outputs["Hit Position"]),
+                 node_groups.vector_math(nodes, "MULTIPLY_ADD", normal, (RAY_LENGTH,) * 3, begin.outputs["Origin"])),
+         end.inputs["Origin"])
     link(begin.outputs["Geometry"], end.inputs["Geometry"])
+    return end.outputs["Geometry"], end.outputs["Crossings"]
 
-    inside = node_groups.compare(nodes, end.outputs["Crossings"], "GREATER_THAN", 0.5)
-    guarded = node_groups.compare(nodes, group_in.outputs["Weight"], "GREATER_THAN", 0.0)
+
+def _out_past_target(nodes, body, target, offset):
+    """Where a vertex inside goes: from the target's nearest point along its normal, ``offset``
+    far; or, where that normal meets skin first (an arm resting on the side, the cloth caught
+    between), half way to it; or, where it meets skin from behind (the point is inside another
+    part), ``offset`` past where it leaves that part."""
+    link = nodes.id_data.links.new
     nearest = node_groups.set_inputs(nodes.new("GeometryNodeProximity"), target)
     nearest.target_element = "FACES"
+    point = nearest.outputs["Position"]
     outward = nodes.new("GeometryNodeSampleNearestSurface")
     outward.data_type = "FLOAT_VECTOR"
     link(target, outward.inputs["Mesh"])
-    link(normal, outward.inputs["Value"])
+    link(nodes.new("GeometryNodeInputNormal").outputs[0], outward.inputs["Value"])
     # Normalised: between the corners of a smooth face the interpolated normal is shorter.
     unit = node_groups.vector_math(nodes, "NORMALIZE", outward.outputs[0], None)
+    ahead = node_groups.set_inputs(nodes.new("GeometryNodeRaycast"), body)
+    link(node_groups.vector_math(nodes, "MULTIPLY_ADD", unit, (NUDGE,) * 3, point), ahead.inputs["Source Position"])
+    link(unit, ahead.inputs["Ray Direction"])
+    ahead.inputs["Ray Length"].default_value = RAY_LENGTH
+    hit = ahead.outputs["Is Hit"]
+    facing = node_groups.vector_math(nodes, "DOT_PRODUCT", ahead.outputs["Hit Normal"], unit, output=1)
+    from_behind = node_groups.boolean(nodes, "AND", hit, node_groups.compare(nodes, facing, "GREATER_THAN", 0.0))
+    room = _switch(nodes, "FLOAT", hit,
+                   node_groups.math(nodes, "MINIMUM", node_groups.math(nodes, "MULTIPLY", ahead.outputs["Hit Distance"], 0.5),
+                                    offset), offset)
+    start = _switch(nodes, "VECTOR", from_behind, ahead.outputs["Hit Position"], point)
     scaled = node_groups.vector_math(nodes, "SCALE", unit, None)
-    link(group_in.outputs["Offset"], scaled.node.inputs["Scale"])
-    moved = nodes.new("GeometryNodeSetPosition")
-    link(end.outputs["Geometry"], moved.inputs["Geometry"])
-    link(node_groups.boolean(nodes, "AND", inside, guarded), moved.inputs["Selection"])
-    link(node_groups.vector_math(nodes, "ADD", nearest.outputs["Position"], scaled), moved.inputs["Position"])
-    link(moved.outputs[0], group_out.inputs[0])
+    link(_switch(nodes, "FLOAT", from_behind, offset, room), scaled.node.inputs["Scale"])
+    return node_groups.vector_math(nodes, "ADD", start, scaled)
+
+
+def _switch(nodes, kind, condition, if_true, if_false):
+    node = nodes.new("GeometryNodeSwitch")
+    node.input_type = kind
+    node_groups.set_inputs(node, condition, if_false, if_true)  # its inputs: Switch, False, True
+    return node.outputs[0]

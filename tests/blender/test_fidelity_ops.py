@@ -207,22 +207,31 @@ def _patch(center, half=0.01):
 
 
 def test_ray_test_moves_out_what_is_inside_the_body_by_crossings(blank):
-    # Patches facing +x (the way their rays go): in the trunk at x = 0.45 (the ray crosses into
-    # the arm at 0.5, out of the trunk at 0.6 and out of the arm at 1.4: inside), in the arm and
-    # the trunk both at 0.57 (out of the trunk, out of the arm: inside twice), outside above the
-    # trunk, and in the trunk but given no weight.
-    body = _trunk_and_arm()
-    centers = [(0.45, 0.0, 0.0), (0.57, 0.0, 0.0), (0.0, 0.0, 1.5), (0.0, 0.3, 0.0)]
+    # One body mesh of three closed boxes: a trunk (-0.6 to 0.6), an arm resting 2 mm off its
+    # +x side (0.602 to 1.0, |y| and |z| up to 0.1), and a hand pushed into its -x side (x from
+    # -0.7 to -0.5). Small patches facing +x (the way their rays go) stand in for the cloth.
+    from closed_meshes import box, joined
+
+    vertices, triangles = joined(box(size=(1.2, 1.2, 1.2)), box((0.801, 0.0, 0.0), (0.398, 0.2, 0.2)),
+                                 box((-0.6, 0.3, 0.25), (0.2, 0.2, 0.1)))
+    body = _mesh_object("Body", list(map(tuple, vertices)), [tuple(t) for t in triangles])
+    centers = [(0.55, 0.0, 0.0), (0.55, 0.3, 0.0), (0.8, 0.05, 0.02), (-0.52, 0.3, 0.25), (0.0, 0.0, 1.5),
+               (0.0, -0.3, 0.0)]
     garment = _mesh_object("Cloth", [v for c in centers for v in _patch(c)],
                            [tuple(range(4 * i, 4 * i + 4)) for i in range(len(centers))])
     group = garment.vertex_groups.new(name="Guarded")
-    group.add(list(range(12)), 1.0, "REPLACE")
+    group.add(list(range(20)), 1.0, "REPLACE")  # all but the last patch
     guard_rays.add_ray_test(garment, body, body, 0.003, vertex_group="Guarded")
     co = _evaluated(garment)
-    # To the nearest point of the target (here the body itself), 3 mm along its normal.
-    assert co[0:4, 0] == pytest.approx([0.497] * 4, abs=1e-5)  # the arm's buried end cap, facing -x
-    assert co[4:8, 0] == pytest.approx([0.603] * 4, abs=1e-5)  # the trunk's side
-    assert co[8:] == pytest.approx(np.array([v for c in centers[2:] for v in _patch(c)]))  # not moved
+    # Inside the trunk, the arm 2 mm ahead of its side: half way to the arm.
+    assert co[0:4, 0] == pytest.approx([0.601] * 4, abs=1e-5)
+    assert co[4:8, 0] == pytest.approx([0.603] * 4, abs=1e-5)  # nothing ahead: 3 mm out
+    assert co[8:12, 1] == pytest.approx([0.103] * 4, abs=1e-5)  # in the arm: out of its nearer side
+    # In the hand and the trunk both: the hand's nearest side is inside the trunk, so out past
+    # where its normal leaves the trunk.
+    assert co[12:16, 0] == pytest.approx([0.603] * 4, abs=1e-5)
+    # Outside, and inside but without weight: not moved.
+    assert co[16:] == pytest.approx(np.array([v for c in centers[4:] for v in _patch(c)]))
     assert garment.modifiers["KimonoBodyGuardRays"].node_group.get("kimono_guard_rays") == guard_rays.VERSION
 
 
@@ -239,10 +248,13 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
 
     assert guarded(exposed_only=False, ray_test=False)[0] == pytest.approx((0.45, 0.0, 0.0))  # left inside the trunk
     assert "KimonoBodyGuardRays" not in garment.modifiers
-    co = guarded()  # the default: the exposed skin only
+    # Against the exposed skin, the Shrinkwrap alone moves it out of the trunk through its side,
+    # into the arm; the ray test then finds it inside the arm and moves it out past the arm's end.
+    assert guarded(ray_test=False)[0] == pytest.approx((0.603, 0.0, 0.0), abs=1e-5)
+    co = guarded()  # the defaults
     helper = bpy.data.objects["Body Exposed Skin"]
     assert garment.modifiers["KimonoBodyGuard"].target == helper and helper.hide_viewport and helper.hide_render
-    assert co[0] == pytest.approx((0.603, 0.0, 0.0), abs=1e-5)  # out of the trunk, through its side
+    assert co[0] == pytest.approx((1.403, 0.0, 0.0), abs=1e-5)
     assert co[1] == pytest.approx((0.0, 0.0, 1.5))  # outside already: not moved
     exposed = helper.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     kept = np.array([v.co[:] for v in exposed.vertices])
