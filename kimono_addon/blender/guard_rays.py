@@ -19,6 +19,10 @@ MODIFIER = "KimonoBodyGuardRays"
 CROSSINGS = 12  # surfaces a ray is followed through: most leave the body in 2-4, through it 9
 RAY_LENGTH = 4.0  # metres: beyond any human body
 NUDGE = 1e-5  # metres past a hit before the next cast: far below the 2 mm that matters
+# Metres: the farthest a vertex is taken out through another part (about a limb's radius). A
+# ray that slips through a crack in the skin can report a part tens of centimetres long, and
+# the vertex would leap across the body.
+MAX_EXIT = 0.05
 INPUTS = [("Geometry", "NodeSocketGeometry"), ("Body", "NodeSocketObject"), ("Target", "NodeSocketObject"),
           ("Offset", "NodeSocketFloat"), ("Weight", "NodeSocketFloat")]
 
@@ -92,8 +96,8 @@ def _crossings(nodes, geometry, body):
 def _out_past_target(nodes, body, target, offset):
     """Where a vertex inside goes: from the target's nearest point along its normal, ``offset``
     far; or, where that normal meets skin first (an arm resting on the side, the cloth caught
-    between), half way to it; or, where it meets skin from behind (the point is inside another
-    part), ``offset`` past where it leaves that part."""
+    between), half way to it; or, where it meets skin from behind within ``MAX_EXIT`` (the point
+    is inside another part), ``offset`` past where it leaves that part."""
     link = nodes.id_data.links.new
     nearest = node_groups.set_inputs(nodes.new("GeometryNodeProximity"), target)
     nearest.target_element = "FACES"
@@ -110,7 +114,8 @@ def _out_past_target(nodes, body, target, offset):
     ahead.inputs["Ray Length"].default_value = RAY_LENGTH
     hit = ahead.outputs["Is Hit"]
     facing = node_groups.vector_math(nodes, "DOT_PRODUCT", ahead.outputs["Hit Normal"], unit, output=1)
-    from_behind = node_groups.boolean(nodes, "AND", hit, node_groups.compare(nodes, facing, "GREATER_THAN", 0.0))
+    from_behind = node_groups.boolean(nodes, "AND", node_groups.boolean(nodes, "AND", hit, node_groups.compare(
+        nodes, facing, "GREATER_THAN", 0.0)), node_groups.compare(nodes, ahead.outputs["Hit Distance"], "LESS_THAN", MAX_EXIT))
     room = _switch(nodes, "FLOAT", hit,
                    node_groups.math(nodes, "MINIMUM", node_groups.math(nodes, "MULTIPLY", ahead.outputs["Hit Distance"], 0.5),
                                     offset), offset)

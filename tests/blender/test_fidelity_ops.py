@@ -183,7 +183,7 @@ def _trunk_and_arm():
     from closed_meshes import box
 
     trunk_vertices, trunk_triangles = box(size=(1.2, 1.2, 1.2))
-    arm_vertices, arm_faces = _arm((0.5, 0.8, 1.1, 1.4))
+    arm_vertices, arm_faces = _arm((0.5, 0.53, 0.56, 0.59, 0.615, 0.64))
     body = _mesh_object("Body", list(map(tuple, trunk_vertices)) + arm_vertices,
                         [tuple(t) for t in trunk_triangles] + [tuple(8 + i for i in f) for f in arm_faces])
     mesh = bmesh.new()
@@ -208,14 +208,14 @@ def _patch(center, half=0.01):
 
 def test_ray_test_moves_out_what_is_inside_the_body_by_crossings(blank):
     # One body mesh of three closed boxes: a trunk (-0.6 to 0.6), an arm resting 2 mm off its
-    # +x side (0.602 to 1.0, |y| and |z| up to 0.1), and a hand pushed into its -x side (x from
-    # -0.7 to -0.5). Small patches facing +x (the way their rays go) stand in for the cloth.
+    # +x side (0.602 to 1.0, |y| and |z| up to 0.1), and a hand pushed into it 2 cm below its top
+    # (z from 0.5 to 0.58). Small patches facing +x (the way their rays go) stand in for cloth.
     from closed_meshes import box, joined
 
     vertices, triangles = joined(box(size=(1.2, 1.2, 1.2)), box((0.801, 0.0, 0.0), (0.398, 0.2, 0.2)),
-                                 box((-0.6, 0.3, 0.25), (0.2, 0.2, 0.1)))
+                                 box((-0.2, 0.3, 0.54), (0.2, 0.2, 0.08)))
     body = _mesh_object("Body", list(map(tuple, vertices)), [tuple(t) for t in triangles])
-    centers = [(0.55, 0.0, 0.0), (0.55, 0.3, 0.0), (0.8, 0.05, 0.02), (-0.52, 0.3, 0.25), (0.0, 0.0, 1.5),
+    centers = [(0.55, 0.0, 0.0), (0.55, 0.3, 0.0), (0.8, 0.05, 0.02), (-0.2, 0.3, 0.56), (0.0, 0.0, 1.5),
                (0.0, -0.3, 0.0)]
     garment = _mesh_object("Cloth", [v for c in centers for v in _patch(c)],
                            [tuple(range(4 * i, 4 * i + 4)) for i in range(len(centers))])
@@ -227,17 +227,17 @@ def test_ray_test_moves_out_what_is_inside_the_body_by_crossings(blank):
     assert co[0:4, 0] == pytest.approx([0.601] * 4, abs=1e-5)
     assert co[4:8, 0] == pytest.approx([0.603] * 4, abs=1e-5)  # nothing ahead: 3 mm out
     assert co[8:12, 1] == pytest.approx([0.103] * 4, abs=1e-5)  # in the arm: out of its nearer side
-    # In the hand and the trunk both: the hand's nearest side is inside the trunk, so out past
-    # where its normal leaves the trunk.
-    assert co[12:16, 0] == pytest.approx([0.603] * 4, abs=1e-5)
+    # In the hand and the trunk both: the hand's nearest side (its top) is inside the trunk, so
+    # out past where its normal leaves the trunk, 2 cm on.
+    assert co[12:16, 2] == pytest.approx([0.603] * 4, abs=1e-5)
     # Outside, and inside but without weight: not moved.
     assert co[16:] == pytest.approx(np.array([v for c in centers[4:] for v in _patch(c)]))
     assert garment.modifiers["KimonoBodyGuardRays"].node_group.get("kimono_guard_rays") == guard_rays.VERSION
 
 
 def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
-    # A trunk (box from -0.6 to 0.6) with an arm (rings at x = 0.5 ... 1.4) pushed into its
-    # side, one mesh, as skinning leaves a body. A garment vertex at x = 0.45 is inside the
+    # A trunk (box from -0.6 to 0.6) with a stub of an arm (rings at x = 0.5 ... 0.64) pushed into
+    # its side, one mesh, as skinning leaves a body. A garment vertex at x = 0.45 is inside the
     # trunk; its nearest surface is the arm's buried end at 0.5, whose side it is outside of.
     body = _trunk_and_arm()
     garment = _mesh_object("Cloth", [(0.45, 0.0, 0.0), (0.0, 0.0, 1.5)], [])
@@ -254,12 +254,13 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     co = guarded()  # the defaults
     helper = bpy.data.objects["Body Exposed Skin"]
     assert garment.modifiers["KimonoBodyGuard"].target == helper and helper.hide_viewport and helper.hide_render
-    assert co[0] == pytest.approx((1.403, 0.0, 0.0), abs=1e-5)
+    assert co[0] == pytest.approx((0.643, 0.0, 0.0), abs=1e-5)
     assert co[1] == pytest.approx((0.0, 0.0, 1.5))  # outside already: not moved
     exposed = helper.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     kept = np.array([v.co[:] for v in exposed.vertices])
-    # Dropped: the arm's buried ring at 0.5 (its rays run inside the trunk) and the two beside it.
-    assert len(kept) == 12 and sorted(set(np.round(kept[:, 0], 6))) == [-0.6, 0.6, 1.4]
+    # Dropped: the arm's rings inside the trunk (their rays run inside it) and the two beyond
+    # them, here the whole stub.
+    assert len(kept) == 8 and sorted(set(np.round(kept[:, 0], 6))) == [-0.6, 0.6]
     body.name = "Torso"
     tree = helper.modifiers[0].node_group
     tree["kimono_exposed_skin"] = 0  # as a file from an older version would hold it
