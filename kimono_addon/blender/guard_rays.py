@@ -19,10 +19,10 @@ MODIFIER = "KimonoBodyGuardRays"
 CROSSINGS = 12  # surfaces a ray is followed through: most leave the body in 2-4, through it 9
 RAY_LENGTH = 4.0  # metres: beyond any human body
 NUDGE = 1e-5  # metres past a hit before the next cast: far below the 2 mm that matters
-# Metres: the farthest a vertex is taken out through another part (about a limb's radius). A
-# ray that slips through a crack in the skin can report a part tens of centimetres long, and
-# the vertex would leap across the body.
-MAX_EXIT = 0.05
+# Metres: the farthest a vertex is taken out through another part (about a thigh's thickness).
+# A ray that slips through a crack in the skin can report a part 35 cm long, and the vertex
+# would leap across the body.
+MAX_EXIT = 0.1
 INPUTS = [("Geometry", "NodeSocketGeometry"), ("Body", "NodeSocketObject"), ("Target", "NodeSocketObject"),
           ("Offset", "NodeSocketFloat"), ("Weight", "NodeSocketFloat")]
 
