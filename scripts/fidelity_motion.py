@@ -295,11 +295,14 @@ def plot(path, results):
         for way in WAYS:
             rows = res["per_frame"][way]
             if rows["deepest_mm"] and way != "nearest":
-                axes[1 if way in GUARDED else 0][col].plot(frames, rows["deepest_mm"], label=way, lw=1)
+                default = way in ("paper_guard", "smooth_guard")  # on top: the guard's defaults
+                axes[1 if way in GUARDED else 0][col].plot(frames, rows["deepest_mm"], label=way,
+                                                          lw=1.6 if default else 1, zorder=3 if default else 2)
             if rows["key_step"] and way not in GUARDED and way != "skinning":
                 axes[2][col].plot(frames[1:], rows["key_step"], label=way, lw=1)
         axes[0][col].set_title(f"{label}: deepest garment vertex inside the body", fontsize=9)
         axes[1][col].set_title(f"{label}: the same with the body guard (dotted: the 2 mm goal)", fontsize=9)
+        axes[1][col].set_yscale("symlog", linthresh=2.0)  # linear up to the goal, so 0-3 mm shows beside 100
         axes[2][col].set_title(f"{label}: largest key-value change from the previous frame", fontsize=9)
         axes[2][col].set_xlabel("frame")
         axes[2][col].set_ylabel("key step")
