@@ -106,11 +106,11 @@ def switch_body_guard(garment, body, on=True, regions_only=False, exposed_only=T
     """Switch the garment's body guard, made before by ``add_body_guard`` (with its ray test and,
     for ``regions_only``, its vertex group), between settings without rebuilding it: for
     measuring one setting against another."""
-    shrinkwrap, rays = garment.modifiers[GUARD], garment.modifiers[guard_rays.MODIFIER]
+    shrinkwrap = garment.modifiers[GUARD]
     shrinkwrap.show_viewport = on
     shrinkwrap.vertex_group = GUARD if regions_only else ""
     shrinkwrap.target = exposed_skin.exposed_skin(body) if exposed_only else body
-    guard_rays.add_ray_test(garment, body, shrinkwrap.target, shrinkwrap.offset, shrinkwrap.vertex_group)
+    rays = guard_rays.add_ray_test(garment, body, shrinkwrap.target, shrinkwrap.offset, shrinkwrap.vertex_group)
     rays.show_viewport = on and ray_test
     return shrinkwrap
 

@@ -256,6 +256,13 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     assert garment.modifiers["KimonoBodyGuard"].target == helper and helper.hide_viewport and helper.hide_render
     assert co[0] == pytest.approx((0.643, 0.0, 0.0), abs=1e-5)
     assert co[1] == pytest.approx((0.0, 0.0, 1.5))  # outside already: not moved
+    # The measuring scripts switch settings without rebuilding the guard.
+    fidelity_ops.switch_body_guard(garment, body, ray_test=False)
+    assert _evaluated(garment)[0] == pytest.approx((0.603, 0.0, 0.0), abs=1e-5)
+    fidelity_ops.switch_body_guard(garment, body, on=False)
+    assert _evaluated(garment)[0] == pytest.approx((0.45, 0.0, 0.0))
+    fidelity_ops.switch_body_guard(garment, body)
+    assert _evaluated(garment)[0] == pytest.approx((0.643, 0.0, 0.0), abs=1e-5)
     exposed = helper.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     kept = np.array([v.co[:] for v in exposed.vertices])
     # Dropped: the arm's rings inside the trunk (their rays run inside it) and the two beyond
