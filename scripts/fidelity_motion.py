@@ -140,14 +140,14 @@ def buried_nearest(tree, points):
     return count
 
 
-def inside_by_winding(body, depsgraph, points):
-    """How many of ``points`` (body space) the evaluated body's exact winding number puts
-    inside it (above one half)."""
+def inside_by_winding(triangles, points):
+    """How many of ``points`` (body space) the exact winding number of the body's
+    ``triangles`` (``body_triangles``) puts inside it (above one half)."""
     if len(points) == 0:
         return 0
     from kimono_addon.core.winding import winding_numbers
 
-    return int(np.count_nonzero(winding_numbers(points, *body_triangles(body, depsgraph)) > 0.5))
+    return int(np.count_nonzero(winding_numbers(points, *triangles) > 0.5))
 
 
 def run_motion(label, scene_obj, databases, names, start, end, body, inside_tolerance):
@@ -181,7 +181,9 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
             joint_step.append(max(math.degrees(2 * math.sqrt(quaternion.pose_distance(rotations[j], previous_rotation[j])))
                                   for j in rotations))
         previous_rotation = rotations
-        surface = None if body is None else body_surface(body, depsgraph)
+        # The posed body read once a frame: its BVH for every way, its triangles for the winding check.
+        triangles = None if body is None else body_triangles(body, depsgraph)
+        surface = None if body is None else surface_tree(*triangles)
         for way in WAYS:
             if way in GUARDED and guard is None:
                 continue
@@ -213,7 +215,7 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
                 if way in GUARDED:
                     deep = local[depth < -GOAL_DEPTH]
                     rows[way]["deep_buried_nearest"].append(buried_nearest(surface, deep))
-                    rows[way]["deeper_than_2mm_by_winding"].append(inside_by_winding(body, depsgraph, deep))
+                    rows[way]["deeper_than_2mm_by_winding"].append(inside_by_winding(triangles, deep))
         print(f"{label} frame {frame}/{end}", file=sys.stderr, flush=True)
     summary = {}
     skin_steps = rows["skinning"]["vertex_step"]
@@ -375,8 +377,7 @@ def main(argv=None):
             if not args.no_guard:
                 from kimono_addon.blender import fidelity_ops
 
-                fidelity_ops.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset, regions_only=True,
-                                            exposed_only=True)
+                fidelity_ops.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset, regions_only=True)
             if body is not None:
                 for obj in bpy.context.scene.objects:
                     if obj.type == "MESH" and obj is not body and obj is not scene_obj.garment:

@@ -85,7 +85,7 @@ def _crossings(nodes, geometry, body):
     crossed = node_groups.math(nodes, "ADD", node_groups.math(nodes, "MULTIPLY", leaving, hit), begin.outputs["Crossings"])
     link(crossed, end.inputs["Crossings"])
     # Past the hit; with no hit, the rest of the way is clear: past the ray's end.
-    link(_switch(nodes, "VECTOR", hit,
+    link(node_groups.switch(nodes, "VECTOR", hit,
                  node_groups.vector_math(nodes, "MULTIPLY_ADD", normal, (NUDGE,) * 3, ray.outputs["Hit Position"]),
                  node_groups.vector_math(nodes, "MULTIPLY_ADD", normal, (RAY_LENGTH,) * 3, begin.outputs["Origin"])),
          end.inputs["Origin"])
@@ -116,17 +116,10 @@ def _out_past_target(nodes, body, target, offset):
     facing = node_groups.vector_math(nodes, "DOT_PRODUCT", ahead.outputs["Hit Normal"], unit, output=1)
     from_behind = node_groups.boolean(nodes, "AND", node_groups.boolean(nodes, "AND", hit, node_groups.compare(
         nodes, facing, "GREATER_THAN", 0.0)), node_groups.compare(nodes, ahead.outputs["Hit Distance"], "LESS_THAN", MAX_EXIT))
-    room = _switch(nodes, "FLOAT", hit,
+    room = node_groups.switch(nodes, "FLOAT", hit,
                    node_groups.math(nodes, "MINIMUM", node_groups.math(nodes, "MULTIPLY", ahead.outputs["Hit Distance"], 0.5),
                                     offset), offset)
-    start = _switch(nodes, "VECTOR", from_behind, ahead.outputs["Hit Position"], point)
+    start = node_groups.switch(nodes, "VECTOR", from_behind, ahead.outputs["Hit Position"], point)
     scaled = node_groups.vector_math(nodes, "SCALE", unit, None)
-    link(_switch(nodes, "FLOAT", from_behind, offset, room), scaled.node.inputs["Scale"])
+    link(node_groups.switch(nodes, "FLOAT", from_behind, offset, room), scaled.node.inputs["Scale"])
     return node_groups.vector_math(nodes, "ADD", start, scaled)
-
-
-def _switch(nodes, kind, condition, if_true, if_false):
-    node = nodes.new("GeometryNodeSwitch")
-    node.input_type = kind
-    node_groups.set_inputs(node, condition, if_false, if_true)  # its inputs: Switch, False, True
-    return node.outputs[0]

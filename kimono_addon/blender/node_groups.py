@@ -70,6 +70,13 @@ def boolean(nodes, operation, a, b):
     return set_inputs(node, a, b).outputs[0]
 
 
+def switch(nodes, kind, condition, if_true, if_false):
+    """A Switch node of ``kind`` (``"FLOAT"``, ``"VECTOR"``...): ``if_true`` where ``condition``."""
+    node = nodes.new("GeometryNodeSwitch")
+    node.input_type = kind
+    return set_inputs(node, condition, if_false, if_true).outputs[0]  # its inputs: Switch, False, True
+
+
 def object_geometry(nodes, obj_socket):
     """The geometry of the object in ``obj_socket``, in the modified object's space."""
     info = nodes.new("GeometryNodeObjectInfo")
