@@ -14,7 +14,7 @@ Blender evaluates it every frame, in C.
 from . import node_groups
 
 TREE = "KimonoBodyGuardRays"
-TAG, VERSION = "kimono_guard_rays", 1
+TAG, VERSION = "kimono_guard_rays", 2
 MODIFIER = "KimonoBodyGuardRays"
 CROSSINGS = 12  # surfaces a ray is followed through: most leave the body in 2-4, through it 9
 RAY_LENGTH = 4.0  # metres: beyond any human body
@@ -96,8 +96,9 @@ def _crossings(nodes, geometry, body):
 def _out_past_target(nodes, body, target, offset):
     """Where a vertex inside goes: from the target's nearest point along its normal, ``offset``
     far; or, where that normal meets skin first (an arm resting on the side, the cloth caught
-    between), half way to it; or, where it meets skin from behind within ``MAX_EXIT`` (the point
-    is inside another part), ``offset`` past where it leaves that part."""
+    between), half way to it; or, where it meets skin from behind (the point is inside another
+    part), ``offset`` past where it leaves that part when that is within ``MAX_EXIT``, else on
+    the point itself."""
     link = nodes.id_data.links.new
     nearest = node_groups.set_inputs(nodes.new("GeometryNodeProximity"), target)
     nearest.target_element = "FACES"
@@ -114,11 +115,16 @@ def _out_past_target(nodes, body, target, offset):
     ahead.inputs["Ray Length"].default_value = RAY_LENGTH
     hit = ahead.outputs["Is Hit"]
     facing = node_groups.vector_math(nodes, "DOT_PRODUCT", ahead.outputs["Hit Normal"], unit, output=1)
-    from_behind = node_groups.boolean(nodes, "AND", node_groups.boolean(nodes, "AND", hit, node_groups.compare(
-        nodes, facing, "GREATER_THAN", 0.0)), node_groups.compare(nodes, ahead.outputs["Hit Distance"], "LESS_THAN", MAX_EXIT))
+    behind = node_groups.boolean(nodes, "AND", hit, node_groups.compare(nodes, facing, "GREATER_THAN", 0.0))
+    from_behind = node_groups.boolean(nodes, "AND", behind,
+                                      node_groups.compare(nodes, ahead.outputs["Hit Distance"], "LESS_THAN", MAX_EXIT))
     room = node_groups.switch(nodes, "FLOAT", hit,
                    node_groups.math(nodes, "MINIMUM", node_groups.math(nodes, "MULTIPLY", ahead.outputs["Hit Distance"], 0.5),
                                     offset), offset)
+    # The point inside a part too thick to cross: any step along the normal goes deeper into
+    # it, so the vertex stays on the point (kept skin is buried only at the rim of a patch,
+    # where the two parts meet: shallowly).
+    room = node_groups.switch(nodes, "FLOAT", behind, 0.0, room)
     start = node_groups.switch(nodes, "VECTOR", from_behind, ahead.outputs["Hit Position"], point)
     scaled = node_groups.vector_math(nodes, "SCALE", unit, None)
     link(node_groups.switch(nodes, "FLOAT", from_behind, offset, room), scaled.node.inputs["Scale"])

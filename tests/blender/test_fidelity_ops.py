@@ -207,20 +207,21 @@ def _patch(center, half=0.01):
 
 
 def test_ray_test_moves_out_what_is_inside_the_body_by_crossings(blank):
-    # One body mesh of three closed boxes: a trunk (-0.6 to 0.6), an arm resting 2 mm off its
-    # +x side (0.602 to 1.0, |y| and |z| up to 0.1), and a hand pushed into it 2 cm below its top
-    # (z from 0.5 to 0.58). Small patches facing +x (the way their rays go) stand in for cloth.
+    # One body mesh of four closed boxes: a trunk (-0.6 to 0.6), an arm resting 2 mm off its
+    # +x side (0.602 to 1.0, |y| and |z| up to 0.1), a hand pushed into it 2 cm below its top
+    # (z from 0.5 to 0.58), and a leg pushed 1 mm into its -x side (-0.9 to -0.599, around
+    # z = -0.3). Small patches facing +x (the way their rays go) stand in for cloth.
     from closed_meshes import box, joined
 
     vertices, triangles = joined(box(size=(1.2, 1.2, 1.2)), box((0.801, 0.0, 0.0), (0.398, 0.2, 0.2)),
-                                 box((-0.2, 0.3, 0.54), (0.2, 0.2, 0.08)))
+                                 box((-0.2, 0.3, 0.54), (0.2, 0.2, 0.08)), box((-0.7495, 0.0, -0.3), (0.301, 0.2, 0.2)))
     body = _mesh_object("Body", list(map(tuple, vertices)), [tuple(t) for t in triangles])
-    centers = [(0.55, 0.0, 0.0), (0.55, 0.3, 0.0), (0.8, 0.05, 0.02), (-0.2, 0.3, 0.56), (0.0, 0.0, 1.5),
-               (0.0, -0.3, 0.0)]
+    centers = [(0.55, 0.0, 0.0), (0.55, 0.3, 0.0), (0.8, 0.05, 0.02), (-0.2, 0.3, 0.56), (-0.595, 0.0, -0.3),
+               (0.0, 0.0, 1.5), (0.0, -0.3, 0.0)]
     garment = _mesh_object("Cloth", [v for c in centers for v in _patch(c)],
                            [tuple(range(4 * i, 4 * i + 4)) for i in range(len(centers))])
     group = garment.vertex_groups.new(name="Guarded")
-    group.add(list(range(20)), 1.0, "REPLACE")  # all but the last patch
+    group.add(list(range(24)), 1.0, "REPLACE")  # all but the last patch
     guard_rays.add_ray_test(garment, body, body, 0.003, vertex_group="Guarded")
     co = _evaluated(garment)
     # Inside the trunk, the arm 2 mm ahead of its side: half way to the arm.
@@ -230,8 +231,11 @@ def test_ray_test_moves_out_what_is_inside_the_body_by_crossings(blank):
     # In the hand and the trunk both: the hand's nearest side (its top) is inside the trunk, so
     # out past where its normal leaves the trunk, 2 cm on.
     assert co[12:16, 2] == pytest.approx([0.603] * 4, abs=1e-5)
+    # In the trunk, nearest the leg's buried end, whose normal runs on inside the trunk for
+    # longer than MAX_EXIT: any step along it goes deeper, so on the end itself, 1 mm deep.
+    assert co[16:20, 0] == pytest.approx([-0.599] * 4, abs=1e-5)
     # Outside, and inside but without weight: not moved.
-    assert co[16:] == pytest.approx(np.array([v for c in centers[4:] for v in _patch(c)]))
+    assert co[20:] == pytest.approx(np.array([v for c in centers[5:] for v in _patch(c)]))
     assert garment.modifiers["KimonoBodyGuardRays"].node_group.get("kimono_guard_rays") == guard_rays.VERSION
 
 
