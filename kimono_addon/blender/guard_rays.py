@@ -5,20 +5,27 @@ Shrinkwrap in outside mode takes a vertex for inside when it is behind the *near
 target. Against the exposed skin that fails where the nearest face is at the rim of a dropped
 patch, or in the crease between two parts, and faces away from a vertex that is inside. This
 step asks the body itself: a ray from each garment vertex, along the garment's normal (out of
-the body, through few of its parts), is followed across the body's skin, and a vertex is inside
-when the ray leaves the body more often than it enters it (for a closed body that overlaps
-itself, the number of parts around the vertex). Those vertices move out past the nearest point
-of the guard's target, along its normal. A geometry nodes modifier after the Shrinkwrap:
-Blender evaluates it every frame, in C.
+the body, through few of its parts; the other way where that meets the skin from outside), is
+followed across the body's skin, and a vertex is inside when the ray leaves the body more often
+than it enters it (for a closed body that overlaps itself, the number of parts around the
+vertex). Those vertices move out past the nearest point of the guard's target, along its
+normal. A geometry nodes modifier after the Shrinkwrap: Blender evaluates it every frame, in C.
 """
 from . import node_groups
 
 TREE = "KimonoBodyGuardRays"
-TAG, VERSION = "kimono_guard_rays", 2
+TAG, VERSION = "kimono_guard_rays", 3
 MODIFIER = "KimonoBodyGuardRays"
-CROSSINGS = 12  # surfaces a ray is followed through: most leave the body in 2-4, through it 9
+# Casts a ray is followed through. Turned away from the body where it first meets it from
+# outside, a ray hardly ever crosses the skin more than 8 times; one that does is counted as far
+# as its 8th crossing.
+CROSSINGS = 8
 RAY_LENGTH = 4.0  # metres: beyond any human body
-NUDGE = 1e-5  # metres past a hit before the next cast: far below the 2 mm that matters
+# Metres past a hit before the next cast. Skinning squeezes the skin into folds whose two
+# sides are a few micrometres apart, and a longer nudge would step over a crossing.
+NUDGE = 1e-6
+SKIP = 1e-4  # metres: a hit this close on the skin crossed last is that skin again
+LIFT = 1e-5  # metres off the skin before a ray from a point on it starts
 # Metres: the farthest a vertex is taken out through another part (about a thigh's thickness).
 # A ray that slips through a crack in the skin can report a part 35 cm long, and the vertex
 # would leap across the body.
@@ -63,34 +70,66 @@ def _build(tree):
 
 
 def _crossings(nodes, geometry, body):
-    """Per vertex, how many more times a ray along its normal leaves ``body`` than enters it:
-    a repeat zone, one cast per crossing. The zone's geometry, and the count (a field)."""
+    """Per vertex, how many more times a ray leaves ``body`` than enters it: a repeat zone, one
+    cast per crossing. The zone's geometry, and the count (a field).
+
+    The ray goes along the vertex's normal. Where the first cast meets the skin from outside (a
+    layer of cloth facing the body: a sleeve's inner side), the walk starts again the other way:
+    the count is the same either way, and a ray that would cross the body from side to side,
+    each cast a costly one, usually meets nothing."""
     link = nodes.id_data.links.new
     position, normal = nodes.new("GeometryNodeInputPosition").outputs[0], nodes.new("GeometryNodeInputNormal").outputs[0]
+    hit, leaving, after, hit_normal = _cast(nodes, body, position, normal)
+    turn = node_groups.boolean(nodes, "AND", hit, node_groups.compare(nodes, leaving, "LESS_THAN", 0.0))
+    backwards = node_groups.vector_math(nodes, "SCALE", normal, None)
+    backwards.node.inputs["Scale"].default_value = -1.0
+    direction = node_groups.switch(nodes, "VECTOR", turn, backwards, normal)
     begin, end = nodes.new("GeometryNodeRepeatInput"), nodes.new("GeometryNodeRepeatOutput")
     begin.pair_with_output(end)
-    end.repeat_items.new("VECTOR", "Origin")
-    end.repeat_items.new("INT", "Crossings")
+    starts = (("VECTOR", "Origin", node_groups.switch(nodes, "VECTOR", turn, position, after)),
+              ("INT", "Crossings", node_groups.switch(nodes, "INT", turn, 0, node_groups.math(nodes, "MULTIPLY", leaving, hit))),
+              ("VECTOR", "Last", node_groups.switch(nodes, "VECTOR", turn, (0.0, 0.0, 0.0), hit_normal)))
+    for kind, name, value in starts:
+        end.repeat_items.new(kind, name)
+        link(value, begin.inputs[name])
     begin.inputs["Iterations"].default_value = CROSSINGS
     link(geometry, begin.inputs["Geometry"])
-    link(position, begin.inputs["Origin"])
-    ray = node_groups.set_inputs(nodes.new("GeometryNodeRaycast"), body)
-    link(begin.outputs["Origin"], ray.inputs["Source Position"])
-    link(normal, ray.inputs["Ray Direction"])
-    ray.inputs["Ray Length"].default_value = RAY_LENGTH
-    hit = ray.outputs["Is Hit"]
-    # +1 where the ray leaves through the skin (its normal along the ray), -1 where it enters.
-    leaving = node_groups.math(nodes, "SIGN", node_groups.vector_math(nodes, "DOT_PRODUCT", ray.outputs["Hit Normal"],
-                                                                      normal, output=1))
-    crossed = node_groups.math(nodes, "ADD", node_groups.math(nodes, "MULTIPLY", leaving, hit), begin.outputs["Crossings"])
-    link(crossed, end.inputs["Crossings"])
-    # Past the hit; with no hit, the rest of the way is clear: past the ray's end.
-    link(node_groups.switch(nodes, "VECTOR", hit,
-                 node_groups.vector_math(nodes, "MULTIPLY_ADD", normal, (NUDGE,) * 3, ray.outputs["Hit Position"]),
-                 node_groups.vector_math(nodes, "MULTIPLY_ADD", normal, (RAY_LENGTH,) * 3, begin.outputs["Origin"])),
-         end.inputs["Origin"])
+    crossed, leaving, after, last = _cast(nodes, body, begin.outputs["Origin"], direction, begin.outputs["Last"])
+    link(node_groups.math(nodes, "ADD", node_groups.math(nodes, "MULTIPLY", leaving, crossed), begin.outputs["Crossings"]),
+         end.inputs["Crossings"])
+    link(after, end.inputs["Origin"])
+    link(last, end.inputs["Last"])
     link(begin.outputs["Geometry"], end.inputs["Geometry"])
     return end.outputs["Geometry"], end.outputs["Crossings"]
+
+
+def _cast(nodes, body, origin, direction, last=None):
+    """One cast from ``origin``: whether it crossed the skin, +1 where it leaves (the skin's
+    normal along the ray) and -1 where it enters, where the next cast starts and the normal of
+    the skin crossed (``last`` where it crossed none). A hit on the skin crossed last
+    (``last``), within ``SKIP``, is that skin again, met by a ray grazing it: not a crossing."""
+    link = nodes.id_data.links.new
+    ray = node_groups.set_inputs(nodes.new("GeometryNodeRaycast"), body)
+    link(origin, ray.inputs["Source Position"])
+    link(direction, ray.inputs["Ray Direction"])
+    ray.inputs["Ray Length"].default_value = RAY_LENGTH
+    hit, hit_normal = ray.outputs["Is Hit"], ray.outputs["Hit Normal"]
+    if last is not None:
+        again = node_groups.boolean(nodes, "AND", node_groups.compare(
+            nodes, node_groups.vector_math(nodes, "DISTANCE", hit_normal, last, output=1), "LESS_THAN", 1e-6),
+            node_groups.compare(nodes, ray.outputs["Hit Distance"], "LESS_THAN", SKIP))
+        crossed = node_groups.boolean(nodes, "AND", hit, node_groups.boolean(nodes, "NOT", again, None))
+        hit_normal = node_groups.switch(nodes, "VECTOR", crossed, hit_normal, last)
+    else:
+        crossed = hit
+    leaving = node_groups.math(nodes, "SIGN", node_groups.vector_math(nodes, "DOT_PRODUCT", ray.outputs["Hit Normal"],
+                                                                      direction, output=1))
+    # Past the hit; with no hit, the rest of the way is clear: past the ray's end.
+    after = node_groups.switch(nodes, "VECTOR", ray.outputs["Is Hit"],
+                               node_groups.vector_math(nodes, "MULTIPLY_ADD", direction, (NUDGE,) * 3,
+                                                       ray.outputs["Hit Position"]),
+                               node_groups.vector_math(nodes, "MULTIPLY_ADD", direction, (RAY_LENGTH,) * 3, origin))
+    return crossed, leaving, after, hit_normal
 
 
 def _out_past_target(nodes, body, target, offset):
@@ -110,7 +149,7 @@ def _out_past_target(nodes, body, target, offset):
     # Normalised: between the corners of a smooth face the interpolated normal is shorter.
     unit = node_groups.vector_math(nodes, "NORMALIZE", outward.outputs[0], None)
     ahead = node_groups.set_inputs(nodes.new("GeometryNodeRaycast"), body)
-    link(node_groups.vector_math(nodes, "MULTIPLY_ADD", unit, (NUDGE,) * 3, point), ahead.inputs["Source Position"])
+    link(node_groups.vector_math(nodes, "MULTIPLY_ADD", unit, (LIFT,) * 3, point), ahead.inputs["Source Position"])
     link(unit, ahead.inputs["Ray Direction"])
     ahead.inputs["Ray Length"].default_value = RAY_LENGTH
     hit = ahead.outputs["Is Hit"]

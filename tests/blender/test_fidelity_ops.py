@@ -239,6 +239,26 @@ def test_ray_test_moves_out_what_is_inside_the_body_by_crossings(blank):
     assert garment.modifiers["KimonoBodyGuardRays"].node_group.get("kimono_guard_rays") == guard_rays.VERSION
 
 
+def test_ray_test_counts_skin_crossed_micrometres_apart_and_turns_from_the_body(blank):
+    # A part (x from 0.2 to 0.4), and beyond it a fold of skin 3 micrometres thick (a closed
+    # slab at x = 0.5), as skinning squeezes skin. A patch inside the part, facing the fold, is
+    # inside only if the ray's count takes in both sides of the fold. A second patch inside the
+    # part faces a small box nested in it: its ray first meets skin from outside, so the walk
+    # turns and counts from the part's -x side instead.
+    from closed_meshes import box, joined
+
+    vertices, triangles = joined(box((0.3, 0.0, 0.0), (0.2, 0.4, 0.4)), box((0.5000015, 0.0, 0.0), (0.000003, 0.4, 0.4)),
+                                 box((0.31, 0.1, 0.0), (0.02, 0.1, 0.1)))
+    body = _mesh_object("Body", list(map(tuple, vertices)), [tuple(t) for t in triangles])
+    centers = [(0.35, 0.0, -0.1), (0.24, 0.1, 0.0)]
+    garment = _mesh_object("Cloth", [v for c in centers for v in _patch(c)],
+                           [tuple(range(4 * i, 4 * i + 4)) for i in range(len(centers))])
+    guard_rays.add_ray_test(garment, body, body, 0.003)
+    co = _evaluated(garment)
+    assert co[0:4, 0] == pytest.approx([0.403] * 4, abs=1e-5)  # out of the part's nearer side, +x
+    assert co[4:8, 0] == pytest.approx([0.197] * 4, abs=1e-5)  # and -x
+
+
 def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     # A trunk (box from -0.6 to 0.6) with a stub of an arm (rings at x = 0.5 ... 0.64) pushed into
     # its side, one mesh, as skinning leaves a body. A garment vertex at x = 0.45 is inside the
