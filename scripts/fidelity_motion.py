@@ -53,8 +53,13 @@ CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
 
 GOAL_DEPTH = 0.002  # the goal: no garment vertex deeper in the body than this (metres)
-RAY_NUDGE = 1e-5  # metres past each hit before the next cast: far below the 2 mm that matters
-SAME_CROSSING = 1e-4  # metres: a hit this close to the last, the same way through, is the same crossing
+# Metres past each hit before the next cast: skinning squeezes skin into folds a few
+# micrometres thick, and a longer step would pass over one side of them.
+RAY_NUDGE = 1e-6
+# Metres: a hit this close to the last, the same way through the same sheet of skin, is the
+# same crossing found again.
+SAME_CROSSING = 1e-4
+SAME_SHEET = 0.9998  # cosine between the two hits' normals: within about 1 degree
 
 
 def body_triangles(body, depsgraph):
@@ -111,18 +116,21 @@ def signed_depths(tree, points):
 
 def _leaves_more_than_enters(tree, origin, direction):
     direction = direction.normalized()
-    crossings, last, last_sign = 0, None, 0
+    crossings, last, last_sign, last_normal = 0, None, 0, None
     for _ in range(256):
         hit, normal, _, _ = tree.ray_cast(origin, direction)
         if hit is None:
             break
         sign = 1 if normal.dot(direction) > 0 else -1
         # A grazing ray finds the surface it just crossed again a few microns on (float32
-        # BVH): a hit that close to the last one, the same way through, is that crossing.
-        # (Leaving one part and entering another can be that close: between two toes.)
-        if last is None or sign != last_sign or (hit - last).length > SAME_CROSSING:
+        # BVH): a hit that close to the last one, the same way through the same sheet, is
+        # that crossing. (Leaving one part and entering another can be that close, between
+        # two toes, and so can leaving two overlapping parts, where their skins cross.)
+        again = (last is not None and sign == last_sign and (hit - last).length <= SAME_CROSSING
+                 and normal.dot(last_normal) > SAME_SHEET)
+        if not again:
             crossings += sign
-            last, last_sign = hit, sign
+            last, last_sign, last_normal = hit, sign, normal
         origin = hit + direction * RAY_NUDGE
     return crossings > 0
 

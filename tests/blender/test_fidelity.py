@@ -115,3 +115,19 @@ def test_signed_depths_count_two_parts_a_hair_apart_as_two_crossings(blank):
     depth = fidelity_motion.signed_depths(fidelity_motion.surface_tree(v, t), points)
     assert np.array_equal(depth < 0, winding_numbers(points, v, t) > 0.5)
     assert depth[0] > 0 and depth[1] < 0 and depth[2] < 0
+
+
+def test_signed_depths_count_both_sides_of_a_fold_micrometres_thick(blank):
+    # A part (x from 0.2 to 0.4) and, beyond its -x side, a fold of skin 3 micrometres thick.
+    # The rays from a point inside go away from its nearest skin (the +x side), through the
+    # fold: the point is inside only if they count both sides of it.
+    import fidelity_motion
+    from closed_meshes import box, joined
+
+    from kimono_addon.core.winding import winding_numbers
+
+    v, t = joined(box((0.3, 0.0, 0.0), (0.2, 2.0, 2.0)), box((0.0999985, 0.0, 0.0), (0.000003, 2.0, 2.0)))
+    points = np.array([[0.35, 0.0, 0.0], [0.6, 0.0, 0.0]])
+    depth = fidelity_motion.signed_depths(fidelity_motion.surface_tree(v, t), points)
+    assert np.array_equal(depth < 0, winding_numbers(points, v, t) > 0.5)
+    assert depth[0] == pytest.approx(-0.05) and depth[1] > 0
