@@ -79,24 +79,23 @@ def _crossings(nodes, geometry, body):
     each cast a costly one, usually meets nothing."""
     link = nodes.id_data.links.new
     position, normal = nodes.new("GeometryNodeInputPosition").outputs[0], nodes.new("GeometryNodeInputNormal").outputs[0]
-    hit, leaving, after, hit_normal = _cast(nodes, body, position, normal)
-    turn = node_groups.boolean(nodes, "AND", hit, node_groups.compare(nodes, leaving, "LESS_THAN", 0.0))
+    crossing, after, hit_normal = _cast(nodes, body, position, normal)
+    turn = node_groups.compare(nodes, crossing, "LESS_THAN", 0.0)
     backwards = node_groups.vector_math(nodes, "SCALE", normal, None)
     backwards.node.inputs["Scale"].default_value = -1.0
     direction = node_groups.switch(nodes, "VECTOR", turn, backwards, normal)
     begin, end = nodes.new("GeometryNodeRepeatInput"), nodes.new("GeometryNodeRepeatOutput")
     begin.pair_with_output(end)
     starts = (("VECTOR", "Origin", node_groups.switch(nodes, "VECTOR", turn, position, after)),
-              ("INT", "Crossings", node_groups.switch(nodes, "INT", turn, 0, node_groups.math(nodes, "MULTIPLY", leaving, hit))),
+              ("INT", "Crossings", node_groups.switch(nodes, "INT", turn, 0, crossing)),
               ("VECTOR", "Last", node_groups.switch(nodes, "VECTOR", turn, (0.0, 0.0, 0.0), hit_normal)))
     for kind, name, value in starts:
         end.repeat_items.new(kind, name)
         link(value, begin.inputs[name])
     begin.inputs["Iterations"].default_value = CROSSINGS
     link(geometry, begin.inputs["Geometry"])
-    crossed, leaving, after, last = _cast(nodes, body, begin.outputs["Origin"], direction, begin.outputs["Last"])
-    link(node_groups.math(nodes, "ADD", node_groups.math(nodes, "MULTIPLY", leaving, crossed), begin.outputs["Crossings"]),
-         end.inputs["Crossings"])
+    crossing, after, last = _cast(nodes, body, begin.outputs["Origin"], direction, begin.outputs["Last"])
+    link(node_groups.math(nodes, "ADD", crossing, begin.outputs["Crossings"]), end.inputs["Crossings"])
     link(after, end.inputs["Origin"])
     link(last, end.inputs["Last"])
     link(begin.outputs["Geometry"], end.inputs["Geometry"])
@@ -104,32 +103,31 @@ def _crossings(nodes, geometry, body):
 
 
 def _cast(nodes, body, origin, direction, last=None):
-    """One cast from ``origin``: whether it crossed the skin, +1 where it leaves (the skin's
-    normal along the ray) and -1 where it enters, where the next cast starts and the normal of
-    the skin crossed (``last`` where it crossed none). A hit on the skin crossed last
-    (``last``), within ``SKIP``, is that skin again, met by a ray grazing it: not a crossing."""
+    """One cast from ``origin``: the skin it crossed, +1 where it leaves (the skin's normal
+    along the ray), -1 where it enters and 0 where it crossed none; where the next cast starts;
+    and the normal of the skin crossed (``last`` where it crossed none). A hit on the skin
+    crossed last (``last``), within ``SKIP``, is that skin again, met by a ray grazing it: not a
+    crossing."""
     link = nodes.id_data.links.new
     ray = node_groups.set_inputs(nodes.new("GeometryNodeRaycast"), body)
     link(origin, ray.inputs["Source Position"])
     link(direction, ray.inputs["Ray Direction"])
     ray.inputs["Ray Length"].default_value = RAY_LENGTH
-    hit, hit_normal = ray.outputs["Is Hit"], ray.outputs["Hit Normal"]
+    hit, normal = ray.outputs["Is Hit"], ray.outputs["Hit Normal"]
+    crossed, crossed_normal = hit, normal
     if last is not None:
         again = node_groups.boolean(nodes, "AND", node_groups.compare(
-            nodes, node_groups.vector_math(nodes, "DISTANCE", hit_normal, last, output=1), "LESS_THAN", 1e-6),
+            nodes, node_groups.vector_math(nodes, "DISTANCE", normal, last, output=1), "LESS_THAN", 1e-6),
             node_groups.compare(nodes, ray.outputs["Hit Distance"], "LESS_THAN", SKIP))
         crossed = node_groups.boolean(nodes, "AND", hit, node_groups.boolean(nodes, "NOT", again, None))
-        hit_normal = node_groups.switch(nodes, "VECTOR", crossed, hit_normal, last)
-    else:
-        crossed = hit
-    leaving = node_groups.math(nodes, "SIGN", node_groups.vector_math(nodes, "DOT_PRODUCT", ray.outputs["Hit Normal"],
-                                                                      direction, output=1))
-    # Past the hit; with no hit, the rest of the way is clear: past the ray's end.
-    after = node_groups.switch(nodes, "VECTOR", ray.outputs["Is Hit"],
+        crossed_normal = node_groups.switch(nodes, "VECTOR", crossed, normal, last)
+    leaving = node_groups.math(nodes, "SIGN", node_groups.vector_math(nodes, "DOT_PRODUCT", normal, direction, output=1))
+    # Past the hit, also one not counted; with no hit, the rest of the way is clear: past the ray's end.
+    after = node_groups.switch(nodes, "VECTOR", hit,
                                node_groups.vector_math(nodes, "MULTIPLY_ADD", direction, (NUDGE,) * 3,
                                                        ray.outputs["Hit Position"]),
                                node_groups.vector_math(nodes, "MULTIPLY_ADD", direction, (RAY_LENGTH,) * 3, origin))
-    return crossed, leaving, after, hit_normal
+    return node_groups.math(nodes, "MULTIPLY", leaving, crossed), after, crossed_normal
 
 
 def _out_past_target(nodes, body, target, offset):
