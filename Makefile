@@ -1,8 +1,9 @@
 # Everything a new machine needs is set up from here: the first `make test` builds the venvs.
 PYTHON ?= python3.11
 VENV_DIR := .venv
-# Blender versions the tests run on (4.5 LTS and 5.0); the first one runs the demo and the CLI.
-BLENDER_VERSIONS := 4.5 5.0
+# Blender versions the tests run on: 4.2 LTS (the oldest the manifest allows), 4.5 LTS and 5.0.
+# BPY runs the demo, the CLI and the benchmarks.
+BLENDER_VERSIONS := 4.2 4.5 5.0
 BPY := 4.5
 PY := $(VENV_DIR)/bpy-$(BPY)/bin/python
 DEMO_ARGS ?=
