@@ -205,6 +205,63 @@ def _best_per_joint(database, deltas, region_weights, key, tried, variant, tie=1
     return result
 
 
+def auto_regions(database, deltas, region_weights):
+    """The regions split anew where they overlap: at each vertex in more than one region, the
+    split of its weight between those joints that best predicts held-out examples.
+
+    Each target in turn is left out and predicted at its own pose (its joint turned, the others
+    at rest) from the others by every joint's keys, masked by the regions, over the whole
+    garment; its own offset is the truth (key space: ``deltas`` ``(K, V, 3)`` rest-space key
+    offsets in database order). ``region_weights``: ``{joint: (V,) weights}``; a joint left out
+    has no region and its keys apply unmasked, as Blender applies a key without a vertex group.
+    Where regions nest (an elbow's inside its shoulder's), splitting each vertex by the sum
+    halves both joints' corrections; a shoulder turned alone moves the whole sleeve, and the
+    held-out examples say how much of each joint's correction a vertex needs
+    (``regions.best_split``). Each vertex keeps its total. Returns ``{"weights": {joint: (V,)},
+    "error_mm", "current_error_mm"}``: the mean leave-one-out vertex error over the regions'
+    vertices, with the new regions and the current ones.
+    """
+    from .regions import best_split
+
+    fitted = [j.name for j in database.joints if j.name in region_weights]
+    weights = np.stack([np.asarray(region_weights[name], dtype=float) for name in fitted], axis=1)
+    deltas = np.asarray(deltas, dtype=float)
+    count = weights.shape[0]
+    gram, cross = np.zeros((count, len(fitted), len(fitted))), np.zeros((count, len(fitted)))
+    cases = list(_held_out_cases(database, deltas, fitted))
+    for truth, predicted in cases:
+        gram += np.einsum("jvx,kvx->vjk", predicted, predicted)
+        cross += np.einsum("jvx,vx->vj", predicted, truth)
+    split = best_split(weights, gram, cross)
+    inside = weights.sum(axis=1) > 0
+
+    def error(w):
+        return float(np.mean([np.mean(vertex_errors(np.einsum("vj,jvx->vx", w, p)[inside], t[inside]))
+                              for t, p in cases])) * 1000.0 if cases and np.any(inside) else None
+
+    return {"weights": {name: split[:, i] for i, name in enumerate(fitted)},
+            "error_mm": error(split), "current_error_mm": error(weights)}
+
+
+def _held_out_cases(database, deltas, fitted):
+    """Per target: the truth (its offset, less what joints without a region add unmasked) and
+    each fitted joint's prediction ``(J, V, 3)`` from the other targets, at the target's pose."""
+    rest = {j.name: (1.0, 0.0, 0.0, 0.0) for j in database.joints}
+    column = {name: i for i, name in enumerate(fitted)}
+    for k, target in enumerate(database.targets):
+        beta = ratios_without(database, k, dict(rest, **{target.joint: target.rotation}))
+        predicted = np.zeros((len(fitted),) + deltas.shape[1:])
+        truth = deltas[k].copy()
+        for i, other in enumerate(database.targets):
+            if beta[i] == 0.0:
+                continue
+            if other.joint in column:
+                predicted[column[other.joint]] += beta[i] * deltas[i]
+            else:
+                truth -= beta[i] * deltas[i]
+        yield truth, predicted
+
+
 def with_rest_examples(database):
     """``database`` plus, per joint with examples, a rest-pose example (identity rotation), the
     0th example the garment's own base shape is: targets ``K..`` are these, with no shape. Use

@@ -1,4 +1,5 @@
-"""Joint regions (per-vertex blend weights) generated from a garment's skin weights."""
+"""Joint regions (per-vertex blend weights): generated from a garment's skin weights, and split
+anew between overlapping joints where held-out examples say so (``best_split``)."""
 import numpy as np
 
 
@@ -53,3 +54,56 @@ def proximity_weights(positions, heads, tails, sharpness=8.0):
     closest = np.maximum(distance.min(axis=1, keepdims=True), 1e-9)
     weights = (closest / np.maximum(distance, 1e-9)) ** sharpness
     return weights / weights.sum(axis=1, keepdims=True)
+
+
+def best_split(weights, gram, cross, ridge=1e-9):
+    """Each vertex's region weight split anew between the joints whose regions overlap there.
+
+    ``weights`` (V, J) are the current regions. Per vertex, the joints already above 0 there
+    share its total ``r`` again as ``x`` (``x >= 0``, ``sum x = r``), chosen so that
+    ``x^T G x - 2 b^T x`` is least, with ``gram`` G (V, J, J) and ``cross`` b (V, J): the
+    squared error ``sum_c |t_c - sum_j x_j p_cj|^2`` of cases c whose truth ``t_c`` each joint j
+    predicts as ``p_cj`` (``G_jk = sum_c p_cj . p_ck``, ``b_j = sum_c p_cj . t_c``). A vertex in
+    one region or none keeps its weights. A small pull towards the current split (``ridge``,
+    relative to the largest ``G``) decides where the cases cannot tell the joints apart.
+    Solved exactly: the least of the equality-constrained solutions over every subset of the
+    vertex's joints that comes out non-negative. Returns the new (V, J) weights.
+    """
+    weights = np.asarray(weights, dtype=float)
+    gram, cross = np.asarray(gram, dtype=float), np.asarray(cross, dtype=float)
+    count = weights.shape[1]
+    scale = ridge * max(float(np.abs(gram).max(initial=0.0)), 1e-30)
+    result = weights.copy()
+    support = weights > 0
+    patterns = support.astype(np.int64) @ (1 << np.arange(count, dtype=np.int64))
+    for pattern in np.unique(patterns):
+        joints = [j for j in range(count) if pattern >> j & 1]
+        if len(joints) < 2:
+            continue
+        rows = np.flatnonzero(patterns == pattern)
+        current = weights[np.ix_(rows, joints)]
+        total = current.sum(axis=1)
+        g = gram[rows][:, joints][:, :, joints] + scale * np.eye(len(joints))
+        b = cross[np.ix_(rows, joints)] + scale * current
+        best, best_cost = current.copy(), np.full(len(rows), np.inf)
+        for subset in range(1, 1 << len(joints)):
+            chosen = [i for i in range(len(joints)) if subset >> i & 1]
+            x = np.zeros_like(current)
+            x[:, chosen] = _equality_constrained(g[:, chosen][:, :, chosen], b[:, chosen], total)
+            cost = np.einsum("vi,vij,vj->v", x, g, x) - 2.0 * np.einsum("vi,vi->v", b, x)
+            better = np.all(x >= -1e-12 * total[:, None], axis=1) & (cost < best_cost)
+            best[better], best_cost[better] = x[better], cost[better]
+        result[np.ix_(rows, joints)] = np.clip(best, 0.0, None)
+    return result
+
+
+def _equality_constrained(g, b, total):
+    """Per row, the ``x`` minimising ``x^T g x - 2 b^T x`` with ``sum x = total`` (KKT system)."""
+    rows, m = b.shape
+    if m == 1:
+        return total[:, None].copy()
+    system = np.zeros((rows, m + 1, m + 1))
+    system[:, :m, :m] = 2.0 * g
+    system[:, :m, m] = system[:, m, :m] = 1.0
+    rhs = np.concatenate([2.0 * b, total[:, None]], axis=1)
+    return np.linalg.solve(system, rhs[:, :, None])[:, :m, 0]
