@@ -278,6 +278,10 @@ def cmd_build(args):
         bpy.ops.kimono.import_targets(filepath=os.path.abspath(args.manifest), armature_name=armature.name)
     except RuntimeError as error:
         raise CliError(str(error).removeprefix("Error: ").strip()) from None
+    if getattr(args, "auto_regions", False):
+        from kimono_addon.blender import fidelity_ops
+
+        print("automatic regions: " + fidelity_ops.describe(fidelity_ops.choose_regions(garment)))
     if getattr(args, "auto_thresholds", False):
         from kimono_addon.blender import fidelity_ops
 
@@ -611,6 +615,9 @@ def _parser():
         sub.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to BVH clips (CMU clips: 0.056 for metres)")
 
     build.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    build.add_argument("--auto-regions", action="store_true",
+                       help="where joint regions overlap, split them anew by leave-one-out (see README, Fidelity; "
+                            "before --auto-thresholds and --auto-powers, which score within the regions)")
     build.add_argument("--auto-thresholds", action="store_true",
                        help="set each joint's threshold to the one with the least leave-one-out error (see README, Fidelity)")
     build.add_argument("--auto-powers", action="store_true",

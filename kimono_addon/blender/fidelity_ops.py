@@ -1,6 +1,7 @@
 """Automatic thresholds and powers: per joint, the value that minimises the leave-one-out error
 of its examples in key space (``kimono_addon.core.fidelity.auto_thresholds`` and
-``auto_powers``), and the body guard."""
+``auto_powers``); automatic regions, split anew where they overlap by the same leave-one-out
+(``fidelity.auto_regions``); and the body guard."""
 import bpy
 import numpy as np
 
@@ -31,12 +32,35 @@ def choose_powers(garment, apply=True):
     return _choose(garment, fidelity.auto_powers, "power", apply)
 
 
-def _choose(garment, fit, key, apply):
+def choose_regions(garment, apply=True):
+    """Split the joints' regions anew where they overlap (and write their vertex groups when
+    ``apply``): the ``fidelity.auto_regions`` result, over the joints whose region group exists."""
+    database = _database_with_keys(garment)
+    deltas, weights = key_space(garment, database)
+    with_groups = [j for j in database.joints if j.region and j.region in garment.vertex_groups]
+    groups = [j.region for j in with_groups]
+    shared = sorted({g for g in groups if groups.count(g) > 1})
+    if shared:
+        raise ValueError(f"joints share the region vertex group {', '.join(shared)}: give each joint its own")
+    chosen = fidelity.auto_regions(database, deltas, {j.name: weights[j.name] for j in with_groups})
+    if apply:
+        for joint in with_groups:
+            scene_data.set_group_weights(garment, joint.region, chosen["weights"][joint.name])
+        garment.update_tag()
+    return chosen
+
+
+def _database_with_keys(garment):
     database = runtime.database_of(garment)
     shape_keys = garment.data.shape_keys
     missing = [t.name for t in database.targets if shape_keys is None or t.name not in shape_keys.key_blocks]
     if missing:
         raise ValueError(f"shape keys missing for targets: {', '.join(missing)}")
+    return database
+
+
+def _choose(garment, fit, key, apply):
+    database = _database_with_keys(garment)
     deltas, weights = key_space(garment, database)
     chosen = fit(database, deltas, weights)
     if apply:
@@ -47,6 +71,11 @@ def _choose(garment, fit, key, apply):
 
 
 def describe(chosen):
+    if "weights" in chosen:  # choose_regions
+        if chosen["error_mm"] is None:
+            return "kept: no region vertex groups"
+        return (f"{chosen['overlapping']} vertices in more than one region split anew "
+                f"(leave-one-out {chosen['current_error_mm']:.2f} -> {chosen['error_mm']:.2f} mm)")
     parts = []
     for name, c in chosen.items():
         key = "threshold" if "threshold" in c else "power"
@@ -207,6 +236,14 @@ class KIMONO_OT_auto_thresholds(_ChooseOperator, bpy.types.Operator):
     choose = staticmethod(choose_thresholds)
 
 
+class KIMONO_OT_auto_regions(_ChooseOperator, bpy.types.Operator):
+    """Where joint regions overlap (an elbow's inside its shoulder's), split each vertex's weight between them anew, as best predicts each example when it is left out in turn"""
+
+    bl_idname = "kimono.auto_regions"
+    bl_label = "Automatic Regions"
+    choose = staticmethod(choose_regions)
+
+
 class KIMONO_OT_auto_powers(_ChooseOperator, bpy.types.Operator):
     """Set each joint's Shape-Aware power to the value that predicts its examples best when each is left out in turn"""
 
@@ -215,4 +252,4 @@ class KIMONO_OT_auto_powers(_ChooseOperator, bpy.types.Operator):
     choose = staticmethod(choose_powers)
 
 
-classes = (KIMONO_OT_auto_thresholds, KIMONO_OT_auto_powers, KIMONO_OT_add_body_guard)
+classes = (KIMONO_OT_auto_thresholds, KIMONO_OT_auto_powers, KIMONO_OT_auto_regions, KIMONO_OT_add_body_guard)

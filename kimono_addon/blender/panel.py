@@ -43,6 +43,8 @@ class KIMONO_PT_garment(bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("kimono.auto_thresholds", text="Auto Thresholds", icon="DRIVER_DISTANCE")
         row.operator("kimono.auto_powers", text="Auto Powers", icon="SMOOTHCURVE")
+        row = layout.row(align=True)
+        row.operator("kimono.auto_regions", text="Auto Regions", icon="GROUP_VERTEX")
         row.operator("kimono.add_body_guard", text="Body Guard", icon="MOD_SHRINKWRAP")
         self._draw_joints(layout, garment, settings)
         if settings.targets:

@@ -218,14 +218,16 @@ def auto_regions(database, deltas, region_weights):
     halves both joints' corrections; a shoulder turned alone moves the whole sleeve, and the
     held-out examples say how much of each joint's correction a vertex needs
     (``regions.best_split``). Each vertex keeps its total. Returns ``{"weights": {joint: (V,)},
-    "error_mm", "current_error_mm"}``: the mean leave-one-out vertex error over the regions'
-    vertices, with the new regions and the current ones.
+    "error_mm", "current_error_mm", "overlapping"}``: the mean leave-one-out vertex error over
+    the regions' vertices with the new regions and the current ones (None without regions),
+    and how many vertices are in more than one region.
     """
     from .regions import best_split
 
     fitted = [j.name for j in database.joints if j.name in region_weights]
-    weights = np.stack([np.asarray(region_weights[name], dtype=float) for name in fitted], axis=1)
     deltas = np.asarray(deltas, dtype=float)
+    weights = (np.stack([np.asarray(region_weights[name], dtype=float) for name in fitted], axis=1) if fitted
+               else np.zeros((deltas.shape[1], 0)))
     count = weights.shape[0]
     gram, cross = np.zeros((count, len(fitted), len(fitted))), np.zeros((count, len(fitted)))
     cases = list(_held_out_cases(database, deltas, fitted))
@@ -240,7 +242,8 @@ def auto_regions(database, deltas, region_weights):
                               for t, p in cases])) * 1000.0 if cases and np.any(inside) else None
 
     return {"weights": {name: split[:, i] for i, name in enumerate(fitted)},
-            "error_mm": error(split), "current_error_mm": error(weights)}
+            "error_mm": error(split), "current_error_mm": error(weights),
+            "overlapping": int(np.count_nonzero((weights > 0).sum(axis=1) > 1))}
 
 
 def _held_out_cases(database, deltas, fitted):

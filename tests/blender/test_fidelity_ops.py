@@ -1,5 +1,5 @@
-"""The automatic-threshold and -power operators, the CLI's build --auto-thresholds
---auto-powers, and the body guard."""
+"""The automatic-threshold, -power and -region operators, the CLI's build --auto-regions
+--auto-thresholds --auto-powers, and the body guard."""
 import json
 import os
 import subprocess
@@ -48,7 +48,36 @@ def test_operator_sets_the_powers_core_chooses_and_keeps_the_mode(example):
     assert [j.power for j in runtime.database_of(garment).joints] == [j.power for j in garment.kimono.joints]
 
 
-@pytest.mark.parametrize("operator, setting", [("auto_thresholds", "threshold"), ("auto_powers", "power")])
+def test_operator_splits_overlapping_regions_as_core_chooses(example):
+    example.import_targets()
+    garment = example.garment
+    database = runtime.database_of(garment)
+    deltas, weights = fidelity_ops.key_space(garment, database)
+    expected = fidelity.auto_regions(database, deltas, weights)
+    assert expected["overlapping"] > 0 and expected["error_mm"] < expected["current_error_mm"]
+    assert bpy.ops.kimono.auto_regions() == {"FINISHED"}
+    _, written = fidelity_ops.key_space(garment, database)
+    for joint in database.joints:  # vertex group weights are float32
+        np.testing.assert_allclose(written[joint.name], expected["weights"][joint.name], atol=1e-6)
+    np.testing.assert_allclose(sum(written.values()), sum(weights.values()), atol=1e-6)
+    # The keys' masks are the groups: the evaluated garment follows the new regions.
+    assert all(garment.data.shape_keys.key_blocks[t.name].vertex_group for t in database.targets)
+
+
+def test_auto_regions_refuse_joints_sharing_a_group_and_change_nothing(example):
+    example.import_targets()
+    garment = example.garment
+    joints = garment.kimono.joints
+    joints[1].region = joints[0].region
+    before = fidelity_ops.key_space(garment, runtime.database_of(garment))[1]
+    with pytest.raises(RuntimeError, match="share the region vertex group"):
+        bpy.ops.kimono.auto_regions()
+    after = fidelity_ops.key_space(garment, runtime.database_of(garment))[1]
+    assert all(np.array_equal(before[j], after[j]) for j in before)
+
+
+@pytest.mark.parametrize("operator, setting", [("auto_thresholds", "threshold"), ("auto_powers", "power"),
+                                               ("auto_regions", "region")])
 def test_operator_refuses_a_garment_whose_keys_are_gone(example, operator, setting):
     example.import_targets()
     garment = example.garment
@@ -58,19 +87,23 @@ def test_operator_refuses_a_garment_whose_keys_are_gone(example, operator, setti
     with bpy.context.temp_override(object=garment, active_object=garment):
         assert bpy.ops.object.shape_key_remove() == {"FINISHED"}
     before = [getattr(j, setting) for j in garment.kimono.joints]
+    groups = fidelity_ops.scene_data.group_weights(garment, [j.region for j in garment.kimono.joints])
     with pytest.raises(RuntimeError, match="shape keys missing"):
         getattr(bpy.ops.kimono, operator)()
     assert [getattr(j, setting) for j in garment.kimono.joints] == before
+    assert np.array_equal(fidelity_ops.scene_data.group_weights(garment, [j.region for j in garment.kimono.joints]), groups)
 
 
 def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
     out = tmp_path / "kimono.blend"
     done = subprocess.run([sys.executable, CLI, "build", "--garment", "Kimono", "--manifest",
                            os.path.join(KIMONO, "manifest.json"), "--armature", os.path.join(KIMONO, "base.blend"),
-                           "--out", str(out), "--auto-thresholds", "--auto-powers", "--body-guard", "Body"],
+                           "--out", str(out), "--auto-regions", "--auto-thresholds", "--auto-powers", "--body-guard", "Body"],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "body guard: 'Kimono' kept outside 'Body'" in done.stdout
+    regions = next(l for l in done.stdout.splitlines() if l.startswith("automatic regions:"))
+    assert "10143 vertices in more than one region split anew (leave-one-out " in regions
     line = next(l for l in done.stdout.splitlines() if l.startswith("automatic thresholds:"))
     assert "ShoulderLeft 0.024 -> " in line and "ElbowRight 0.056 -> " in line
     powers = next(l for l in done.stdout.splitlines() if l.startswith("automatic powers:"))

@@ -53,7 +53,7 @@ def test_panel_shows_joints_bars_and_warnings(example):
     assert all(0.0 <= b["factor"] <= 1.0 for b in bars)
     shown_ops = [args[0] for name, args, kwargs in log if name == "operator"]
     for op in ("kimono.import_targets", "kimono.mirror_targets", "kimono.bake", "kimono.clear_bake", "kimono.go_to_target_pose",
-               "kimono.auto_thresholds", "kimono.auto_powers", "kimono.add_body_guard"):
+               "kimono.auto_thresholds", "kimono.auto_powers", "kimono.auto_regions", "kimono.add_body_guard"):
         assert op in shown_ops
     example.garment.kimono.joints["ElbowLeft"].bone = "Missing"
     bpy.context.scene.frame_set(2)
