@@ -24,7 +24,10 @@ shape seen). Two measured what-ifs for the shape-aware ratios (``WHAT_IFS``, bot
 ``rbf_loo``, Gaussian RBF interpolation per joint with the rest pose as example 0, its width and
 regularisation chosen per joint; ``fitted_scales``, mode ``fitted`` at power 0.5 on every joint
 (the power ``fitted_one_cv`` settles on) with a scale per example on its pose difference, chosen
-by coordinate descent. On the leave-one-out set these fits (and ``fitted_auto``'s) have seen the
+by coordinate descent. ``paper_regions`` and ``smooth_regions``: ``paper`` and ``smooth`` with
+the regions **Automatic Regions** gives (``fidelity.auto_regions``: where regions overlap, each
+vertex's weight split anew between the joints by leave-one-out over the targets in key space, no
+validation shape seen). On the leave-one-out set these fits (and ``fitted_auto``'s) have seen the
 held-out target, so their leave-one-out figures flatter them. For leave-one-out also ``own``: the
 held-out target's own key alone, the floor any ratios can reach with keys limited to their
 regions. Errors are per-vertex distances in mm on the evaluated garment (Armature modifier
@@ -34,7 +37,9 @@ garment.
 At a fixed pose the evaluated garment is linear in the key values (relative keys, then linear
 blend skinning), so per pose the script evaluates Blender once with every key at 0 and once per
 key at 1, and forms each way's shape from those (checked against a direct evaluation of one
-way at one pose, reported as ``superposition_check_mm``). Validation shapes still missing are
+way at one pose, reported as ``superposition_check_mm``); it is linear in each key's region
+weight as well, so the ``_regions`` ways scale each key's column by its joint's new weight over
+the old (checked the same way with the new regions written, ``regions_check_mm``). Validation shapes still missing are
 listed under ``missing`` and skipped.
 """
 import argparse
@@ -56,6 +61,7 @@ ASSETS = os.path.join(REPO, "assets", "kimono")
 WAYS = ("skinning", "nearest", "paper", "smooth", "paper_auto", "smooth_auto", "smooth_rest")
 FITTED = ("fitted_cv", "fitted_one_cv", "fitted_auto")  # mode fitted: see the docstring
 WHAT_IFS = ("rbf_loo", "fitted_scales")  # kimono_addon.core.kernels: see the docstring
+REGION_WAYS = ("paper_regions", "smooth_regions")  # fidelity.auto_regions: see the docstring
 SCALES_POWER = 0.5  # fitted_scales' power on every joint
 
 
@@ -201,6 +207,9 @@ def main(argv=None):
             "fitted_scales": lambda rotations, k: kernels.scaled_database_ratios(base_db, rotations, scales,
                                                                                  SCALES_POWER, k),
         }
+        auto_regions = {m: fidelity.auto_regions(databases[m], deltas, weights) for m in ("paper", "smooth")}
+        region_scales = {f"{m}_regions": key_region_scales(base_db, weights, fit["weights"])
+                         for m, fit in auto_regions.items()}
         cases, missing = [], []
         validation_path = os.path.join(ASSETS, "validation.json")
         validation = (json.load(open(validation_path)) if os.path.isfile(validation_path)
@@ -224,7 +233,8 @@ def main(argv=None):
             cases.append(("leave_one_out", entry["name"], bones, read_truth(os.path.join(ASSETS, entry["shape"])),
                           names.index(entry["name"])))
 
-        errors = {s: {w: [] for w in WAYS + FITTED + WHAT_IFS + ("own",)} for s in ("t_pose", "validation", "leave_one_out")}
+        errors = {s: {w: [] for w in WAYS + FITTED + WHAT_IFS + REGION_WAYS + ("own",)}
+                  for s in ("t_pose", "validation", "leave_one_out")}
         fitted_dbs = {p: fidelity.with_power(databases["smooth"], p) for p in fidelity.POWERS}
         stored = {}  # (set, pose) -> (base, columns, truth, ratios by power): for the shape-aware fit
         per_pose = []
@@ -235,14 +245,17 @@ def main(argv=None):
             base, cols = scene.columns(base_db)
             rotations = joint_rotations(base_db, bones)
             row = {"set": set_name, "pose": name, "ways": {}}
-            for way in WAYS + WHAT_IFS + (("own",) if held_out is not None else ()):
+            for way in WAYS + WHAT_IFS + REGION_WAYS + (("own",) if held_out is not None else ()):
                 if way == "own":
                     r = np.eye(len(names))[held_out]
                 elif way in what_ifs:
                     r = what_ifs[way](rotations, held_out)
+                elif way in region_scales:
+                    r = way_ratios(databases, way.removesuffix("_regions"), rotations, held_out)
                 else:
                     r = way_ratios(databases, way, rotations, held_out)
-                e = fidelity.vertex_errors(fidelity.blend(base, cols, r), truth)
+                way_cols = cols * region_scales[way][:, :, None] if way in region_scales else cols
+                e = fidelity.vertex_errors(fidelity.blend(base, way_cols, r), truth)
                 errors[set_name][way].append(e)
                 row["ways"][way] = {"sleeves": fidelity.error_stats(e, sleeves), "garment": fidelity.error_stats(e),
                                     "ratios": {n: round(float(v), 4) for n, v in zip(names, r) if v}}
@@ -258,7 +271,9 @@ def main(argv=None):
                 check = float(np.max(fidelity.vertex_errors(direct, fidelity.blend(base, cols, r))) * 1000.0)
             per_pose.append(row)
             print(f"{set_name:13s} {name:18s} " + " ".join(
-                f"{w}={row['ways'][w]['sleeves']['mean']:.1f}" for w in WAYS + WHAT_IFS), file=sys.stderr, flush=True)
+                f"{w}={row['ways'][w]['sleeves']['mean']:.1f}" for w in WAYS + WHAT_IFS + REGION_WAYS),
+                file=sys.stderr, flush=True)
+        regions_check = check_regions(scene, base_db, databases, cases, stored, auto_regions["paper"], region_scales)
 
         # Shape-aware fit: mode fitted's power per joint, chosen to minimise the sleeves' mean error
         # on the other validation poses, then used on the pose left out (cross-validation over
@@ -308,8 +323,11 @@ def main(argv=None):
         "sets": {"t_pose": "the rest T-pose, truth the draped base mesh (kimono_rest.obj.gz)",
                  "validation": "validation.json poses present, not in the database",
                  "leave_one_out": "each target predicted by the database without it, at its own pose "
-                                  "(fitted_auto, rbf_loo and fitted_scales fitted on all targets, it included)"},
+                                  "(fitted_auto, rbf_loo, fitted_scales and the _regions ways fitted on all "
+                                  "targets, it included)"},
             "superposition_check_mm": check,
+            "regions_check_mm": regions_check,
+            "auto_regions": {m: {k: v for k, v in fit.items() if k != "weights"} for m, fit in auto_regions.items()},
             "fitted": {"powers_tried": list(fidelity.POWERS), "validation_sleeve_mean_mm_by_power": power_scores,
                        "power_per_held_out_pose": fitted_powers, "power_on_all_validation": overall,
                        "auto_powers": auto_powers},
@@ -339,11 +357,55 @@ def main(argv=None):
     return 0
 
 
+def key_region_scales(database, weights, new_weights):
+    """(K, V) per key: its joint's new region weight over the old (0 where the old is 0, 1 for a
+    joint without a region)."""
+    scales = []
+    for target in database.targets:
+        old = weights.get(target.joint)
+        new = new_weights.get(target.joint)
+        if old is None or new is None:
+            scales.append(np.ones(len(next(iter(weights.values())))))
+        else:
+            scales.append(np.divide(new, old, out=np.zeros_like(new), where=old > 0))
+    return np.array(scales)
+
+
+def check_regions(scene, database, databases, cases, stored, fit, region_scales):
+    """mm: ``paper_regions`` at the first validation pose, evaluated by Blender with the new
+    regions written into the vertex groups, against the scaled columns; the groups are restored."""
+    from kimono_addon.blender import scene_data
+
+    case = next((c for c in cases if c[0] == "validation" and c[2]), None)
+    if case is None:
+        return None
+    regions = [j.region for j in database.joints if j.name in fit["weights"]]
+    old = scene_data.group_weights(scene.garment, regions)
+    for joint in database.joints:
+        if joint.name in fit["weights"]:
+            scene_data.set_group_weights(scene.garment, joint.region, fit["weights"][joint.name])
+    scene.pose(case[2])
+    rotations = joint_rotations(database, case[2])
+    r = way_ratios(databases, "paper", rotations)
+    direct = scene.evaluated({t.name: float(v) for t, v in zip(database.targets, r)})
+    base, cols = stored[("validation", case[1])][:2]
+    predicted = fidelity_blend(base, cols * region_scales["paper_regions"][:, :, None], r)
+    for i, region in enumerate(regions):
+        scene_data.set_group_weights(scene.garment, region, old[:, i])
+    return float(np.max(np.linalg.norm(direct - predicted, axis=1)) * 1000.0)
+
+
+def fidelity_blend(base, cols, ratios):
+    from kimono_addon.core import fidelity
+
+    return fidelity.blend(base, cols, ratios)
+
+
 def markdown_table(result):
     lines = ["| way | validation sleeves mean / p95 / max | validation garment mean / p95 / max "
              "| leave-one-out sleeves mean / p95 / max | leave-one-out garment mean / p95 / max |",
              "| --- | ---: | ---: | ---: | ---: |"]
-    for way in WAYS + FITTED + WHAT_IFS + ("own",):
+    for way in WAYS + FITTED + WHAT_IFS + REGION_WAYS + ("own",):
         cells = []
         for s in ("validation", "leave_one_out"):
             for part in ("sleeves", "garment"):
@@ -359,7 +421,7 @@ def write_heatmap(path, basis, heat, pose_name, sleeves):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ways = [w for w in WAYS + FITTED + WHAT_IFS if w in heat]
+    ways = [w for w in WAYS + FITTED + WHAT_IFS + REGION_WAYS if w in heat]
     top = max(float(np.percentile(heat[w], 99)) for w in ways) * 1000.0
     rows = 2 if len(ways) <= 10 else 3  # panels about as wide as tall
     columns = -(-len(ways) // rows)

@@ -5,7 +5,9 @@
 
 Motions: the demo's T-pose -> A-pose (``scripts/demo_scene.py animate``) and CMU clip 01_01
 retargeted onto the kimono's armature. Ways: ``skinning``, ``nearest``, ``paper``, ``smooth``,
-``smooth_rest`` (see ``scripts/accuracy.py``) and ``fitted`` (mode ``fitted``, power 0.5); and
+``smooth_rest`` (see ``scripts/accuracy.py``) and ``fitted`` (mode ``fitted``, power 0.5);
+``paper_regions`` and ``smooth_regions``, on a copy of the garment whose regions **Automatic
+Regions** has split anew (``kimono.auto_regions``); and
 with the body guard (``kimono.add_body_guard``): ``paper_guard`` and ``smooth_guard`` (its
 default: the whole garment, a Shrinkwrap against the body's exposed skin, then the ray test),
 ``smooth_guard_regions`` (the joints' regions only), ``smooth_guard_no_rays`` (the Shrinkwrap
@@ -39,8 +41,11 @@ import numpy as np  # noqa: E402
 
 import accuracy  # noqa: E402
 
-WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "fitted", "paper_guard", "smooth_guard",
-        "smooth_guard_regions", "smooth_guard_no_rays", "smooth_guard_body")
+WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "fitted", "paper_regions", "smooth_regions",
+        "paper_guard", "smooth_guard", "smooth_guard_regions", "smooth_guard_no_rays", "smooth_guard_body")
+# Played on a copy of the garment whose regions Automatic Regions has split anew
+# (fidelity_ops.choose_regions, in the garment's mode): the mode before the suffix.
+REGION_WAYS = ("paper_regions", "smooth_regions")
 FITTED_POWER = 0.5  # mode fitted's power for every joint, as scripts/accuracy.py fits it
 # With the body guard on: the mode, then fidelity_ops.switch_body_guard's settings: whether the
 # guard is limited to the regions, whether it targets the body's exposed skin (the default) or
@@ -158,7 +163,7 @@ def inside_by_winding(triangles, points):
     return int(np.count_nonzero(winding_numbers(points, *triangles) > 0.5))
 
 
-def run_motion(label, scene_obj, databases, names, start, end, body, inside_tolerance):
+def run_motion(label, scene_obj, databases, names, start, end, body, inside_tolerance, twin=None):
     import bpy
 
     from kimono_addon.blender import pose_reading
@@ -193,9 +198,9 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
         triangles = None if body is None else body_triangles(body, depsgraph)
         surface = None if body is None else surface_tree(*triangles)
         for way in WAYS:
-            if way in GUARDED and guard is None:
+            if way in GUARDED and guard is None or way in REGION_WAYS and twin is None:
                 continue
-            mode, *settings = GUARDED.get(way, (way, False, True, True))
+            mode, *settings = GUARDED.get(way, (way.removesuffix("_regions"), False, True, True))
             if guard is not None:
                 fidelity_ops.switch_body_guard(garment, bpy.data.objects["Body"], way in GUARDED, *settings)
                 if way in GUARDED and settings[1]:
@@ -204,7 +209,7 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
                     guard.target.update_tag(refresh={"DATA"})
             r = accuracy.way_ratios(databases, mode, rotations)[:count]
             began = time.perf_counter()
-            co = scene_obj.evaluated({n: float(v) for n, v in zip(names, r)})
+            co = (twin if way in REGION_WAYS else scene_obj).evaluated({n: float(v) for n, v in zip(names, r)})
             rows[way]["ms"].append((time.perf_counter() - began) * 1000.0)
             if previous[way] is not None:
                 pr, pco = previous[way]
@@ -326,6 +331,32 @@ def plot(path, results):
     plt.close(fig)
 
 
+def region_twin(scene_obj):
+    """A copy of the garment (keys, regions, armature and settings with it, no body guard) whose
+    regions **Automatic Regions** splits anew; as an ``accuracy.Scene``. Left shown: it is
+    evaluated again only when its own keys change."""
+    import bpy
+
+    from kimono_addon.blender import fidelity_ops
+
+    garment = scene_obj.garment
+    twin_obj = garment.copy()
+    twin_obj.data = garment.data.copy()
+    twin_obj.name = f"{garment.name} Regions"
+    for name in (fidelity_ops.GUARD, "KimonoBodyGuardRays"):
+        if name in twin_obj.modifiers:
+            twin_obj.modifiers.remove(twin_obj.modifiers[name])
+    bpy.context.scene.collection.objects.link(twin_obj)
+    chosen = fidelity_ops.choose_regions(twin_obj)
+    print("automatic regions on the copy: " + fidelity_ops.describe(chosen), file=sys.stderr)
+    twin = accuracy.Scene.__new__(accuracy.Scene)
+    twin.bpy, twin.garment, twin.rig = bpy, twin_obj, scene_obj.rig
+    twin.keys = twin_obj.data.shape_keys.key_blocks
+    twin.count = scene_obj.count
+    twin.regions = {k: v for k, v in chosen.items() if k != "weights"}
+    return twin
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", default=os.path.join(REPO, "bench", "motion.json"))
@@ -390,8 +421,10 @@ def main(argv=None):
                 for obj in bpy.context.scene.objects:
                     if obj.type == "MESH" and obj is not body and obj is not scene_obj.garment:
                         obj.hide_viewport = True
+            twin = region_twin(scene_obj)
             results[label] = run_motion(label, scene_obj, databases, [t.name for t in base_db.targets],
-                                        start, end, body, args.inside_tolerance)
+                                        start, end, body, args.inside_tolerance, twin)
+            results[label]["auto_regions"] = twin.regions
             results[label]["key_step_by_sampling"] = key_refinement(
                 scene_obj.rig, databases, [t.name for t in base_db.targets], start, end)
     out = {"command": "python scripts/fidelity_motion.py", "blender": bpy.app.version_string,
