@@ -313,7 +313,8 @@ def plot(path, results):
                 default = way in ("paper_guard", "smooth_guard")  # on top: the guard's defaults
                 axes[1 if way in GUARDED else 0][col].plot(frames, rows["deepest_mm"], label=way,
                                                           lw=1.6 if default else 1, zorder=3 if default else 2)
-            if rows["key_step"] and way not in GUARDED and way != "skinning":
+            # The _regions ways have their modes' key values: drawn once.
+            if rows["key_step"] and way not in GUARDED and way not in REGION_WAYS and way != "skinning":
                 axes[2][col].plot(frames[1:], rows["key_step"], label=way, lw=1)
         axes[0][col].set_title(f"{label}: deepest garment vertex inside the body", fontsize=9)
         axes[1][col].set_title(f"{label}: the same with the body guard (dotted: the 2 mm goal)", fontsize=9)
