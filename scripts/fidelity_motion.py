@@ -7,7 +7,8 @@ Motions: the demo's T-pose -> A-pose (``scripts/demo_scene.py animate``) and CMU
 retargeted onto the kimono's armature. Ways: ``skinning``, ``nearest``, ``paper``, ``smooth``,
 ``smooth_rest`` (see ``scripts/accuracy.py``) and ``fitted`` (mode ``fitted``, power 0.5);
 ``paper_regions`` and ``smooth_regions``, on a copy of the garment whose regions **Automatic
-Regions** has split anew (``kimono.auto_regions``); and
+Regions** has split anew (``kimono.auto_regions``), and ``paper_regions_guard`` the same with the
+body guard's defaults; and
 with the body guard (``kimono.add_body_guard``): ``paper_guard`` and ``smooth_guard`` (its
 default: the whole garment, a Shrinkwrap against the body's exposed skin, then the ray test),
 ``smooth_guard_regions`` (the joints' regions only), ``smooth_guard_no_rays`` (the Shrinkwrap
@@ -42,10 +43,11 @@ import numpy as np  # noqa: E402
 import accuracy  # noqa: E402
 
 WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "fitted", "paper_regions", "smooth_regions",
-        "paper_guard", "smooth_guard", "smooth_guard_regions", "smooth_guard_no_rays", "smooth_guard_body")
+        "paper_guard", "smooth_guard", "smooth_guard_regions", "smooth_guard_no_rays", "smooth_guard_body",
+        "paper_regions_guard")
 # Played on a copy of the garment whose regions Automatic Regions has split anew
-# (fidelity_ops.choose_regions, in the garment's mode): the mode before the suffix.
-REGION_WAYS = ("paper_regions", "smooth_regions")
+# (fidelity_ops.choose_regions, in the garment's mode), with its own body guard.
+REGION_WAYS = ("paper_regions", "smooth_regions", "paper_regions_guard")
 FITTED_POWER = 0.5  # mode fitted's power for every joint, as scripts/accuracy.py fits it
 # With the body guard on: the mode, then fidelity_ops.switch_body_guard's settings: whether the
 # guard is limited to the regions, whether it targets the body's exposed skin (the default) or
@@ -53,7 +55,8 @@ FITTED_POWER = 0.5  # mode fitted's power for every joint, as scripts/accuracy.p
 GUARDED = {"paper_guard": ("paper", False, True, True), "smooth_guard": ("smooth", False, True, True),
            "smooth_guard_regions": ("smooth", True, True, True),
            "smooth_guard_no_rays": ("smooth", False, True, False),
-           "smooth_guard_body": ("smooth", False, False, False)}
+           "smooth_guard_body": ("smooth", False, False, False),
+           "paper_regions_guard": ("paper", False, True, True)}
 CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
 
@@ -183,6 +186,7 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
 
     guard = garment.modifiers.get(fidelity_ops.GUARD)
     joint_step = []
+    guard_state = {}  # object name -> the guard setting last switched to
     frames = list(range(start, end + 1))
     for frame in frames:
         bpy.context.scene.frame_set(frame)
@@ -202,7 +206,14 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
                 continue
             mode, *settings = GUARDED.get(way, (way.removesuffix("_regions"), False, True, True))
             if guard is not None:
-                fidelity_ops.switch_body_guard(garment, bpy.data.objects["Body"], way in GUARDED, *settings)
+                # One garment guarded at a time (the other's guard off: shared helpers would
+                # evaluate it too), each switched only when its setting changes.
+                played = twin.garment if way in REGION_WAYS else garment
+                for obj in (garment, twin.garment) if twin is not None else (garment,):
+                    wanted = (True, *settings) if way in GUARDED and obj is played else (False,)
+                    if guard_state.get(obj.name) != wanted:
+                        fidelity_ops.switch_body_guard(obj, bpy.data.objects["Body"], wanted[0], *settings)
+                        guard_state[obj.name] = wanted
                 if way in GUARDED and settings[1]:
                     # In playback the body moves every frame and the exposed skin is rebuilt with
                     # it: rebuild it for each guarded way, so that each pays for it.
@@ -333,9 +344,9 @@ def plot(path, results):
 
 
 def region_twin(scene_obj):
-    """A copy of the garment (keys, regions, armature and settings with it, no body guard) whose
+    """A copy of the garment (keys, regions, armature, body guard and settings with it) whose
     regions **Automatic Regions** splits anew; as an ``accuracy.Scene``. Left shown: it is
-    evaluated again only when its own keys change."""
+    evaluated again only when its own keys or guard change."""
     import bpy
 
     from kimono_addon.blender import fidelity_ops
@@ -344,9 +355,6 @@ def region_twin(scene_obj):
     twin_obj = garment.copy()
     twin_obj.data = garment.data.copy()
     twin_obj.name = f"{garment.name} Regions"
-    for name in (fidelity_ops.GUARD, "KimonoBodyGuardRays"):
-        if name in twin_obj.modifiers:
-            twin_obj.modifiers.remove(twin_obj.modifiers[name])
     bpy.context.scene.collection.objects.link(twin_obj)
     chosen = fidelity_ops.choose_regions(twin_obj)
     print("automatic regions on the copy: " + fidelity_ops.describe(chosen), file=sys.stderr)
