@@ -358,23 +358,16 @@ def main(argv=None):
 
 
 def key_region_scales(database, weights, new_weights):
-    """(K, V) per key: its joint's new region weight over the old (0 where the old is 0, 1 for a
-    joint without a region)."""
-    scales = []
-    for target in database.targets:
-        old = weights.get(target.joint)
-        new = new_weights.get(target.joint)
-        if old is None or new is None:
-            scales.append(np.ones(len(next(iter(weights.values())))))
-        else:
-            scales.append(np.divide(new, old, out=np.zeros_like(new), where=old > 0))
-    return np.array(scales)
+    """(K, V) per key: its joint's new region weight over the old (0 where the old is 0)."""
+    return np.array([np.divide(new_weights[t.joint], weights[t.joint], out=np.zeros(len(weights[t.joint])),
+                               where=weights[t.joint] > 0) for t in database.targets])
 
 
 def check_regions(scene, database, databases, cases, stored, fit, region_scales):
     """mm: ``paper_regions`` at the first validation pose, evaluated by Blender with the new
     regions written into the vertex groups, against the scaled columns; the groups are restored."""
     from kimono_addon.blender import scene_data
+    from kimono_addon.core import fidelity
 
     case = next((c for c in cases if c[0] == "validation" and c[2]), None)
     if case is None:
@@ -389,16 +382,10 @@ def check_regions(scene, database, databases, cases, stored, fit, region_scales)
     r = way_ratios(databases, "paper", rotations)
     direct = scene.evaluated({t.name: float(v) for t, v in zip(database.targets, r)})
     base, cols = stored[("validation", case[1])][:2]
-    predicted = fidelity_blend(base, cols * region_scales["paper_regions"][:, :, None], r)
+    predicted = fidelity.blend(base, cols * region_scales["paper_regions"][:, :, None], r)
     for i, region in enumerate(regions):
         scene_data.set_group_weights(scene.garment, region, old[:, i])
     return float(np.max(np.linalg.norm(direct - predicted, axis=1)) * 1000.0)
-
-
-def fidelity_blend(base, cols, ratios):
-    from kimono_addon.core import fidelity
-
-    return fidelity.blend(base, cols, ratios)
 
 
 def markdown_table(result):

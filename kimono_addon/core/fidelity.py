@@ -230,19 +230,20 @@ def auto_regions(database, deltas, region_weights):
                else np.zeros((deltas.shape[1], 0)))
     count = weights.shape[0]
     gram, cross = np.zeros((count, len(fitted), len(fitted))), np.zeros((count, len(fitted)))
-    cases = list(_held_out_cases(database, deltas, fitted))
-    for truth, predicted in cases:
+    for truth, predicted in _held_out_cases(database, deltas, fitted):
         gram += np.einsum("jvx,kvx->vjk", predicted, predicted)
         cross += np.einsum("jvx,vx->vj", predicted, truth)
     split = best_split(weights, gram, cross)
+    # A second pass for the errors: the cases, (K, J, V, 3) together, need not be held at once.
     inside = weights.sum(axis=1) > 0
-
-    def error(w):
-        return float(np.mean([np.mean(vertex_errors(np.einsum("vj,jvx->vx", w, p)[inside], t[inside]))
-                              for t, p in cases])) * 1000.0 if cases and np.any(inside) else None
+    after = before = None
+    if np.any(inside) and database.targets:
+        errors = np.array([[np.mean(vertex_errors(np.einsum("vj,jvx->vx", w, predicted)[inside], truth[inside]))
+                            for w in (split, weights)] for truth, predicted in _held_out_cases(database, deltas, fitted)])
+        after, before = (float(e) * 1000.0 for e in errors.mean(axis=0))
 
     return {"weights": {name: split[:, i] for i, name in enumerate(fitted)},
-            "error_mm": error(split), "current_error_mm": error(weights),
+            "error_mm": after, "current_error_mm": before,
             "overlapping": int(np.count_nonzero((weights > 0).sum(axis=1) > 1))}
 
 
