@@ -345,8 +345,8 @@ def plot(path, results):
 
 def region_twin(scene_obj):
     """A copy of the garment (keys, regions, armature, body guard and settings with it) whose
-    regions **Automatic Regions** splits anew; as an ``accuracy.Scene``. Left shown: it is
-    evaluated again only when its own keys or guard change."""
+    regions **Automatic Regions** splits anew, as a ``played_scene``, and the fit's scores. Left
+    shown: it is evaluated again only when its own keys or guard change."""
     import bpy
 
     from kimono_addon.blender import fidelity_ops
@@ -357,13 +357,21 @@ def region_twin(scene_obj):
     twin_obj.name = f"{garment.name} Regions"
     bpy.context.scene.collection.objects.link(twin_obj)
     chosen = fidelity_ops.choose_regions(twin_obj)
-    print("automatic regions on the copy: " + fidelity_ops.describe(chosen), file=sys.stderr)
-    twin = accuracy.Scene.__new__(accuracy.Scene)
-    twin.bpy, twin.garment, twin.rig = bpy, twin_obj, scene_obj.rig
-    twin.keys = twin_obj.data.shape_keys.key_blocks
-    twin.count = scene_obj.count
-    twin.regions = {k: v for k, v in chosen.items() if k != "weights"}
-    return twin
+    print("automatic regions on the copy: " + fidelity_ops.describe_regions(chosen), file=sys.stderr)
+    return played_scene(twin_obj), {k: v for k, v in chosen.items() if k != "weights"}
+
+
+def played_scene(garment):
+    """``garment`` as an ``accuracy.Scene`` that keeps the scene's animation (live driving off)."""
+    import bpy
+
+    scene_obj = accuracy.Scene.__new__(accuracy.Scene)
+    scene_obj.bpy, scene_obj.garment = bpy, garment
+    garment.kimono.enabled = False
+    scene_obj.rig = garment.kimono.armature
+    scene_obj.keys = garment.data.shape_keys.key_blocks
+    scene_obj.count = len(garment.data.vertices)
+    return scene_obj
 
 
 def main(argv=None):
@@ -409,13 +417,7 @@ def main(argv=None):
                 garment = bpy.data.objects["Kimono"]
                 kimono_cli._retarget_bvh(CLIP, 0.056, [garment], args.cmu_frames)
                 start, end = kimono_cli._frame_range(args.cmu_frames, bpy.context.scene)[:2]
-            scene_obj = accuracy.Scene.__new__(accuracy.Scene)
-            scene_obj.bpy = bpy
-            scene_obj.garment = bpy.data.objects["Kimono"]
-            scene_obj.garment.kimono.enabled = False
-            scene_obj.rig = scene_obj.garment.kimono.armature
-            scene_obj.keys = scene_obj.garment.data.shape_keys.key_blocks
-            scene_obj.count = len(scene_obj.garment.data.vertices)
+            scene_obj = played_scene(bpy.data.objects["Kimono"])
             base_db = runtime.database_of(scene_obj.garment)
             databases = {m: Database(base_db.joints, base_db.targets, m, "nearest") for m in ("paper", "smooth")}
             databases["nearest"] = fidelity.nearest_only(databases["paper"])
@@ -430,10 +432,10 @@ def main(argv=None):
                 for obj in bpy.context.scene.objects:
                     if obj.type == "MESH" and obj is not body and obj is not scene_obj.garment:
                         obj.hide_viewport = True
-            twin = region_twin(scene_obj)
+            twin, fitted_regions = region_twin(scene_obj)
             results[label] = run_motion(label, scene_obj, databases, [t.name for t in base_db.targets],
                                         start, end, body, args.inside_tolerance, twin)
-            results[label]["auto_regions"] = twin.regions
+            results[label]["auto_regions"] = fitted_regions
             results[label]["key_step_by_sampling"] = key_refinement(
                 scene_obj.rig, databases, [t.name for t in base_db.targets], start, end)
     out = {"command": "python scripts/fidelity_motion.py", "blender": bpy.app.version_string,

@@ -281,7 +281,7 @@ def cmd_build(args):
     if getattr(args, "auto_regions", False):
         from kimono_addon.blender import fidelity_ops
 
-        print("automatic regions: " + fidelity_ops.describe(fidelity_ops.choose_regions(garment)))
+        print("automatic regions: " + fidelity_ops.describe_regions(fidelity_ops.choose_regions(garment)))
     if getattr(args, "auto_thresholds", False):
         from kimono_addon.blender import fidelity_ops
 

@@ -70,12 +70,14 @@ def _choose(garment, fit, key, apply):
     return chosen
 
 
+def describe_regions(chosen):
+    if chosen["error_mm"] is None:
+        return "kept: no region vertex groups"
+    return (f"{chosen['overlapping']} vertices in more than one region split anew "
+            f"(leave-one-out {chosen['current_error_mm']:.2f} -> {chosen['error_mm']:.2f} mm)")
+
+
 def describe(chosen):
-    if "weights" in chosen:  # choose_regions
-        if chosen["error_mm"] is None:
-            return "kept: no region vertex groups"
-        return (f"{chosen['overlapping']} vertices in more than one region split anew "
-                f"(leave-one-out {chosen['current_error_mm']:.2f} -> {chosen['error_mm']:.2f} mm)")
     parts = []
     for name, c in chosen.items():
         key = "threshold" if "threshold" in c else "power"
@@ -213,6 +215,7 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
 class _ChooseOperator:
     bl_options = {"REGISTER", "UNDO"}
     choose = None
+    describe = staticmethod(describe)
 
     @classmethod
     def poll(cls, context):
@@ -224,7 +227,7 @@ class _ChooseOperator:
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        self.report({"INFO"}, describe(chosen))
+        self.report({"INFO"}, type(self).describe(chosen))
         return {"FINISHED"}
 
 
@@ -242,6 +245,7 @@ class KIMONO_OT_auto_regions(_ChooseOperator, bpy.types.Operator):
     bl_idname = "kimono.auto_regions"
     bl_label = "Automatic Regions"
     choose = staticmethod(choose_regions)
+    describe = staticmethod(describe_regions)
 
 
 class KIMONO_OT_auto_powers(_ChooseOperator, bpy.types.Operator):
