@@ -4,7 +4,7 @@ skinning alone and Blender's cloth simulation, and the same kimono driven by mot
     python scripts/demo.py [--out-dir out/demo] [--engine CYCLES] [--resolution 480x360] ...
 
 Every step goes through the product as a user runs it: the importer (``kimono_cli.py build``,
-with ``--auto-regions`` for the sample kimono),
+with Automatic Regions and the body guard on the joints' regions for the sample kimono),
 ``evaluate``, ``render`` (``--bvh`` for the capture clip). The sample kimono in
 ``assets/kimono/`` is used when it is complete, else the small built-in example garment.
 Writes under one folder, which must be new or empty unless ``--overwrite`` is given:
@@ -41,7 +41,7 @@ def run(step, *args):
     done = subprocess.run([sys.executable, *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # The CLI's progress lines go through, with a step between them; Blender's chatter does not.
     shown = [line for line in (done.stdout + done.stderr).splitlines()
-             if line.startswith(("render frame", "simulate frame", "bake", "retarget", "automatic", "kimono_cli", "wrote"))]
+             if line.startswith(("render frame", "simulate frame", "bake", "retarget", "automatic", "body guard", "kimono_cli", "wrote"))]
     for index, line in enumerate(shown):
         if index % 8 == 0 or index == len(shown) - 1 or not line.startswith(("render frame", "simulate frame", "retarget")):
             print(f"    {line}", flush=True)
@@ -69,7 +69,8 @@ def build_kimono_scene(out, frames):
     scene = os.path.join(out, "scene.blend")
     run("build the scene through the importer", CLI, "build", "--garment", "Kimono",
         "--manifest", os.path.join(KIMONO, "manifest.json"), "--armature", os.path.join(KIMONO, "base.blend"),
-        "--out", scene, "--overwrite", "--auto-regions")
+        "--out", scene, "--overwrite", "--auto-regions",
+        "--body-guard", "Body", "--body-guard-regions-only")
     run("animate T-pose to A-pose", STEPS, "animate", scene, scene, "--frames", frames)
     run("place camera and lights", STEPS, "stage", scene, scene)
     return scene

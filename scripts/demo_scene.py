@@ -62,14 +62,12 @@ def animate(frames):
 
 
 def cloth(frames):
-    """The same garment under Blender's cloth simulation: keys off, body as collider, the
-    pinned collar and obi following the skinning."""
+    """The same garment under Blender's cloth simulation: keys and body guard off, body as
+    collider, the pinned collar and obi following the skinning."""
     from assets_lib import sim
 
     garment = _garment()
-    garment.kimono.enabled = False
-    for target in garment.kimono.targets:
-        garment.data.shape_keys.key_blocks[target.name].value = 0.0
+    kimono_cli.skinning_only([garment])
     body = bpy.data.objects.get("Body")
     if body is not None:
         sim.ensure_collision(body)

@@ -266,6 +266,8 @@ def _retarget_from_args(args, garments):
 def cmd_build(args):
     import bpy
 
+    if getattr(args, "body_guard_regions_only", False) and not getattr(args, "body_guard", None):
+        raise CliError("--body-guard-regions-only needs --body-guard BODY")
     _check_writable(args.out, args.overwrite)
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     _load_addon()  # a factory start-up drops add-ons loaded before it
@@ -291,14 +293,14 @@ def cmd_build(args):
 
         print("automatic powers: " + fidelity_ops.describe(fidelity_ops.choose_powers(garment)))
     if getattr(args, "body_guard", None):
-        _add_body_guard(garment, args.body_guard)
+        _add_body_guard(garment, args.body_guard, args.body_guard_regions_only)
     _frame_range_from_action(bpy.context.scene, armature)
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.out))
     print(f"wrote {args.out}: garment {garment.name!r} with {len(garment.kimono.targets)} targets, "
           f"armature {armature.name!r}, frames {bpy.context.scene.frame_start}-{bpy.context.scene.frame_end}")
 
 
-def _add_body_guard(garment, body_name):
+def _add_body_guard(garment, body_name, regions_only=False):
     import bpy
 
     from kimono_addon.blender import fidelity_ops
@@ -308,10 +310,11 @@ def _add_body_guard(garment, body_name):
         meshes = sorted(o.name for o in bpy.data.objects if o.type == "MESH" and o != garment)
         raise CliError(f"--body-guard: no object named {body_name!r} (meshes: {', '.join(meshes) or 'none'})")
     try:
-        fidelity_ops.add_body_guard(garment, body)
+        fidelity_ops.add_body_guard(garment, body, regions_only=regions_only)
     except ValueError as error:
         raise CliError(f"--body-guard: {error}") from None
-    print(f"body guard: {garment.name!r} kept outside {body.name!r}'s exposed skin")
+    where = "the joints' regions of " if regions_only else ""
+    print(f"body guard: {where}{garment.name!r} kept outside {body.name!r}'s exposed skin")
 
 
 def _frame_range_from_action(scene, armature):
@@ -416,7 +419,7 @@ def cmd_render(args):
 
     scene, garments, (start, end, step) = _open_driven_scene(args)
     if args.skinning_only:
-        _drive_nothing(garments)
+        skinning_only(garments)
     _configure_render(scene, args)
     _ensure_camera_and_light(scene, garments)
     os.makedirs(args.out_dir, exist_ok=True)
@@ -450,12 +453,17 @@ def _simulate_physics(scene, end):
         progress(done + 1)
 
 
-def _drive_nothing(garments):
-    """Skinning alone, for comparison: live driving off and every target at 0."""
+def skinning_only(garments):
+    """Skinning alone, for comparison: live driving off, every target at 0 and the body guard
+    off (what the garment does without this add-on)."""
+    from kimono_addon.blender import fidelity_ops
+
     for garment in garments:
         garment.kimono.enabled = False
         for target in garment.kimono.targets:
             garment.data.shape_keys.key_blocks[target.name].value = 0.0
+        for modifier in fidelity_ops.guard_modifiers(garment):
+            modifier.show_viewport = modifier.show_render = False
 
 
 # EEVEE's identifier is BLENDER_EEVEE_NEXT in Blender 4.2-4.5 and BLENDER_EEVEE again from 5.0.
@@ -627,6 +635,9 @@ def _parser():
     build.add_argument("--body-guard", metavar="BODY",
                        help="keep the garment outside this mesh (in the --armature .blend): the body guard, "
                             "as the tab's Body Guard with its defaults")
+    build.add_argument("--body-guard-regions-only", action="store_true",
+                       help="with --body-guard: guard the joints' regions only, leaving the rest (the skirt) to the "
+                            "skinning (see README, Fidelity)")
 
     evaluate = commands.add_parser("evaluate", help="write per-frame rotations, distances, ratios and key values (JSON lines)")
     scene_arguments(evaluate)
@@ -641,7 +652,7 @@ def _parser():
     render.add_argument("--engine", choices=["CYCLES", "WORKBENCH", "EEVEE"], default="CYCLES")
     render.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
     render.add_argument("--samples", type=int, default=16, help="samples per pixel (Cycles, EEVEE)")
-    render.add_argument("--skinning-only", action="store_true", help="render with the targets off, for comparison")
+    render.add_argument("--skinning-only", action="store_true", help="render with the targets and the body guard off, for comparison")
     render.set_defaults(handler=cmd_render)
 
     bake = commands.add_parser("bake", help="keyframe the ratios so the file plays without the add-on")

@@ -146,6 +146,11 @@ def switch_body_guard(garment, body, on=True, regions_only=False, exposed_only=T
     return shrinkwrap
 
 
+def guard_modifiers(garment):
+    """The garment's body guard modifiers (its Shrinkwrap and its ray test), those it has."""
+    return [m for m in garment.modifiers if m.name in (GUARD, guard_rays.MODIFIER)]
+
+
 def selected_body(garment, selected):
     """The one selected mesh other than ``garment`` (the usual pick: garment active, body
     selected too), else None."""

@@ -116,8 +116,18 @@ def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
     manifest = json.load(open(os.path.join(KIMONO, "manifest.json")))["joints"]
     assert all(joints[name]["threshold"] != pytest.approx(manifest[name]["threshold"]) for name in manifest)
     bpy.ops.wm.open_mainfile(filepath=str(out))
-    guard = bpy.data.objects["Kimono"].modifiers["KimonoBodyGuard"]
+    garment = bpy.data.objects["Kimono"]
+    guard = garment.modifiers["KimonoBodyGuard"]
     assert guard.target == bpy.data.objects["Body Exposed Skin"]  # saved with the scene
+    import kimono_cli
+
+    # render --skinning-only (and the demo's cloth) compare with the garment as if without the add-on.
+    kimono_cli.skinning_only([garment])
+    switched = fidelity_ops.guard_modifiers(garment)
+    assert [m.type for m in switched] == ["SHRINKWRAP", "NODES"]
+    assert not any(m.show_render or m.show_viewport for m in switched)
+    assert not garment.kimono.enabled and all(garment.data.shape_keys.key_blocks[t.name].value == 0.0
+                                              for t in garment.kimono.targets)
 
 
 def test_cli_build_refuses_a_missing_body(tmp_path):
@@ -127,6 +137,23 @@ def test_cli_build_refuses_a_missing_body(tmp_path):
                            "--out", str(out), "--body-guard", "Bdoy"], capture_output=True, text=True, timeout=120)
     assert done.returncode != 0 and "no object named 'Bdoy' (meshes: Body)" in done.stderr
     assert not out.exists()
+
+
+def test_cli_build_guards_the_regions_only_when_asked(tmp_path):
+    out = tmp_path / "kimono.blend"
+    base = [sys.executable, CLI, "build", "--garment", "Kimono", "--manifest", os.path.join(KIMONO, "manifest.json"),
+            "--armature", os.path.join(KIMONO, "base.blend"), "--out", str(out), "--body-guard-regions-only"]
+    refused = subprocess.run(base, capture_output=True, text=True, timeout=120)
+    assert refused.returncode == 2 and "--body-guard-regions-only needs --body-guard BODY" in refused.stderr
+    assert not out.exists()
+    done = subprocess.run(base + ["--body-guard", "Body"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "body guard: the joints' regions of 'Kimono' kept outside 'Body'" in done.stdout
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    garment = bpy.data.objects["Kimono"]
+    shrinkwrap, rays = fidelity_ops.guard_modifiers(garment)
+    assert shrinkwrap.vertex_group == fidelity_ops.GUARD
+    assert rays[guard_rays.node_groups.input_identifier(rays.node_group, "Weight") + "_attribute_name"] == fidelity_ops.GUARD
 
 
 def _inside(garment, body, sleeves_only=True):
