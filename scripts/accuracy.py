@@ -27,7 +27,9 @@ regularisation chosen per joint; ``fitted_scales``, mode ``fitted`` at power 0.5
 by coordinate descent. ``paper_regions`` and ``smooth_regions``: ``paper`` and ``smooth`` with
 the regions **Automatic Regions** gives (``fidelity.auto_regions``: where regions overlap, each
 vertex's weight split anew between the joints by leave-one-out over the targets in key space, no
-validation shape seen). On the leave-one-out set these fits (and ``fitted_auto``'s) have seen the
+validation shape seen); ``paper_regions_free`` is a what-if: the same fit with each joint's
+weight free in [0, 1] where regions overlap, no longer summing to at most 1
+(``keep_totals=False``). On the leave-one-out set these fits (and ``fitted_auto``'s) have seen the
 held-out target, so their leave-one-out figures flatter them. For leave-one-out also ``own``: the
 held-out target's own key alone, the floor any ratios can reach with keys limited to their
 regions. Errors are per-vertex distances in mm on the evaluated garment (Armature modifier
@@ -61,7 +63,8 @@ ASSETS = os.path.join(REPO, "assets", "kimono")
 WAYS = ("skinning", "nearest", "paper", "smooth", "paper_auto", "smooth_auto", "smooth_rest")
 FITTED = ("fitted_cv", "fitted_one_cv", "fitted_auto")  # mode fitted: see the docstring
 WHAT_IFS = ("rbf_loo", "fitted_scales")  # kimono_addon.core.kernels: see the docstring
-REGION_WAYS = ("paper_regions", "smooth_regions")  # fidelity.auto_regions: see the docstring
+# fidelity.auto_regions, and the ratios' mode: see the docstring
+REGION_WAYS = {"paper_regions": "paper", "smooth_regions": "smooth", "paper_regions_free": "paper"}
 SCALES_POWER = 0.5  # fitted_scales' power on every joint
 
 
@@ -207,9 +210,9 @@ def main(argv=None):
             "fitted_scales": lambda rotations, k: kernels.scaled_database_ratios(base_db, rotations, scales,
                                                                                  SCALES_POWER, k),
         }
-        auto_regions = {m: fidelity.auto_regions(databases[m], deltas, weights) for m in ("paper", "smooth")}
-        region_scales = {f"{m}_regions": key_region_scales(base_db, weights, fit["weights"])
-                         for m, fit in auto_regions.items()}
+        auto_regions = {way: fidelity.auto_regions(databases[mode], deltas, weights, keep_totals=not way.endswith("_free"))
+                        for way, mode in REGION_WAYS.items()}
+        region_scales = {way: key_region_scales(base_db, weights, fit["weights"]) for way, fit in auto_regions.items()}
         cases, missing = [], []
         validation_path = os.path.join(ASSETS, "validation.json")
         validation = (json.load(open(validation_path)) if os.path.isfile(validation_path)
@@ -233,7 +236,7 @@ def main(argv=None):
             cases.append(("leave_one_out", entry["name"], bones, read_truth(os.path.join(ASSETS, entry["shape"])),
                           names.index(entry["name"])))
 
-        errors = {s: {w: [] for w in WAYS + FITTED + WHAT_IFS + REGION_WAYS + ("own",)}
+        errors = {s: {w: [] for w in WAYS + FITTED + WHAT_IFS + tuple(REGION_WAYS) + ("own",)}
                   for s in ("t_pose", "validation", "leave_one_out")}
         fitted_dbs = {p: fidelity.with_power(databases["smooth"], p) for p in fidelity.POWERS}
         stored = {}  # (set, pose) -> (base, columns, truth, ratios by power): for the shape-aware fit
@@ -245,13 +248,13 @@ def main(argv=None):
             base, cols = scene.columns(base_db)
             rotations = joint_rotations(base_db, bones)
             row = {"set": set_name, "pose": name, "ways": {}}
-            for way in WAYS + WHAT_IFS + REGION_WAYS + (("own",) if held_out is not None else ()):
+            for way in WAYS + WHAT_IFS + tuple(REGION_WAYS) + (("own",) if held_out is not None else ()):
                 if way == "own":
                     r = np.eye(len(names))[held_out]
                 elif way in what_ifs:
                     r = what_ifs[way](rotations, held_out)
                 elif way in region_scales:
-                    r = way_ratios(databases, way.removesuffix("_regions"), rotations, held_out)
+                    r = way_ratios(databases, REGION_WAYS[way], rotations, held_out)
                 else:
                     r = way_ratios(databases, way, rotations, held_out)
                 way_cols = cols * region_scales[way][:, :, None] if way in region_scales else cols
@@ -271,9 +274,9 @@ def main(argv=None):
                 check = float(np.max(fidelity.vertex_errors(direct, fidelity.blend(base, cols, r))) * 1000.0)
             per_pose.append(row)
             print(f"{set_name:13s} {name:18s} " + " ".join(
-                f"{w}={row['ways'][w]['sleeves']['mean']:.1f}" for w in WAYS + WHAT_IFS + REGION_WAYS),
+                f"{w}={row['ways'][w]['sleeves']['mean']:.1f}" for w in WAYS + WHAT_IFS + tuple(REGION_WAYS)),
                 file=sys.stderr, flush=True)
-        regions_check = check_regions(scene, base_db, databases, cases, stored, auto_regions["paper"], region_scales)
+        regions_check = check_regions(scene, base_db, databases, cases, stored, auto_regions["paper_regions"], region_scales)
 
         # Shape-aware fit: mode fitted's power per joint, chosen to minimise the sleeves' mean error
         # on the other validation poses, then used on the pose left out (cross-validation over
@@ -392,7 +395,7 @@ def markdown_table(result):
     lines = ["| way | validation sleeves mean / p95 / max | validation garment mean / p95 / max "
              "| leave-one-out sleeves mean / p95 / max | leave-one-out garment mean / p95 / max |",
              "| --- | ---: | ---: | ---: | ---: |"]
-    for way in WAYS + FITTED + WHAT_IFS + REGION_WAYS + ("own",):
+    for way in WAYS + FITTED + WHAT_IFS + tuple(REGION_WAYS) + ("own",):
         cells = []
         for s in ("validation", "leave_one_out"):
             for part in ("sleeves", "garment"):
@@ -408,7 +411,7 @@ def write_heatmap(path, basis, heat, pose_name, sleeves):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ways = [w for w in WAYS + FITTED + WHAT_IFS + REGION_WAYS if w in heat]
+    ways = [w for w in WAYS + FITTED + WHAT_IFS + tuple(REGION_WAYS) if w in heat]
     top = max(float(np.percentile(heat[w], 99)) for w in ways) * 1000.0
     rows = 2 if len(ways) <= 10 else 3  # panels about as wide as tall
     columns = -(-len(ways) // rows)

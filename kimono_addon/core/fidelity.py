@@ -205,7 +205,7 @@ def _best_per_joint(database, deltas, region_weights, key, tried, variant, tie=1
     return result
 
 
-def auto_regions(database, deltas, region_weights):
+def auto_regions(database, deltas, region_weights, keep_totals=True):
     """The regions split anew where they overlap: at each vertex in more than one region, the
     split of its weight between those joints that best predicts held-out examples.
 
@@ -220,7 +220,9 @@ def auto_regions(database, deltas, region_weights):
     (``regions.best_split``). Each vertex keeps its total. Returns ``{"weights": {joint: (V,)},
     "error_mm", "current_error_mm", "overlapping"}``: the mean leave-one-out vertex error over
     the regions' vertices with the new regions and the current ones (None without regions),
-    and how many vertices are in more than one region.
+    and how many vertices are in more than one region. Without ``keep_totals`` each joint's
+    weight there is free in [0, 1] (``regions.best_split``'s what-if: regions that count a vertex
+    more than once).
     """
     from .regions import best_split
 
@@ -233,7 +235,7 @@ def auto_regions(database, deltas, region_weights):
     for truth, predicted in _held_out_cases(database, deltas, fitted):
         gram += np.einsum("jvx,kvx->vjk", predicted, predicted)
         cross += np.einsum("jvx,vx->vj", predicted, truth)
-    split = best_split(weights, gram, cross)
+    split = best_split(weights, gram, cross, keep_totals=keep_totals)
     # A second pass for the errors: the cases, (K, J, V, 3) together, need not be held at once.
     inside = weights.sum(axis=1) > 0
     after = before = None

@@ -56,7 +56,7 @@ def proximity_weights(positions, heads, tails, sharpness=8.0):
     return weights / weights.sum(axis=1, keepdims=True)
 
 
-def best_split(weights, gram, cross, ridge=1e-9):
+def best_split(weights, gram, cross, ridge=1e-9, keep_totals=True):
     """Each vertex's region weight split anew between the joints whose regions overlap there.
 
     ``weights`` (V, J) are the current regions. Per vertex, the joints already above 0 there
@@ -66,8 +66,11 @@ def best_split(weights, gram, cross, ridge=1e-9):
     predicts as ``p_cj`` (``G_jk = sum_c p_cj . p_ck``, ``b_j = sum_c p_cj . t_c``). A vertex in
     one region or none keeps its weights. A small pull towards the current split (``ridge``,
     relative to the largest ``G``) decides where the cases cannot tell the joints apart.
-    Solved exactly: the least of the equality-constrained solutions over every subset of the
-    vertex's joints that comes out non-negative. Returns the new (V, J) weights.
+    Without ``keep_totals`` each of those joints' weights is free in ``[0, 1]`` instead, and
+    they may sum to more than 1 (a what-if: the add-on's regions never count a vertex twice).
+    Solved exactly: the least of the solutions, over every way of holding some of the vertex's
+    joints at a bound and solving for the others, that come out within the bounds. Returns the
+    new (V, J) weights.
     """
     weights = np.asarray(weights, dtype=float)
     gram, cross = np.asarray(gram, dtype=float), np.asarray(cross, dtype=float)
@@ -86,15 +89,38 @@ def best_split(weights, gram, cross, ridge=1e-9):
         g = gram[rows][:, joints][:, :, joints] + scale * np.eye(len(joints))
         b = cross[np.ix_(rows, joints)] + scale * current
         best, best_cost = current.copy(), np.full(len(rows), np.inf)
-        for subset in range(1, 1 << len(joints)):
-            chosen = [i for i in range(len(joints)) if subset >> i & 1]
-            x = np.zeros_like(current)
-            x[:, chosen] = _equality_constrained(g[:, chosen][:, :, chosen], b[:, chosen], total)
+        candidates = _on_the_simplex(g, b, total) if keep_totals else _in_the_box(g, b)
+        for x, feasible in candidates:
             cost = np.einsum("vi,vij,vj->v", x, g, x) - 2.0 * np.einsum("vi,vi->v", b, x)
-            better = np.all(x >= -1e-12 * total[:, None], axis=1) & (cost < best_cost)
+            better = feasible & (cost < best_cost)
             best[better], best_cost[better] = x[better], cost[better]
         result[np.ix_(rows, joints)] = np.clip(best, 0.0, None)
     return result
+
+
+def _on_the_simplex(g, b, total):
+    """Candidates with ``x >= 0`` and ``sum x = total``: per subset of the joints, the others at 0."""
+    m = b.shape[1]
+    for subset in range(1, 1 << m):
+        chosen = [i for i in range(m) if subset >> i & 1]
+        x = np.zeros_like(b)
+        x[:, chosen] = _equality_constrained(g[:, chosen][:, :, chosen], b[:, chosen], total)
+        yield x, np.all(x >= -1e-12 * total[:, None], axis=1)
+
+
+def _in_the_box(g, b):
+    """Candidates with ``0 <= x <= 1``: per joint free, at 0 or at 1, the free ones solved for."""
+    m = b.shape[1]
+    for code in range(3 ** m):
+        state = [code // 3 ** i % 3 for i in range(m)]  # 0 free, 1 at 0, 2 at 1
+        free = [i for i in range(m) if state[i] == 0]
+        x = np.zeros_like(b)
+        x[:, [i for i in range(m) if state[i] == 2]] = 1.0
+        if free:
+            fixed = [i for i in range(m) if state[i] != 0]
+            rhs = b[:, free] - np.einsum("vij,vj->vi", g[:, free][:, :, fixed], x[:, fixed])
+            x[:, free] = np.linalg.solve(g[:, free][:, :, free], rhs[:, :, None])[:, :, 0]
+        yield x, np.all((x >= -1e-12) & (x <= 1.0 + 1e-12), axis=1)
 
 
 def _equality_constrained(g, b, total):

@@ -78,6 +78,37 @@ def test_the_split_keeps_totals_and_beats_every_other_split(seed, joints):
     assert np.all(cost(found, gram, cross) <= cost(current, gram, cross) + 1e-9)
 
 
+@given(st.integers(0, 10_000), st.integers(2, 4))
+def test_weights_free_in_the_box_beat_every_other_point_of_it(seed, joints):
+    rng = np.random.default_rng(seed)
+    vertices = 12
+    current = rng.uniform(0, 1, size=(vertices, joints)) * (rng.uniform(size=(vertices, joints)) < 0.7)
+    current /= np.maximum(1.0, current.sum(axis=1, keepdims=True))
+    predictions = rng.normal(size=(5, joints, vertices, 3))
+    truths = 1.5 * predictions.sum(axis=1) + rng.normal(size=(5, vertices, 3))  # wants more than 1 in all
+    gram, cross = normal_equations(predictions, truths)
+    found = regions.best_split(current, gram, cross, ridge=0.0, keep_totals=False)
+    overlapping = (current > 0).sum(axis=1) > 1
+    np.testing.assert_array_equal(found[~overlapping], current[~overlapping])
+    assert np.all(found >= 0) and np.all(found <= 1 + 1e-12) and np.all(found[current == 0] == 0)
+    support = current > 0
+    for _ in range(40):
+        other = np.where(overlapping[:, None], rng.uniform(size=(vertices, joints)) * support, current)
+        corner = np.where(overlapping[:, None], rng.integers(0, 2, size=(vertices, joints)) * support, current)
+        for point in (other, corner):
+            assert np.all(cost(found, gram, cross) <= cost(point, gram, cross) + 1e-9)
+    # Wanting more than 1 of every joint, weights reach past the old totals.
+    assert np.any(found[overlapping].sum(axis=1) > current[overlapping].sum(axis=1) + 1e-6)
+
+
+def test_the_boxed_split_reaches_the_exact_weights_when_they_are_inside(rng):
+    predictions = rng.normal(size=(6, 2, 40, 3))
+    exact = rng.uniform(0.05, 0.95, size=(40, 2))
+    truths = np.einsum("vj,cjvx->cvx", exact, predictions)
+    found = regions.best_split(np.full((40, 2), 0.5), *normal_equations(predictions, truths), ridge=0.0, keep_totals=False)
+    np.testing.assert_allclose(found, exact, atol=1e-9)
+
+
 def turn(degrees, axis):
     return tuple(qn.from_axis_angle(axis, np.radians(degrees)))
 
@@ -116,3 +147,13 @@ def test_auto_regions_score_a_joint_without_region_as_applied_everywhere():
     # One region left: nothing to split, and the error is the same before and after.
     np.testing.assert_array_equal(fitted["weights"]["ShoulderLeft"], weights["ShoulderLeft"])
     assert fitted["error_mm"] == pytest.approx(fitted["current_error_mm"])
+
+
+def test_auto_regions_free_of_the_rule_give_the_outer_sleeve_to_both_joints():
+    database, deltas, weights, outer = nested_sleeve()
+    kept = fidelity.auto_regions(database, deltas, weights)
+    free = fidelity.auto_regions(database, deltas, weights, keep_totals=False)
+    assert free["error_mm"] < kept["error_mm"]
+    total = free["weights"]["ShoulderLeft"] + free["weights"]["ElbowLeft"]
+    assert np.mean(total[outer]) > 1.3 and np.all(total <= 2.0)  # most of both corrections, where both move it
+    np.testing.assert_array_equal(free["weights"]["ShoulderLeft"][~outer], 1.0)
