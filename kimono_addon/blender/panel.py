@@ -2,7 +2,7 @@
 import bpy
 from bpy.props import PointerProperty, StringProperty
 
-from . import runtime
+from . import fidelity_ops, runtime
 
 
 class KimonoUIState(bpy.types.PropertyGroup):
@@ -46,6 +46,11 @@ class KIMONO_PT_garment(bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("kimono.auto_regions", text="Auto Regions", icon="GROUP_VERTEX")
         row.operator("kimono.add_body_guard", text="Body Guard", icon="MOD_SHRINKWRAP")
+        if fidelity_ops.guard_modifiers(garment):
+            row = layout.row(align=True)
+            row.label(text="Body Guard in")
+            row.prop(settings, "guard_in_viewport", text="Viewport", toggle=True)
+            row.prop(settings, "guard_in_render", text="Renders", toggle=True)
         self._draw_joints(layout, garment, settings)
         if settings.targets:
             ui = context.window_manager.kimono_ui

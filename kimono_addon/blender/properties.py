@@ -11,7 +11,7 @@ from bpy.props import (
 )
 
 from ..core.joints import DEFAULT_THRESHOLD
-from . import drivers_backend, ratio_drivers, runtime
+from . import drivers_backend, fidelity_ops, ratio_drivers, runtime
 
 
 def _changed(self, context):
@@ -34,6 +34,20 @@ def _release_keys(garment):
 
 def _is_armature(self, obj):
     return obj.type == "ARMATURE"
+
+
+def _guard_flag(flag):
+    """Get and set for a switch of the body guard's modifiers: the state is theirs (also when
+    switched in the modifier stack), on when every one of them is on."""
+    def get(settings):
+        guard = fidelity_ops.guard_modifiers(settings.id_data)
+        return bool(guard) and all(getattr(m, flag) for m in guard)
+
+    def set(settings, value):
+        for modifier in fidelity_ops.guard_modifiers(settings.id_data):
+            setattr(modifier, flag, value)
+
+    return {"get": get, "set": set}
 
 
 class KimonoJoint(bpy.types.PropertyGroup):
@@ -99,6 +113,13 @@ class KimonoSettings(bpy.types.PropertyGroup):
                                       "plays without the add-on")],
         default="handler", update=_backend_changed,
     )
+    guard_in_viewport: BoolProperty(
+        name="Guard in Viewport", **_guard_flag("show_viewport"),
+        description="Evaluate the body guard in the viewport: it costs far more per frame than the keys; "
+                    "switched off, playback is as fast as without it and renders still apply it",
+    )
+    guard_in_render: BoolProperty(name="Guard in Renders", **_guard_flag("show_render"),
+                                  description="Apply the body guard in renders")
     joints: CollectionProperty(type=KimonoJoint)
     targets: CollectionProperty(type=KimonoTarget)
 

@@ -359,3 +359,32 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     fidelity_ops.add_body_guard(garment, body, 0.003)  # again: the same helper, not a second one
     assert [o.name for o in bpy.data.objects if "Exposed" in o.name] == ["Body Exposed Skin"]
     assert helper.modifiers[0].node_group == tree and len(tree.nodes) > 5  # rebuilt in place
+
+
+def test_the_guard_switches_for_viewport_and_renders_are_its_modifiers(example):
+    example.import_targets()
+    garment, settings = example.garment, example.garment.kimono
+    assert not settings.guard_in_viewport and not settings.guard_in_render  # no guard yet
+    settings.guard_in_viewport = False  # nothing to switch: no error, nothing made
+    assert fidelity_ops.guard_modifiers(garment) == []
+    from test_panel import draw
+
+    def shown():
+        return [args[1] for name, args, kwargs in draw(bpy.context) if name == "prop" and len(args) > 1]
+
+    assert "guard_in_viewport" not in shown()
+    body = bpy.data.objects.new("Body", bpy.data.meshes.new("Body"))
+    bpy.context.scene.collection.objects.link(body)
+    fidelity_ops.add_body_guard(garment, body)
+    guard = fidelity_ops.guard_modifiers(garment)
+    assert settings.guard_in_viewport and settings.guard_in_render
+    settings.guard_in_viewport = False
+    assert not any(m.show_viewport for m in guard) and all(m.show_render for m in guard)
+    assert not settings.guard_in_viewport and settings.guard_in_render
+    guard[0].show_viewport = True  # switched in the modifier stack: one on is not the guard on
+    assert not settings.guard_in_viewport
+    settings.guard_in_viewport = True
+    assert all(m.show_viewport for m in guard)
+    settings.guard_in_render = False
+    assert not any(m.show_render for m in guard)
+    assert {"guard_in_viewport", "guard_in_render"} <= set(shown())  # the tab shows them with a guard
