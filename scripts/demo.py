@@ -13,9 +13,9 @@ Writes under one folder, which must be new or empty unless ``--overwrite`` is gi
     evaluate.jsonl         per-frame rotations, distances, ratios and key values
     live/ live.mp4         the shape keys driven
     skinning/ skinning.mp4 skinning only
-    cloth/ cloth.mp4       Blender's cloth simulation of the same garment (sample kimono)
+    cloth.blend, cloth/, cloth.mp4   Blender's cloth simulation of the same garment (sample kimono)
     mocap/ mocap.mp4       driven by CMU motion capture clip 01_01 (sample kimono)
-    contact_sheet.png, ratios.png, mocap_ratios.png
+    contact_sheet.png, ratios.png, mocap_contact_sheet.png, mocap_ratios.png
 """
 import argparse
 import json
