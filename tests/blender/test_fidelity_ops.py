@@ -17,12 +17,17 @@ KIMONO = os.path.join(REPO, "assets", "kimono")
 CLI = os.path.join(REPO, "scripts", "kimono_cli.py")
 
 
+def _chosen_by_core(garment, fit):
+    """What ``fit`` (a ``fidelity.auto_*``) chooses for the garment, with its database and regions."""
+    database = runtime.database_of(garment)
+    deltas, weights = fidelity_ops.key_space(garment, database)
+    return database, weights, fit(database, deltas, weights)
+
+
 def test_operator_sets_the_thresholds_core_chooses(example):
     example.import_targets()
     garment = example.garment
-    database = runtime.database_of(garment)
-    deltas, weights = fidelity_ops.key_space(garment, database)
-    expected = fidelity.auto_thresholds(database, deltas, weights)
+    *_, expected = _chosen_by_core(garment, fidelity.auto_thresholds)
     assert bpy.ops.kimono.auto_thresholds() == {"FINISHED"}
     for joint in garment.kimono.joints:
         assert joint.threshold == pytest.approx(expected[joint.name]["threshold"], rel=1e-6)
@@ -35,9 +40,7 @@ def test_operator_sets_the_powers_core_chooses_and_keeps_the_mode(example):
     example.import_targets()
     garment = example.garment
     garment.kimono.mode = "smooth"
-    database = runtime.database_of(garment)
-    deltas, weights = fidelity_ops.key_space(garment, database)
-    expected = fidelity.auto_powers(database, deltas, weights)
+    *_, expected = _chosen_by_core(garment, fidelity.auto_powers)
     assert bpy.ops.kimono.auto_powers() == {"FINISHED"}
     assert garment.kimono.mode == "smooth"
     for joint in garment.kimono.joints:
@@ -51,9 +54,7 @@ def test_operator_sets_the_powers_core_chooses_and_keeps_the_mode(example):
 def test_operator_splits_overlapping_regions_as_core_chooses(example):
     example.import_targets()
     garment = example.garment
-    database = runtime.database_of(garment)
-    deltas, weights = fidelity_ops.key_space(garment, database)
-    expected = fidelity.auto_regions(database, deltas, weights)
+    database, weights, expected = _chosen_by_core(garment, fidelity.auto_regions)
     assert expected["overlapping"] > 0 and expected["error_mm"] < expected["current_error_mm"]
     assert bpy.ops.kimono.auto_regions() == {"FINISHED"}
     _, written = fidelity_ops.key_space(garment, database)

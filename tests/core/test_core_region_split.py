@@ -57,13 +57,18 @@ def test_where_the_cases_cannot_tell_the_joints_apart_the_split_stays():
     np.testing.assert_allclose(found, current, atol=1e-12)
 
 
-@given(st.integers(0, 10_000), st.integers(2, 4))
-def test_the_split_keeps_totals_and_beats_every_other_split(seed, joints):
+def random_regions(seed, joints, vertices=12):
+    """A generator, regions of ``joints`` summing to at most 1 (some 0), and 5 cases' predictions."""
     rng = np.random.default_rng(seed)
-    vertices = 12
     current = rng.uniform(0, 1, size=(vertices, joints)) * (rng.uniform(size=(vertices, joints)) < 0.7)
     current /= np.maximum(1.0, current.sum(axis=1, keepdims=True))
-    predictions = rng.normal(size=(5, joints, vertices, 3))
+    return rng, current, rng.normal(size=(5, joints, vertices, 3))
+
+
+@given(st.integers(0, 10_000), st.integers(2, 4))
+def test_the_split_keeps_totals_and_beats_every_other_split(seed, joints):
+    rng, current, predictions = random_regions(seed, joints)
+    vertices = len(current)
     truths = rng.normal(size=(5, vertices, 3))
     gram, cross = normal_equations(predictions, truths)
     found = regions.best_split(current, gram, cross, ridge=0.0)
@@ -80,11 +85,8 @@ def test_the_split_keeps_totals_and_beats_every_other_split(seed, joints):
 
 @given(st.integers(0, 10_000), st.integers(2, 4))
 def test_weights_free_in_the_box_beat_every_other_point_of_it(seed, joints):
-    rng = np.random.default_rng(seed)
-    vertices = 12
-    current = rng.uniform(0, 1, size=(vertices, joints)) * (rng.uniform(size=(vertices, joints)) < 0.7)
-    current /= np.maximum(1.0, current.sum(axis=1, keepdims=True))
-    predictions = rng.normal(size=(5, joints, vertices, 3))
+    rng, current, predictions = random_regions(seed, joints)
+    vertices = len(current)
     truths = 1.5 * predictions.sum(axis=1) + rng.normal(size=(5, vertices, 3))  # wants more than 1 in all
     gram, cross = normal_equations(predictions, truths)
     found = regions.best_split(current, gram, cross, ridge=0.0, keep_totals=False)
