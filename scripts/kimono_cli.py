@@ -456,14 +456,11 @@ def _simulate_physics(scene, end):
 def skinning_only(garments):
     """Skinning alone, for comparison: live driving off, every target at 0 and the body guard
     off (what the garment does without this add-on)."""
-    from kimono_addon.blender import fidelity_ops
-
     for garment in garments:
-        garment.kimono.enabled = False
-        for target in garment.kimono.targets:
+        settings = garment.kimono
+        settings.enabled = settings.guard_in_viewport = settings.guard_in_render = False
+        for target in settings.targets:
             garment.data.shape_keys.key_blocks[target.name].value = 0.0
-        for modifier in fidelity_ops.guard_modifiers(garment):
-            modifier.show_viewport = modifier.show_render = False
 
 
 # EEVEE's identifier is BLENDER_EEVEE_NEXT in Blender 4.2-4.5 and BLENDER_EEVEE again from 5.0.
