@@ -8,7 +8,8 @@ retargeted onto the kimono's armature. Ways: ``skinning``, ``nearest``, ``paper`
 ``smooth_rest`` (see ``scripts/accuracy.py``) and ``fitted`` (mode ``fitted``, power 0.5);
 ``paper_regions`` and ``smooth_regions``, on a copy of the garment whose regions **Automatic
 Regions** has split anew (``kimono.auto_regions``), and ``paper_regions_guard`` the same with the
-body guard's defaults; and
+body guard's defaults, ``paper_regions_guard_regions`` with the guard on the joints' regions
+only (the demo's scene); and
 with the body guard (``kimono.add_body_guard``): ``paper_guard`` and ``smooth_guard`` (its
 default: the whole garment, a Shrinkwrap against the body's exposed skin, then the ray test),
 ``smooth_guard_regions`` (the joints' regions only), ``smooth_guard_no_rays`` (the Shrinkwrap
@@ -44,10 +45,10 @@ import accuracy  # noqa: E402
 
 WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "fitted", "paper_regions", "smooth_regions",
         "paper_guard", "smooth_guard", "smooth_guard_regions", "smooth_guard_no_rays", "smooth_guard_body",
-        "paper_regions_guard")
+        "paper_regions_guard", "paper_regions_guard_regions")
 # Played on a copy of the garment whose regions Automatic Regions has split anew
 # (fidelity_ops.choose_regions, in the garment's mode), with its own body guard.
-REGION_WAYS = ("paper_regions", "smooth_regions", "paper_regions_guard")
+REGION_WAYS = ("paper_regions", "smooth_regions", "paper_regions_guard", "paper_regions_guard_regions")
 FITTED_POWER = 0.5  # mode fitted's power for every joint, as scripts/accuracy.py fits it
 # With the body guard on: the mode, then fidelity_ops.switch_body_guard's settings: whether the
 # guard is limited to the regions, whether it targets the body's exposed skin (the default) or
@@ -56,7 +57,8 @@ GUARDED = {"paper_guard": ("paper", False, True, True), "smooth_guard": ("smooth
            "smooth_guard_regions": ("smooth", True, True, True),
            "smooth_guard_no_rays": ("smooth", False, True, False),
            "smooth_guard_body": ("smooth", False, False, False),
-           "paper_regions_guard": ("paper", False, True, True)}
+           "paper_regions_guard": ("paper", False, True, True),
+           "paper_regions_guard_regions": ("paper", True, True, True)}  # the demo's
 CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
 
