@@ -6,6 +6,7 @@ shapes, manifest, base.blend) deterministically with headless Blender (bpy wheel
     python scripts/build_assets.py --only-base        # body + kimono + rest settle only
     python scripts/build_assets.py --only ShoulderLeft_39 --only V3_A45
     python scripts/build_assets.py --render-only      # contact sheets of what is built
+    python scripts/build_assets.py --eri-edge-only    # the collar's colour edge in base.blend only
     python scripts/build_assets.py --from-anny-wheel anny-0.6.2-py3-none-any.whl
                                                      # re-derive assets/kimono/body/
 """
@@ -72,6 +73,54 @@ def material(name, rgba):
     return m
 
 
+KIMONO_RGBA, ERI_RGBA = (0.13, 0.22, 0.50, 1), (0.92, 0.90, 0.84, 1)
+
+
+def eri_edge(me, km):
+    """The eri's colour edge, straight: its faces (material Eri) and the Kimono's both shade
+    by the per-vertex attribute ``eri_side`` (metres inside the band), white above 0. Faces
+    are in the band or not, so by the material alone its slanted inner edge is a staircase
+    of the lattice's cells; the attribute, interpolated across each face, is not. The
+    viewport colours (Workbench) stay per material."""
+    attribute = me.attributes.get("eri_side") or me.attributes.new("eri_side", "FLOAT", "POINT")
+    attribute.data.foreach_set("value", km.eri_side.astype(np.float32))
+    for name in ("Kimono", "Eri"):
+        m = me.materials[name]
+        m.use_nodes = True
+        nodes, link = m.node_tree.nodes, m.node_tree.links.new
+        nodes.clear()
+        side = nodes.new("ShaderNodeAttribute")
+        side.attribute_name = "eri_side"
+        inside = nodes.new("ShaderNodeMath")
+        inside.operation = "GREATER_THAN"
+        inside.inputs[1].default_value = 0.0
+        link(side.outputs["Fac"], inside.inputs[0])
+        colour = nodes.new("ShaderNodeMix")
+        colour.data_type = "RGBA"
+        link(inside.outputs[0], colour.inputs[0])  # Factor
+        colour.inputs[6].default_value, colour.inputs[7].default_value = KIMONO_RGBA, ERI_RGBA  # A, B (colour)
+        # A diffuse BSDF: what Cycles renders a material without nodes with.
+        shader = nodes.new("ShaderNodeBsdfDiffuse")
+        link(colour.outputs[2], shader.inputs["Color"])
+        link(shader.outputs[0], nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
+
+
+def refresh_eri_edge():
+    """``eri_edge`` on the existing base.blend, its geometry untouched: the kimono is cut again
+    (deterministic, no simulation) for its ``eri_side``, which must agree with the faces'
+    materials before anything is saved."""
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+    ob = bpy.data.objects["Kimono"]
+    km = kimonolib.build_kimono(bpy.data.objects["Body"], bpy.data.objects["Armature"])
+    index = np.empty(len(ob.data.polygons), dtype=np.int64)
+    ob.data.polygons.foreach_get("material_index", index)
+    if len(km.verts) != len(ob.data.vertices) or not np.array_equal(index, km.face_mat):
+        sys.exit("the kimono cut again does not match base.blend: rebuild the assets instead")
+    eri_edge(ob.data, km)
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.join(OUT, "base.blend"), compress=True)
+    log("base.blend: eri edge refreshed")
+
+
 def build_base(quality):
     reset_scene()
     data = bodylib.BodyData(BODY_DIR)
@@ -85,10 +134,10 @@ def build_base(quality):
     me = bpy.data.meshes.new("Kimono")
     me.from_pydata(km.verts.tolist(), [], [list(f) for f in km.faces])
     me.update()
-    for nm, c in (("Kimono", (0.13, 0.22, 0.50, 1)), ("Obi", (0.78, 0.58, 0.18, 1)),
-                  ("Eri", (0.92, 0.90, 0.84, 1))):
+    for nm, c in (("Kimono", KIMONO_RGBA), ("Obi", (0.78, 0.58, 0.18, 1)), ("Eri", ERI_RGBA)):
         me.materials.append(material(nm, c))
     me.polygons.foreach_set("material_index", km.face_mat.tolist())
+    eri_edge(me, km)
     for p in me.polygons:
         p.use_smooth = True
     ob = bpy.data.objects.new("Kimono", me)
@@ -207,7 +256,12 @@ def main():
     ap.add_argument("--render-only", action="store_true")
     ap.add_argument("--no-render", action="store_true")
     ap.add_argument("--from-anny-wheel", help="re-derive assets/kimono/body from the anny wheel")
+    ap.add_argument("--eri-edge-only", action="store_true",
+                    help="only refresh the eri's colour edge in the existing base.blend (see eri_edge)")
     a = ap.parse_args()
+    if a.eri_edge_only:
+        refresh_eri_edge()
+        return
 
     if a.from_anny_wheel:
         bodylib.derive_from_wheel(a.from_anny_wheel, BODY_DIR)

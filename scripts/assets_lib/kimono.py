@@ -70,6 +70,7 @@ class Kimono:
         self.faces = None   # list of tuples
         self.face_mat = None  # 0 kimono, 1 obi, 2 eri
         self.pin = None     # (n,) in [0,1]
+        self.eri_side = None  # (n,) metres inside the eri band's edge (negative outside): the shader's
         self.layer = None   # (n,) 0 back, 1 front-left, 2 front-right (shared -> 0)
         self.lattice = None  # (n,2) int (i, j)
         self.region = None  # (n,) 0 torso, 1 left sleeve, -1 right sleeve
@@ -351,9 +352,11 @@ def build_kimono(body_obj, arm_obj, params=None):
     # ---- regions, materials, pin group ---------------------------------------------
     region = np.where(ax > W + 0.5 * h, np.sign(X), 0).astype(int)
     # eri: along the back neckline and the front edges down to the obi
-    eri = np.zeros(n, bool)
-    back_neck = (L == 0) & (ax < xn + 0.03) & (Jj * h < p["eri_width"]) & ~isj
-    eri |= back_neck
+    # eri_side: how far inside the band's inner edge (metres; continuous, so that the colour
+    # edge can run straight across the faces instead of along them)
+    eri_side = np.full(n, -p["eri_width"])
+    back = (L == 0) & (ax < xn + 0.03) & ~isj
+    eri_side[back] = p["eri_width"] - Jj[back] * h
     for k in range(n):
         if L[k] == 0 or Z[k] < obi_lo:
             continue
@@ -363,8 +366,8 @@ def build_kimono(body_obj, arm_obj, params=None):
         slope = (xn + p["overlap"]) / max(z_vtop - z_vbot, 1e-6)
         if Z[k] > z_vbot:
             dx = dx / math.sqrt(1 + slope * slope)
-        if dx < p["eri_width"]:
-            eri[k] = True
+        eri_side[k] = p["eri_width"] - dx
+    eri = eri_side > 0
     pin = (in_obi | eri).astype(float)
 
     face_mat = []
@@ -382,6 +385,7 @@ def build_kimono(body_obj, arm_obj, params=None):
     km.faces = faces
     km.face_mat = np.array(face_mat)
     km.pin = pin
+    km.eri_side = eri_side
     km.layer = L
     km.lattice = meta[:, 1:]
     km.region = region

@@ -235,6 +235,22 @@ def test_base_vertex_groups(scene):
     assert len({find(i) for i in range(n)}) == 1
 
 
+def test_the_eri_edge_runs_across_the_faces(scene):
+    """The collar's colour comes from ``eri_side`` (build_assets.eri_edge): positive on the
+    eri faces' vertices, and the Kimono and Eri materials both shade by it."""
+    me = scene.objects["Kimono"].data
+    side = np.empty(len(me.vertices))
+    me.attributes["eri_side"].data.foreach_get("value", side)
+    materials = [m.name for m in me.materials]
+    inside = [np.count_nonzero(side[list(p.vertices)] > 0) for p in me.polygons]
+    eri = [count for p, count in zip(me.polygons, inside) if materials[p.material_index] == "Eri"]
+    assert eri and min(eri) >= 3  # an eri face has at most one corner outside the band
+    assert any(0 < count < 4 for count in inside)  # faces the edge crosses
+    for name in ("Kimono", "Eri"):
+        nodes = me.materials[name].node_tree.nodes
+        assert [n.attribute_name for n in nodes if n.type == "ATTRIBUTE"] == ["eri_side"], name
+
+
 # ---------------------------------------------------------------- shapes
 def test_topology_of_every_shape(rest, shapes):
     for name, ((v, f), _) in shapes.items():
