@@ -63,8 +63,9 @@ ASSETS = os.path.join(REPO, "assets", "kimono")
 WAYS = ("skinning", "nearest", "paper", "smooth", "paper_auto", "smooth_auto", "smooth_rest")
 FITTED = ("fitted_cv", "fitted_one_cv", "fitted_auto")  # mode fitted: see the docstring
 WHAT_IFS = ("rbf_loo", "fitted_scales")  # kimono_addon.core.kernels: see the docstring
-# fidelity.auto_regions, and the ratios' mode: see the docstring
-REGION_WAYS = {"paper_regions": "paper", "smooth_regions": "smooth", "paper_regions_free": "paper"}
+# fidelity.auto_regions: the ratios' mode, and whether the fit keeps each vertex's total (see the docstring)
+REGION_WAYS = {"paper_regions": ("paper", True), "smooth_regions": ("smooth", True),
+               "paper_regions_free": ("paper", False)}
 SCALES_POWER = 0.5  # fitted_scales' power on every joint
 
 
@@ -210,8 +211,8 @@ def main(argv=None):
             "fitted_scales": lambda rotations, k: kernels.scaled_database_ratios(base_db, rotations, scales,
                                                                                  SCALES_POWER, k),
         }
-        auto_regions = {way: fidelity.auto_regions(databases[mode], deltas, weights, keep_totals=not way.endswith("_free"))
-                        for way, mode in REGION_WAYS.items()}
+        auto_regions = {way: fidelity.auto_regions(databases[mode], deltas, weights, keep_totals=keep)
+                        for way, (mode, keep) in REGION_WAYS.items()}
         region_scales = {way: key_region_scales(base_db, weights, fit["weights"]) for way, fit in auto_regions.items()}
         cases, missing = [], []
         validation_path = os.path.join(ASSETS, "validation.json")
@@ -254,7 +255,7 @@ def main(argv=None):
                 elif way in what_ifs:
                     r = what_ifs[way](rotations, held_out)
                 elif way in region_scales:
-                    r = way_ratios(databases, REGION_WAYS[way], rotations, held_out)
+                    r = way_ratios(databases, REGION_WAYS[way][0], rotations, held_out)
                 else:
                     r = way_ratios(databases, way, rotations, held_out)
                 way_cols = cols * region_scales[way][:, :, None] if way in region_scales else cols

@@ -70,7 +70,7 @@ class Kimono:
         self.faces = None   # list of tuples
         self.face_mat = None  # 0 kimono, 1 obi, 2 eri
         self.pin = None     # (n,) in [0,1]
-        self.eri_side = None  # (n,) metres inside the eri band's edge (negative outside): the shader's
+        self.eri_side = None  # (n,) metres inside the eri band's inner edge, negative outside
         self.layer = None   # (n,) 0 back, 1 front-left, 2 front-right (shared -> 0)
         self.lattice = None  # (n,2) int (i, j)
         self.region = None  # (n,) 0 torso, 1 left sleeve, -1 right sleeve

@@ -33,7 +33,7 @@ def test_the_demo_runs_every_step_on_the_sample_kimono(tmp_path):
     # The scene it built carries the guard, on the regions; the cloth copy has it switched off.
     bpy.ops.wm.open_mainfile(filepath=str(out / "scene.blend"))
     guard = fidelity_ops.guard_modifiers(bpy.data.objects["Kimono"])
-    assert [m.vertex_group for m in guard[:1]] == [fidelity_ops.GUARD] and all(m.show_render for m in guard)
+    assert len(guard) == 2 and guard[0].vertex_group == fidelity_ops.GUARD and all(m.show_render for m in guard)
     bpy.ops.wm.open_mainfile(filepath=str(out / "cloth.blend"))
     garment = bpy.data.objects["Kimono"]
     assert not any(m.show_render for m in fidelity_ops.guard_modifiers(garment))
