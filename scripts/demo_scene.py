@@ -87,9 +87,7 @@ def stage():
         light.data.angle = math.radians(8)
         light.rotation_euler = [math.radians(a) for a in rotation]
         scene.collection.objects.link(light)
-    world = scene.world or bpy.data.worlds.new("DemoWorld")
-    scene.world = world
-    world.color = (0.18, 0.18, 0.2)
+    kimono_cli.set_world_color(scene, (0.18, 0.18, 0.2), "DemoWorld")
 
 
 def main():

@@ -528,8 +528,23 @@ def _ensure_camera_and_light(scene, garments):
         light.rotation_euler = (math.radians(50), math.radians(10), math.radians(30))
         scene.collection.objects.link(light)
     if scene.world is None:
-        scene.world = bpy.data.worlds.new("KimonoWorld")
-    scene.world.color = (0.05, 0.05, 0.06)
+        set_world_color(scene, (0.05, 0.05, 0.06), "KimonoWorld")
+
+
+def set_world_color(scene, color, name="KimonoWorld"):
+    """Give ``scene`` a plain background of ``color`` (made if it has no world), the same in
+    every Blender: 4.x renders a world without nodes in its colour, but 5.0 gives every world a
+    Background node of its own default grey, so the colour goes on that node too."""
+    import bpy
+
+    world = scene.world or bpy.data.worlds.new(name)
+    scene.world = world
+    world.color = color  # Workbench and the viewport read this
+    if world.node_tree is None:
+        world.use_nodes = True  # 4.x; in 5.0 every world already has its nodes
+    background = next(n for n in world.node_tree.nodes if n.type == "BACKGROUND")
+    background.inputs["Color"].default_value = (*color, 1.0)
+    return world
 
 
 def encode_mp4(frame_paths, out_path, fps):

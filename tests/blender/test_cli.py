@@ -182,3 +182,23 @@ def test_render_with_eevee_headless(scene, tmp_path):
     cli("render", scene, "--frames", "5:5", "--engine", "EEVEE", "--resolution", "32x24", "--samples", "1",
         "--out-dir", tmp_path)
     assert os.path.getsize(tmp_path / "frame_0005.png") > 100
+
+
+def test_the_world_colour_is_what_renders_in_every_blender(blank, tmp_path):
+    import bpy
+    import numpy as np
+
+    import kimono_cli
+
+    scene = blank
+    scene.world = bpy.data.worlds.new("Old")  # 5.0 gives it a grey Background node of its own
+    kimono_cli.set_world_color(scene, (0.4, 0.02, 0.02))
+    scene.camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(scene.camera)
+    kimono_cli.set_engine(scene, "CYCLES")
+    scene.cycles.samples = 1
+    scene.render.resolution_x, scene.render.resolution_y = 8, 6
+    scene.render.filepath = str(tmp_path / "world.png")
+    bpy.ops.render.render(write_still=True)
+    red, green, blue = np.array(bpy.data.images.load(scene.render.filepath).pixels[:]).reshape(-1, 4)[:, :3].mean(axis=0)
+    assert red > 2 * green and red > 2 * blue
