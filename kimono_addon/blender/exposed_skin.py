@@ -28,14 +28,18 @@ def helper_name(body):
     return f"{body.name} Exposed Skin"
 
 
+def is_helper(obj):
+    return obj.modifiers.get(MODIFIER) is not None
+
+
 def exposed_skin(body):
     """The helper object for ``body`` (made on first use, reused after, also when the body has
     been renamed): a mesh object at the world origin whose geometry nodes give ``body``'s posed
     surface without its buried skin."""
     tree = node_groups.tagged_tree(TREE, TAG, VERSION, [("Body", "NodeSocketObject")], _build)
     socket = node_groups.input_identifier(tree, "Body")
-    helper = next((obj for obj in bpy.data.objects if obj.modifiers.get(MODIFIER) is not None
-                   and obj.modifiers[MODIFIER].get(socket) == body), None)
+    helper = next((obj for obj in bpy.data.objects if is_helper(obj) and obj.modifiers[MODIFIER].get(socket) == body),
+                  None)
     if helper is None:
         name = helper_name(body)
         helper = bpy.data.objects.new(name, bpy.data.meshes.new(name))

@@ -151,6 +151,36 @@ def guard_modifiers(garment):
     return [m for m in garment.modifiers if m.name in (GUARD, guard_rays.MODIFIER)]
 
 
+def remove_body_guard(garment):
+    """Take ``garment``'s body guard off: its two modifiers, its vertex group, and its
+    exposed-skin helper unless another object's guard still uses it. False when it had none."""
+    guard = guard_modifiers(garment)
+    helpers = {obj for m in guard for obj in _objects_used(m) if exposed_skin.is_helper(obj)}
+    for modifier in guard:
+        garment.modifiers.remove(modifier)
+    group = garment.vertex_groups.get(GUARD)
+    if group is not None:
+        garment.vertex_groups.remove(group)
+    for helper in helpers:
+        if not any(helper in _objects_used(m) for obj in bpy.data.objects for m in obj.modifiers):
+            mesh = helper.data
+            bpy.data.objects.remove(helper)
+            if mesh.users == 0:
+                bpy.data.meshes.remove(mesh)
+    garment.update_tag()
+    return bool(guard)
+
+
+def _objects_used(modifier):
+    """The objects a modifier points at: a Shrinkwrap's target, a geometry nodes modifier's
+    object inputs."""
+    if modifier.type == "SHRINKWRAP":
+        return {modifier.target} - {None}
+    if modifier.type == "NODES":
+        return {value for value in modifier.values() if isinstance(value, bpy.types.Object)}
+    return set()
+
+
 def selected_body(garment, selected):
     """The one selected mesh other than ``garment`` (the usual pick: garment active, body
     selected too), else None."""
@@ -217,6 +247,23 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class KIMONO_OT_remove_body_guard(bpy.types.Operator):
+    """Take the body guard off the garment: its modifiers, its vertex group, and its exposed-skin helper when no other garment's guard uses it"""
+
+    bl_idname = "kimono.remove_body_guard"
+    bl_label = "Remove Body Guard"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return context.object is not None and bool(guard_modifiers(context.object))
+
+    def execute(self, context):
+        remove_body_guard(context.object)
+        self.report({"INFO"}, f"{context.object.name!r} has no body guard now")
+        return {"FINISHED"}
+
+
 class _ChooseOperator:
     bl_options = {"REGISTER", "UNDO"}
     choose = None
@@ -261,4 +308,5 @@ class KIMONO_OT_auto_powers(_ChooseOperator, bpy.types.Operator):
     choose = staticmethod(choose_powers)
 
 
-classes = (KIMONO_OT_auto_thresholds, KIMONO_OT_auto_powers, KIMONO_OT_auto_regions, KIMONO_OT_add_body_guard)
+classes = (KIMONO_OT_auto_thresholds, KIMONO_OT_auto_powers, KIMONO_OT_auto_regions, KIMONO_OT_add_body_guard,
+           KIMONO_OT_remove_body_guard)

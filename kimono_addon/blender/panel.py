@@ -51,6 +51,7 @@ class KIMONO_PT_garment(bpy.types.Panel):
             row.label(text="Body Guard in")
             row.prop(settings, "guard_in_viewport", text="Viewport", toggle=True)
             row.prop(settings, "guard_in_render", text="Renders", toggle=True)
+            row.operator("kimono.remove_body_guard", text="", icon="X")
         self._draw_joints(layout, garment, settings)
         if settings.targets:
             ui = context.window_manager.kimono_ui

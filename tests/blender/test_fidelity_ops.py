@@ -389,3 +389,25 @@ def test_the_guard_switches_for_viewport_and_renders_are_its_modifiers(example):
     settings.guard_in_render = False
     assert not any(m.show_render for m in guard)
     assert {"guard_in_viewport", "guard_in_render"} <= set(shown())  # the tab shows them with a guard
+
+
+def test_removing_the_guard_takes_off_all_it_added_and_leaves_a_shared_helper(blank):
+    body = _trunk_and_arm()
+    cloth = _mesh_object("Cloth", [(0.45, 0.0, 0.0), (0.0, 0.0, 1.5)], [])
+    other = _mesh_object("Other", [(0.0, 0.45, 0.0)], [])
+    cloth.vertex_groups.new(name="KimonoBodyGuard")  # as Regions Only leaves it
+    for garment in (cloth, other):
+        fidelity_ops.add_body_guard(garment, body, 0.003)
+    helper = bpy.data.objects["Body Exposed Skin"]
+    assert _evaluated(cloth)[0][0] == pytest.approx(0.643, abs=1e-5)
+    bpy.context.view_layer.objects.active = cloth
+    assert bpy.ops.kimono.remove_body_guard() == {"FINISHED"}
+    assert fidelity_ops.guard_modifiers(cloth) == [] and "KimonoBodyGuard" not in cloth.vertex_groups
+    assert _evaluated(cloth)[0] == pytest.approx((0.45, 0.0, 0.0))  # back where the cloth put it
+    assert bpy.data.objects.get("Body Exposed Skin") == helper  # the other garment's guard uses it
+    assert _evaluated(other)[0][1] > 0.6  # still guarded
+    assert not bpy.ops.kimono.remove_body_guard.poll()  # nothing left to remove
+    assert fidelity_ops.remove_body_guard(other)
+    assert "Body Exposed Skin" not in bpy.data.objects and "Body Exposed Skin" not in bpy.data.meshes
+    assert not fidelity_ops.remove_body_guard(other)
+    assert {o.name for o in bpy.data.objects} == {"Body", "Cloth", "Other"}
