@@ -6,7 +6,7 @@ shapes, manifest, base.blend) deterministically with headless Blender (bpy wheel
     python scripts/build_assets.py --only-base        # body + kimono + rest settle only
     python scripts/build_assets.py --only ShoulderLeft_39 --only V3_A45
     python scripts/build_assets.py --render-only      # contact sheets of what is built
-    python scripts/build_assets.py --eri-edge-only    # the collar's colour edge in base.blend only
+    python scripts/build_assets.py --refresh-base     # base.blend's collar edge and bone weights only
     python scripts/build_assets.py --from-anny-wheel anny-0.6.2-py3-none-any.whl
                                                      # re-derive assets/kimono/body/
 """
@@ -105,20 +105,60 @@ def eri_edge(me, km):
         link(shader.outputs[0], nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
 
 
-def refresh_eri_edge():
-    """``eri_edge`` on the existing base.blend, its geometry untouched: the kimono is cut again
-    (deterministic, no simulation) for its ``eri_side``, which must agree with the faces'
-    materials before anything is saved."""
-    bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
-    ob = bpy.data.objects["Kimono"]
-    km = kimonolib.build_kimono(bpy.data.objects["Body"], bpy.data.objects["Armature"])
+REGIONS = ("ShoulderLeft", "ShoulderRight", "ElbowLeft", "ElbowRight")
+
+
+def set_skin_weights(ob, km, body, arm):
+    """The kimono's bone vertex groups from the body's weights (``kimonolib.skin_weights``),
+    made anew; returns the joints' region weights they give."""
+    bones = [b.name for b in arm.data.bones]
+    body_W = group_weights(body, bones)
+    W = kimonolib.skin_weights(km, body, bones, body_W)
+    for j, b in enumerate(bones):
+        if b in ob.vertex_groups:
+            ob.vertex_groups.remove(ob.vertex_groups[b])
+        nz = np.nonzero(W[:, j] > 0)[0]
+        if len(nz) == 0:
+            continue
+        vg = ob.vertex_groups.new(name=b)
+        for i in nz:
+            vg.add([int(i)], float(W[i, j]), "REPLACE")
+    return kimonolib.region_weights(km, bones, W)
+
+
+def group_weights(ob, names):
+    """(vertices, len(names)) weights of ``ob``'s vertex groups ``names`` (0 where absent)."""
+    column = {g.index: names.index(g.name) for g in ob.vertex_groups if g.name in names}
+    W = np.zeros((len(ob.data.vertices), len(names)))
+    for v in ob.data.vertices:
+        for g in v.groups:
+            if g.group in column:
+                W[v.index, column[g.group]] = g.weight
+    return W
+
+
+def refresh_base():
+    """What base.blend derives from the kimono's cut without simulating, made again on the
+    existing file, its geometry untouched: the eri's colour edge (``eri_edge``) and the bone
+    weights (``set_skin_weights``).  The kimono is cut again (deterministic); its faces'
+    materials and the joints' regions must agree with the file's, since the targets were
+    simulated with them, before anything is saved."""
+    path = os.path.join(OUT, "base.blend")
+    bpy.ops.wm.open_mainfile(filepath=path)
+    ob, arm = bpy.data.objects["Kimono"], bpy.data.objects["Armature"]
+    km = kimonolib.build_kimono(bpy.data.objects["Body"], arm)
     index = np.empty(len(ob.data.polygons), dtype=np.int64)
     ob.data.polygons.foreach_get("material_index", index)
     if len(km.verts) != len(ob.data.vertices) or not np.array_equal(index, km.face_mat):
         sys.exit("the kimono cut again does not match base.blend: rebuild the assets instead")
+    before = group_weights(ob, list(REGIONS))
+    regions = set_skin_weights(ob, km, bpy.data.objects["Body"], arm)
+    after = np.stack([np.where(regions[g] > 1e-4, regions[g], 0.0) for g in REGIONS], axis=1)
+    if not np.allclose(before, after, atol=1e-6):
+        sys.exit("the joints' regions came out other than base.blend's: rebuild the assets instead")
     eri_edge(ob.data, km)
-    bpy.ops.wm.save_as_mainfile(filepath=os.path.join(OUT, "base.blend"), compress=True)
-    log("base.blend: eri edge refreshed")
+    bpy.ops.wm.save_as_mainfile(filepath=path, compress=True)
+    log("base.blend: eri edge and bone weights refreshed")
 
 
 def build_base(quality):
@@ -143,23 +183,8 @@ def build_base(quality):
     ob = bpy.data.objects.new("Kimono", me)
     bpy.context.scene.collection.objects.link(ob)
 
-    # skinning: weights from the body
-    bones = [b.name for b in arm.data.bones]
-    body_W = np.zeros((len(body.data.vertices), len(bones)))
-    gi = {g.index: bones.index(g.name) for g in body.vertex_groups}
-    for v in body.data.vertices:
-        for g in v.groups:
-            body_W[v.index, gi[g.group]] = g.weight
-    W = kimonolib.skin_weights(km, body, bones, body_W)
-    for j, b in enumerate(bones):
-        nz = np.nonzero(W[:, j] > 0)[0]
-        if len(nz) == 0:
-            continue
-        vg = ob.vertex_groups.new(name=b)
-        for i in nz:
-            vg.add([int(i)], float(W[i, j]), "REPLACE")
-    regions = kimonolib.region_weights(km, bones, W)
-    for g in ("ShoulderLeft", "ShoulderRight", "ElbowLeft", "ElbowRight"):
+    regions = set_skin_weights(ob, km, body, arm)
+    for g in REGIONS:
         vg = ob.vertex_groups.new(name=g)
         for i in np.nonzero(regions[g] > 1e-4)[0]:
             vg.add([int(i)], float(regions[g][i]), "REPLACE")
@@ -256,11 +281,12 @@ def main():
     ap.add_argument("--render-only", action="store_true")
     ap.add_argument("--no-render", action="store_true")
     ap.add_argument("--from-anny-wheel", help="re-derive assets/kimono/body from the anny wheel")
-    ap.add_argument("--eri-edge-only", action="store_true",
-                    help="only refresh the eri's colour edge in the existing base.blend (see eri_edge)")
+    ap.add_argument("--refresh-base", action="store_true",
+                    help="only make the eri's colour edge and the bone weights again in the existing "
+                         "base.blend (see refresh_base)")
     a = ap.parse_args()
-    if a.eri_edge_only:
-        refresh_eri_edge()
+    if a.refresh_base:
+        refresh_base()
         return
 
     if a.from_anny_wheel:

@@ -4,7 +4,7 @@ skinning alone and Blender's cloth simulation, and the same kimono driven by mot
     python scripts/demo.py [--out-dir out/demo] [--engine CYCLES] [--resolution 480x360] ...
 
 Every step goes through the product as a user runs it: the importer (``kimono_cli.py build``,
-with Automatic Regions and the body guard on the joints' regions for the sample kimono),
+with Automatic Regions and the body guard for the sample kimono),
 ``evaluate``, ``render`` (``--bvh`` for the capture clip). The sample kimono in
 ``assets/kimono/`` is used when it is complete, else the small built-in example garment.
 Writes under one folder, which must be new or empty unless ``--overwrite`` is given:
@@ -69,8 +69,7 @@ def build_kimono_scene(out, frames):
     scene = os.path.join(out, "scene.blend")
     run("build the scene through the importer", CLI, "build", "--garment", "Kimono",
         "--manifest", os.path.join(KIMONO, "manifest.json"), "--armature", os.path.join(KIMONO, "base.blend"),
-        "--out", scene, "--overwrite", "--auto-regions",
-        "--body-guard", "Body", "--body-guard-regions-only")
+        "--out", scene, "--overwrite", "--auto-regions", "--body-guard", "Body")
     run("animate T-pose to A-pose", STEPS, "animate", scene, scene, "--frames", frames)
     run("place camera and lights", STEPS, "stage", scene, scene)
     return scene

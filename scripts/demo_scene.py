@@ -87,7 +87,7 @@ def stage():
         light.data.angle = math.radians(8)
         light.rotation_euler = [math.radians(a) for a in rotation]
         scene.collection.objects.link(light)
-    kimono_cli.set_world_color(scene, (0.18, 0.18, 0.2), "DemoWorld")
+    kimono_cli.set_world_color(scene, (0.05, 0.05, 0.055), "DemoWorld")
 
 
 def main():

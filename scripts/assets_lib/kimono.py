@@ -433,12 +433,30 @@ def _smooth_weights(W, rows, cols, iters, alpha=0.5):
     return W
 
 
+# Below the knee the skirt hangs from the thigh: it never follows a shin or a foot.
+LOWER_LEG = {"LeftUpLeg": ("LeftLeg", "LeftFoot", "LeftToeBase"),
+             "RightUpLeg": ("RightLeg", "RightFoot", "RightToeBase")}
+
+
+def thighs_for_shins(W, bones):
+    """``W`` with every lower-leg bone's weight moved onto its thigh."""
+    W = W.copy()
+    for thigh, lower in LOWER_LEG.items():
+        for bone in lower:
+            W[:, bones.index(thigh)] += W[:, bones.index(bone)]
+            W[:, bones.index(bone)] = 0
+    return W
+
+
 def skin_weights(km, body_obj, bones, body_W):
     """Per-vertex bone weights for the kimono (n, len(bones)).
 
     Torso/obi vertices: nearest body-surface points (torso only, 8 nearest, inverse
     distance).  Sleeve vertices: the arm at the same X (the sleeve follows the arm
-    bones, the tamoto included).  Below the hips the skirt follows the Hips bone.
+    bones, the tamoto included).  The skirt takes the body's weights like the torso, so a leg
+    stepping forward carries the panel in front of it and the middle between the legs goes half
+    way (on the hips alone the leg went through it), but the thighs' in place of the shins'
+    and feet's (``thighs_for_shins``).
     """
     from mathutils.kdtree import KDTree
 
@@ -474,11 +492,7 @@ def skin_weights(km, body_obj, bones, body_W):
         d = np.array([max(r[2], 1e-4) for r in res])
         w = 1 / d
         W[k] = (body_W[ii] * w[:, None]).sum(0) / w.sum()
-    hips = bones.index("Hips")
-    t = _smoothstep((0.86 - V[:, 2]) / 0.12)[:, None]
-    Wh = np.zeros_like(W)
-    Wh[:, hips] = 1
-    W = (1 - t) * W + t * Wh
+    W = thighs_for_shins(W, bones)
     rows, cols = _adjacency(n, km.faces)
     W = _smooth_weights(W, rows, cols, 12)
     # the garment never follows the head; the pinned collar and obi never follow the arms

@@ -235,6 +235,47 @@ def test_base_vertex_groups(scene):
     assert len({find(i) for i in range(n)}) == 1
 
 
+def test_a_thigh_stepping_forward_carries_the_skirt_in_front_of_it(scene):
+    arm, k = scene.objects["Armature"], scene.objects["Kimono"]
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+
+    def posed():
+        bpy.context.view_layer.update()
+        mesh = k.evaluated_get(depsgraph).data
+        return np.array([v.co[:] for v in mesh.vertices])
+
+    rest = posed()
+    thigh = arm.pose.bones["LeftUpLeg"]
+    knee = arm.matrix_world @ thigh.tail
+    # the skirt in front of each knee (the character faces -Y), at knee height
+    side = np.sign(knee.x)
+    near = (np.abs(rest[:, 2] - knee.z) < 0.05) & (rest[:, 1] < knee.y)
+    left = near & (np.abs(rest[:, 0] - knee.x) < 0.04)
+    right = near & (np.abs(rest[:, 0] + knee.x) < 0.04)
+    assert left.sum() > 3 and right.sum() > 3 and side != 0
+    mode, thigh.rotation_mode = thigh.rotation_mode, "QUATERNION"
+    try:
+        # 30 degrees forward about the world's left-right axis, through the hip
+        turn = Quaternion((1.0, 0.0, 0.0), math.radians(-30.0))
+        rest_frame = thigh.bone.matrix_local.to_quaternion()
+        thigh.rotation_quaternion = rest_frame.inverted() @ turn @ rest_frame
+        bpy.context.view_layer.update()
+        stepped = arm.matrix_world @ thigh.tail
+        moved = posed() - rest
+    finally:
+        thigh.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+        thigh.rotation_mode = mode
+        bpy.context.view_layer.update()
+    forward = knee.y - stepped.y
+    assert forward > 0.1, "the knee did not go forward"
+    # the panel in front of the stepping knee goes with it (on the hips alone: not at all), the
+    # other stays
+    share = -moved[left, 1] / forward
+    assert 0.8 < np.median(share) < 1.2, np.median(share)
+    assert np.abs(moved[right]).max() < 0.02
+    assert np.linalg.norm(posed() - rest, axis=1).max() < 1e-6  # the pose put back
+
+
 def test_the_eri_edge_runs_across_the_faces(scene):
     """The collar's colour comes from ``eri_side`` (build_assets.eri_edge): positive on the
     eri faces' vertices, and the Kimono and Eri materials both shade by it."""

@@ -19,7 +19,7 @@ def test_the_demo_runs_every_step_on_the_sample_kimono(tmp_path):
     done = subprocess.run(args, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert "automatic regions: 10143 vertices" in done.stdout
-    assert "body guard: the joints' regions of 'Kimono' kept outside 'Body'" in done.stdout
+    assert "body guard: 'Kimono' kept outside 'Body'" in done.stdout
     for name in ("scene.blend", "cloth.blend", "contact_sheet.png", "ratios.png", "mocap_contact_sheet.png",
                  "mocap_ratios.png", "live.mp4", "skinning.mp4", "cloth.mp4", "mocap.mp4"):
         assert (out / name).stat().st_size > 0, name
@@ -30,10 +30,10 @@ def test_the_demo_runs_every_step_on_the_sample_kimono(tmp_path):
     # Refuses to write over what it wrote, unless asked.
     again = subprocess.run(args, capture_output=True, text=True, timeout=600)
     assert again.returncode != 0 and "--overwrite" in again.stderr
-    # The scene it built carries the guard, on the regions; the cloth copy has it switched off.
+    # The scene it built carries the guard, on the whole garment; the cloth copy has it switched off.
     bpy.ops.wm.open_mainfile(filepath=str(out / "scene.blend"))
     guard = fidelity_ops.guard_modifiers(bpy.data.objects["Kimono"])
-    assert len(guard) == 2 and guard[0].vertex_group == fidelity_ops.GUARD and all(m.show_render for m in guard)
+    assert len(guard) == 2 and guard[0].vertex_group == "" and all(m.show_render for m in guard)
     bpy.ops.wm.open_mainfile(filepath=str(out / "cloth.blend"))
     garment = bpy.data.objects["Kimono"]
     assert not any(m.show_render for m in fidelity_ops.guard_modifiers(garment))
