@@ -8,8 +8,8 @@ retargeted onto the kimono's armature. Ways: ``skinning``, ``nearest``, ``paper`
 ``smooth_rest`` (see ``scripts/accuracy.py``) and ``fitted`` (mode ``fitted``, power 0.5);
 ``paper_regions`` and ``smooth_regions``, on a copy of the garment whose regions **Automatic
 Regions** has split anew (``kimono.auto_regions``), and ``paper_regions_guard`` the same with the
-body guard's defaults, ``paper_regions_guard_regions`` with the guard on the joints' regions
-only (the demo's scene); and
+body guard's defaults (the demo's scene), ``paper_regions_guard_regions`` with the guard on the
+joints' regions only; and
 with the body guard (``kimono.add_body_guard``): ``paper_guard`` and ``smooth_guard`` (its
 default: the whole garment, a Shrinkwrap against the body's exposed skin, then the ray test),
 ``smooth_guard_regions`` (the joints' regions only), ``smooth_guard_no_rays`` (the Shrinkwrap
@@ -58,7 +58,7 @@ GUARDED = {"paper_guard": ("paper", False, True, True), "smooth_guard": ("smooth
            "smooth_guard_no_rays": ("smooth", False, True, False),
            "smooth_guard_body": ("smooth", False, False, False),
            "paper_regions_guard": ("paper", False, True, True),
-           "paper_regions_guard_regions": ("paper", True, True, True)}  # the demo's
+           "paper_regions_guard_regions": ("paper", True, True, True)}
 CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
 
 
