@@ -113,6 +113,8 @@ def add_body_guard(garment, body, offset=0.003, regions_only=False, exposed_only
             raise ValueError("the garment's joints have no region vertex groups to limit the guard to")
         scene_data.set_group_weights(garment, GUARD, (weights > 0).any(axis=1).astype(float))
         group_name = GUARD
+    elif GUARD in garment.vertex_groups:  # an earlier guard's, on the regions only
+        garment.vertex_groups.remove(garment.vertex_groups[GUARD])
     modifier = garment.modifiers.get(GUARD) or garment.modifiers.new(GUARD, "SHRINKWRAP")
     modifier.target = exposed_skin.exposed_skin(body) if exposed_only else body
     modifier.wrap_method = "NEAREST_SURFACEPOINT"

@@ -195,6 +195,7 @@ def test_body_guard_keeps_the_garment_outside_the_body(tmp_path):
     assert deepest < 0.002, (count, deepest)
     assert bpy.ops.kimono.add_body_guard(body="Body") == {"FINISHED"}  # default: the whole garment
     assert list(garment.modifiers[-2:]) == [modifier, rays] and modifier.vertex_group == ""
+    assert "KimonoBodyGuard" not in garment.vertex_groups  # the regions' group goes with them
     bpy.context.view_layer.update()
     count, deepest = _inside(garment, body, sleeves_only=False)
     assert deepest < 0.002, (count, deepest)
