@@ -193,8 +193,10 @@ def test_the_world_colour_is_what_renders_in_every_blender(blank, tmp_path):
     scene = blank
     scene.world = bpy.data.worlds.new("Old")  # 5.0 gives it a grey Background node of its own
     kimono_cli.set_world_color(scene, (0.4, 0.02, 0.02))
-    scene.camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    scene.collection.objects.link(scene.camera)
+    thing = bpy.data.objects.new("Thing", bpy.data.meshes.new("Thing"))
+    scene.collection.objects.link(thing)
+    kimono_cli._ensure_camera_and_light(scene, [thing])  # as render does: the scene's own world stays
+    assert tuple(scene.world.color) == pytest.approx((0.4, 0.02, 0.02))
     kimono_cli.set_engine(scene, "CYCLES")
     scene.cycles.samples = 1
     scene.render.resolution_x, scene.render.resolution_y = 8, 6
