@@ -245,7 +245,9 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         self.report({"INFO"}, f"{garment.name!r} kept {self.offset * 1000:.1f} mm outside {body.name!r}"
-                              + (" in the joints' regions" if self.regions_only else ""))
+                              + (" in the joints' regions" if self.regions_only else "")
+                              + "; it costs far more per frame than the shape keys: for fast playback switch "
+                                "Body Guard in Viewport off (renders still apply it)")
         return {"FINISHED"}
 
 
