@@ -22,7 +22,7 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-sys.path.insert(0, HERE)
+sys.path[:0] = [HERE, ROOT]
 
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
@@ -32,6 +32,7 @@ from assets_lib import body as bodylib  # noqa: E402
 from assets_lib import kimono as kimonolib  # noqa: E402
 from assets_lib import poses as poselib  # noqa: E402
 from assets_lib import sim  # noqa: E402
+from kimono_addon.blender import scene_data  # noqa: E402
 
 OUT = os.path.join(ROOT, "assets", "kimono")
 BODY_DIR = os.path.join(OUT, "body")
@@ -112,29 +113,13 @@ def set_skin_weights(ob, km, body, arm):
     """The kimono's bone vertex groups from the body's weights (``kimonolib.skin_weights``),
     made anew; returns the joints' region weights they give."""
     bones = [b.name for b in arm.data.bones]
-    body_W = group_weights(body, bones)
-    W = kimonolib.skin_weights(km, body, bones, body_W)
+    W = kimonolib.skin_weights(km, body, bones, scene_data.group_weights(body, bones))
     for j, b in enumerate(bones):
-        if b in ob.vertex_groups:
+        if np.any(W[:, j] > 0):
+            scene_data.set_group_weights(ob, b, W[:, j])
+        elif b in ob.vertex_groups:
             ob.vertex_groups.remove(ob.vertex_groups[b])
-        nz = np.nonzero(W[:, j] > 0)[0]
-        if len(nz) == 0:
-            continue
-        vg = ob.vertex_groups.new(name=b)
-        for i in nz:
-            vg.add([int(i)], float(W[i, j]), "REPLACE")
     return kimonolib.region_weights(km, bones, W)
-
-
-def group_weights(ob, names):
-    """(vertices, len(names)) weights of ``ob``'s vertex groups ``names`` (0 where absent)."""
-    column = {g.index: names.index(g.name) for g in ob.vertex_groups if g.name in names}
-    W = np.zeros((len(ob.data.vertices), len(names)))
-    for v in ob.data.vertices:
-        for g in v.groups:
-            if g.group in column:
-                W[v.index, column[g.group]] = g.weight
-    return W
 
 
 def refresh_base():
@@ -151,7 +136,7 @@ def refresh_base():
     ob.data.polygons.foreach_get("material_index", index)
     if len(km.verts) != len(ob.data.vertices) or not np.array_equal(index, km.face_mat):
         sys.exit("the kimono cut again does not match base.blend: rebuild the assets instead")
-    before = group_weights(ob, list(REGIONS))
+    before = scene_data.group_weights(ob, list(REGIONS))
     regions = set_skin_weights(ob, km, bpy.data.objects["Body"], arm)
     after = np.stack([np.where(regions[g] > 1e-4, regions[g], 0.0) for g in REGIONS], axis=1)
     if not np.allclose(before, after, atol=1e-6):
