@@ -1,10 +1,18 @@
 # Everything a new machine needs is set up from here: the first `make test` builds the venvs.
-PYTHON ?= python3.11
 VENV_DIR := .venv
-# Blender versions the tests run on: 4.2 LTS (the oldest the manifest allows), 4.5 LTS and 5.0.
-# BPY runs the demo, the CLI and the benchmarks.
-BLENDER_VERSIONS := 4.2 4.5 5.0
-BPY := 4.5
+# Blender versions the tests run on: every LTS from the manifest's minimum (4.2, 4.5, 5.2) and the
+# newest release (5.3). BPY runs the demo, the CLI and the benchmarks: the newest LTS.
+BLENDER_VERSIONS := 4.2 4.5 5.2 5.3
+BPY := 5.2
+# The Python each bpy wheel is built for: 4.2-5.0 are Python 3.11 wheels, 5.1 and later 3.13.
+python_of = $(if $(filter 4.% 5.0,$(1)),3.11,3.13)
+# That Python: PYTHON3_11 / PYTHON3_13 if given, else pythonX.Y on PATH, else pyenv's; or one line
+# saying how to get it.
+PYTHON3_11 ?=
+PYTHON3_13 ?=
+find_python = $(or $(PYTHON$(subst .,_,$(1))),$(shell \
+	if python$(1) -c '' 2>/dev/null; then command -v python$(1); \
+	elif p=$$(pyenv prefix $(1) 2>/dev/null) && "$$p/bin/python$(1)" -c '' 2>/dev/null; then echo "$$p/bin/python$(1)"; fi))
 PY := $(VENV_DIR)/bpy-$(BPY)/bin/python
 DEMO_ARGS ?=
 BENCH_ARGS ?=
@@ -13,13 +21,17 @@ BENCH_ARGS ?=
 venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.installed)
 
 $(VENV_DIR)/bpy-%/.installed: requirements-bpy-%.txt
-	$(PYTHON) -m venv $(VENV_DIR)/bpy-$*
+	@py="$(call find_python,$(call python_of,$*))"; [ -n "$$py" ] || { echo "bpy $* needs Python $(call python_of,$*): install it (e.g. 'pyenv install $(call python_of,$*)') or pass PYTHON$(subst .,_,$(call python_of,$*))=/path/to/python$(call python_of,$*)"; exit 1; }; \
+	"$$py" -m venv $(VENV_DIR)/bpy-$*
 	$(VENV_DIR)/bpy-$*/bin/pip install --quiet --disable-pip-version-check -r $<
 	touch $@
 
-# Pure math first (fast, no Blender), then the Blender tests on every supported version.
+# Pure math first (fast, no Blender) on numpy 1.26 (4.2's venv) and numpy 2 (the newest LTS's,
+# deprecations as errors), then the Blender tests on every supported version.
+CORE_NUMPY1 := 4.2
 test: venv
-	$(PY) -m pytest -q tests/core
+	$(VENV_DIR)/bpy-$(CORE_NUMPY1)/bin/python -m pytest -q tests/core
+	$(PY) -m pytest -q -W error::DeprecationWarning -W error::PendingDeprecationWarning tests/core
 	@set -e; for v in $(BLENDER_VERSIONS); do \
 		echo "== Blender $$v"; \
 		$(VENV_DIR)/bpy-$$v/bin/python -m pytest -q tests/blender tests/assets; \

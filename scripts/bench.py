@@ -98,8 +98,6 @@ def build_synthetic(vertices=15000, joints=4, targets=18, frames=48):
     mesh.loops.foreach_set("vertex_index", quads.ravel())
     mesh.polygons.add(len(quads))
     mesh.polygons.foreach_set("loop_start", np.arange(0, quads.size, 4))
-    if hasattr(mesh.polygons[0], "loop_total") and bpy.app.version < (4, 0, 0):
-        mesh.polygons.foreach_set("loop_total", np.full(len(quads), 4))
     mesh.update()
     mesh.validate()
     garment = bpy.data.objects.new("Garment", mesh)

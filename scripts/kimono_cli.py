@@ -463,18 +463,13 @@ def skinning_only(garments):
             garment.data.shape_keys.key_blocks[target.name].value = 0.0
 
 
-# EEVEE's identifier is BLENDER_EEVEE_NEXT in Blender 4.2-4.5 and BLENDER_EEVEE again from 5.0.
-ENGINE_IDS = {"CYCLES": ("CYCLES",), "WORKBENCH": ("BLENDER_WORKBENCH",), "EEVEE": ("BLENDER_EEVEE_NEXT", "BLENDER_EEVEE")}
-
-
 def set_engine(scene, name):
-    for identifier in ENGINE_IDS[name]:
-        try:
-            scene.render.engine = identifier
-            return identifier
-        except TypeError:
-            continue
-    raise CliError(f"render engine {name} is not available in this Blender")
+    from kimono_addon.blender import compat
+
+    identifier = compat.set_engine(scene, name)
+    if identifier is None:
+        raise CliError(f"render engine {name} is not available in this Blender")
+    return identifier
 
 
 def _configure_render(scene, args):
@@ -551,12 +546,13 @@ def encode_mp4(frame_paths, out_path, fps):
     """Join PNG frames into an H.264 MP4 with Blender's own sequencer and FFmpeg."""
     import bpy
 
+    from kimono_addon.blender import compat
+
     scene = bpy.data.scenes.new("KimonoEncode")
     try:
         scene.render.fps = fps
         editor = scene.sequence_editor_create()
-        strips = editor.strips if hasattr(editor, "strips") else editor.sequences  # 5.0 renamed it
-        strip = strips.new_image("frames", frame_paths[0], channel=1, frame_start=1)
+        strip = compat.sequencer_strips(editor).new_image("frames", frame_paths[0], channel=1, frame_start=1)
         for path in frame_paths[1:]:
             strip.elements.append(os.path.basename(path))
         image = bpy.data.images.load(frame_paths[0])
@@ -564,9 +560,7 @@ def encode_mp4(frame_paths, out_path, fps):
         bpy.data.images.remove(image)
         scene.frame_start, scene.frame_end = 1, len(frame_paths)
         settings = scene.render.image_settings
-        if hasattr(settings, "media_type"):
-            settings.media_type = "VIDEO"  # Blender 5.0 asks for the kind of output first
-        settings.file_format = "FFMPEG"
+        compat.set_video_output(settings)
         scene.render.ffmpeg.format = "MPEG4"
         scene.render.ffmpeg.codec = "H264"
         scene.render.ffmpeg.constant_rate_factor = "HIGH"

@@ -39,7 +39,7 @@ def main():
 
     import bench
     import kimono_addon
-    from kimono_addon.blender import handlers, pose_reading, ratio_drivers, runtime, scene_data
+    from kimono_addon.blender import compat, handlers, pose_reading, ratio_drivers, runtime, scene_data
     from kimono_addon.core.database import Database
 
     kimono_addon.register()
@@ -70,7 +70,7 @@ def main():
                      runtime.drive_ahead, runtime.drive_after_frame, runtime._drive, runtime._drive_carried,
                      runtime._keys_show, runtime._ratios, ratio_drivers.write, pose_reading.predictable,
                      pose_reading.Predictor.rotation,
-                     pose_reading.constrained, scene_data.action_fcurves, Database.ratios_small):
+                     pose_reading.constrained, compat.action_fcurves, Database.ratios_small):
         profiler.add_function(getattr(function, "__wrapped__", function))
     def play():
         scene.frame_set(args.frames)

@@ -3,7 +3,7 @@ import re
 
 import bpy
 
-from . import runtime, scene_data
+from . import compat, runtime
 
 
 _VALUE_PATH = re.compile(r'^key_blocks\["(.*)"\]\.value$')
@@ -48,7 +48,7 @@ def baked_fcurves(garment):
     if key is None:
         return []
     names = {t.name for t in garment.kimono.targets}
-    curves = scene_data.action_fcurves(key.animation_data)
+    curves = compat.action_fcurves(key.animation_data)
     return [c for c in curves or () if (m := _VALUE_PATH.match(c.data_path)) and m.group(1) in names]
 
 
@@ -57,7 +57,7 @@ def clear(garment, keep_live=False):
     key = garment.data.shape_keys
     removed = 0
     if key is not None:
-        curves = scene_data.action_fcurves(key.animation_data)
+        curves = compat.action_fcurves(key.animation_data)
         for curve in baked_fcurves(garment):
             curves.remove(curve)
             removed += 1

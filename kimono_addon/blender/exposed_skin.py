@@ -14,7 +14,7 @@ hidden, and is evaluated even so because the guard depends on it.
 """
 import bpy
 
-from . import node_groups
+from . import compat, node_groups
 
 TREE = "KimonoExposedSkin"  # the node group; one for every body (the body is its input)
 TAG, VERSION = "kimono_exposed_skin", 2  # the node group's tag, and the version of its nodes
@@ -38,7 +38,7 @@ def exposed_skin(body):
     surface without its buried skin."""
     tree = node_groups.tagged_tree(TREE, TAG, VERSION, [("Body", "NodeSocketObject")], _build)
     socket = node_groups.input_identifier(tree, "Body")
-    helper = next((obj for obj in bpy.data.objects if is_helper(obj) and obj.modifiers[MODIFIER].get(socket) == body),
+    helper = next((obj for obj in bpy.data.objects if is_helper(obj) and compat.modifier_input(obj.modifiers[MODIFIER], socket) == body),
                   None)
     if helper is None:
         name = helper_name(body)
@@ -49,7 +49,7 @@ def exposed_skin(body):
     helper.hide_select = True
     modifier = helper.modifiers.get(MODIFIER) or helper.modifiers.new(MODIFIER, "NODES")
     modifier.node_group = tree
-    modifier[socket] = body
+    compat.set_modifier_input(modifier, socket, body)
     return helper
 
 

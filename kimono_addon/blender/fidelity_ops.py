@@ -6,7 +6,7 @@ import bpy
 import numpy as np
 
 from ..core import fidelity
-from . import exposed_skin, guard_rays, runtime, scene_data
+from . import compat, exposed_skin, guard_rays, runtime, scene_data
 from .operators import garment_with_targets
 
 
@@ -179,7 +179,7 @@ def _objects_used(modifier):
     if modifier.type == "SHRINKWRAP":
         return {modifier.target} - {None}
     if modifier.type == "NODES":
-        return {value for value in modifier.values() if isinstance(value, bpy.types.Object)}
+        return {value for value in compat.modifier_inputs(modifier).values() if isinstance(value, bpy.types.Object)}
     return set()
 
 

@@ -11,7 +11,7 @@ than it enters it (for a closed body that overlaps itself, the number of parts a
 vertex). Those vertices move out past the nearest point of the guard's target, along its
 normal. A geometry nodes modifier after the Shrinkwrap: Blender evaluates it every frame, in C.
 """
-from . import node_groups
+from . import compat, node_groups
 
 TREE = "KimonoBodyGuardRays"
 TAG, VERSION = "kimono_guard_rays", 3
@@ -43,10 +43,9 @@ def add_ray_test(garment, body, target, offset, vertex_group=""):
     modifier.node_group = tree
     modifier.show_viewport = modifier.show_render = True
     ids = {name: node_groups.input_identifier(tree, name) for name, _ in INPUTS[1:]}
-    modifier[ids["Body"]], modifier[ids["Target"]], modifier[ids["Offset"]] = body, target, offset
-    modifier[ids["Weight"]] = 1.0
-    modifier[ids["Weight"] + "_use_attribute"] = bool(vertex_group)
-    modifier[ids["Weight"] + "_attribute_name"] = vertex_group
+    for name, value in (("Body", body), ("Target", target), ("Offset", offset), ("Weight", 1.0)):
+        compat.set_modifier_input(modifier, ids[name], value)
+    compat.set_modifier_input_attribute(modifier, ids["Weight"], vertex_group)
     garment.update_tag()
     return modifier
 

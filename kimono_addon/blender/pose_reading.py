@@ -1,6 +1,6 @@
 """Joint rotations read from an armature: evaluated (exact, after the depsgraph) or predicted
 from the action's F-curves (before it, so a frame can be set up in one evaluation)."""
-from . import scene_data
+from . import compat
 
 
 def channel_rotation(pose_bone):
@@ -101,7 +101,7 @@ class Predictor:
 
     def rotation(self, pose_bones, frame, fcurves):
         """``pose_bones``: the original armature's ``pose.bones``; ``fcurves``: its action's
-        (``scene_data.action_fcurves``)."""
+        (``compat.action_fcurves``)."""
         pose_bone = pose_bones.get(self.bone)
         if pose_bone is None or constrained(pose_bone, self.spline_below):
             return None
@@ -140,7 +140,7 @@ class Predictor:
 
 def predicted_rotation(armature, bone_name, frame):
     """``Predictor(bone_name).rotation`` once, for the active action (None without one)."""
-    fcurves = scene_data.action_fcurves(armature.animation_data)
+    fcurves = compat.action_fcurves(armature.animation_data)
     return None if fcurves is None else Predictor(bone_name, spline_ik_below(armature, bone_name)).rotation(
         armature.pose.bones, frame, fcurves)
 

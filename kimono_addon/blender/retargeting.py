@@ -5,7 +5,7 @@ import numpy as np
 
 from ..core import kinect_table, presets
 from ..core import retarget as rt
-from . import scene_data
+from . import compat, scene_data
 
 CONSTRAINT_NAME = "Kimono Retarget"
 
@@ -153,7 +153,7 @@ def key_rotations(armature, local, frames, reset_others=False):
             pose_bone.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
     for bone in local:
         armature.pose.bones[bone].keyframe_insert("rotation_quaternion", frame=frames[0])
-    curves = scene_data.action_fcurves(data)
+    curves = compat.action_fcurves(data)
     frame_numbers = np.asarray(frames, dtype=float)
     for bone, matrices in local.items():
         q = rt.continuous_quaternions(rt.matrices_to_quaternions(matrices))

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.database import Database, Joint, Target
-from . import pose_reading, ratio_drivers, scene_data
+from . import compat, pose_reading, ratio_drivers, scene_data
 
 log = logging.getLogger("kimono_addon")
 
@@ -241,7 +241,7 @@ def drive_ahead(garment, frame):
     armature = garment.kimono.armature
     if entry is None or armature is None or not pose_reading.predictable(armature):
         return
-    fcurves = scene_data.action_fcurves(armature.animation_data)
+    fcurves = compat.action_fcurves(armature.animation_data)
     if fcurves is None:
         return
     bones = armature.pose.bones

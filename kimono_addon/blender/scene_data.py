@@ -89,23 +89,6 @@ def matrix(m):
     return np.array(m, dtype=float)
 
 
-def action_fcurves(animation_data):
-    """The F-curve collection of the active action for this user: the slot's channel bag on
-    Blender 4.4+ (slotted actions), ``action.fcurves`` before. None when there is no action."""
-    action = animation_data.action if animation_data is not None else None
-    if action is None:
-        return None
-    slot = getattr(animation_data, "action_slot", None)
-    if slot is not None and hasattr(action, "layers") and len(action.layers):
-        for layer in action.layers:
-            for strip in layer.strips:
-                bag = strip.channelbag(slot)
-                if bag is not None:
-                    return bag.fcurves
-        return None
-    return getattr(action, "fcurves", None)
-
-
 def plain_driver(owner, path):
     """A driver on ``owner``'s ``path`` whose F-curve passes the driver's value through unchanged
     (new or reused). Blender 4.x adds an identity Generator modifier to a new driver's F-curve

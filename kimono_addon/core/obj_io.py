@@ -4,7 +4,6 @@ Marvelous Designer, CLO and Blender write one ``v x y z`` line per vertex; the p
 done on the file's bytes by numpy in C, never a Python loop over lines.
 """
 import gzip
-import warnings
 import zlib
 from dataclasses import dataclass
 
@@ -123,13 +122,12 @@ def _faces(lines, vertex_count, source):
     if not np.all(allowed):
         bad = selected[int(np.flatnonzero(~allowed)[0])]
         raise ObjError(f"{source}: a face line is not made of vertex indices (found {bytes([bad])!r})")
-    space = _WHITESPACE[selected]
-    token_count = int(np.count_nonzero(~space[1:] & space[:-1]))  # every selected line starts with '0'
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # numpy warns where it stops early; the count below says so
-        tokens = np.fromstring(selected.tobytes(), dtype=np.int64, sep=" ")
-    if len(tokens) != token_count + 1:
-        raise ObjError(f"{source}: a face line is not made of vertex indices")
+    # Whitespace-split tokens cast by numpy (in C); a sign inside a number ("1-2"), a lone sign or
+    # an index past int64 is not an index.
+    try:
+        tokens = np.array(selected.tobytes().split()).astype(np.int64)
+    except (ValueError, OverflowError):
+        raise ObjError(f"{source}: a face line is not made of vertex indices") from None
     breaks = np.flatnonzero(tokens == 0)
     if len(breaks) != face_count:
         raise ObjError(f"{source}: a face uses vertex index 0; OBJ indices start at 1 (or count back from -1)")

@@ -9,7 +9,7 @@ import pytest
 
 from example_garment import world_rotation_to_local
 from helpers import animate, evaluated_positions
-from kimono_addon.blender import handlers, pose_reading, ratio_drivers, runtime, scene_data
+from kimono_addon.blender import compat, handlers, pose_reading, ratio_drivers, runtime, scene_data
 
 
 def _arm_down_keys(rig, frames=(1, 24), side="Right"):
@@ -97,9 +97,9 @@ def test_same_frame_with_action_uses_the_pre_handler(animated):
 def test_prediction_follows_replaced_fcurves(animated):
     bpy.context.scene.frame_set(5)  # the prediction now knows where the curves are
     rig = animated.rig
-    curves = [c for c in scene_data.action_fcurves(rig.animation_data) if '"RightArm"' in c.data_path]
+    curves = [c for c in compat.action_fcurves(rig.animation_data) if '"RightArm"' in c.data_path]
     for curve in curves:
-        scene_data.action_fcurves(rig.animation_data).remove(curve)
+        compat.action_fcurves(rig.animation_data).remove(curve)
     animate(rig, "RightArm", _arm_down_keys(rig, frames=(1, 12)))  # as many curves, at other indices
     with _post_handler_writes() as post_writes:
         _check_frames(animated, [6, 7, 9, 10])

@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 import pytest
 
-from kimono_addon.blender import fidelity_ops, guard_rays, runtime
+from kimono_addon.blender import compat, fidelity_ops, guard_rays, runtime
 from kimono_addon.core import fidelity
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -154,7 +154,8 @@ def test_cli_build_guards_the_regions_only_when_asked(tmp_path):
     garment = bpy.data.objects["Kimono"]
     shrinkwrap, rays = fidelity_ops.guard_modifiers(garment)
     assert shrinkwrap.vertex_group == fidelity_ops.GUARD
-    assert rays[guard_rays.node_groups.input_identifier(rays.node_group, "Weight") + "_attribute_name"] == fidelity_ops.GUARD
+    weight = guard_rays.node_groups.input_identifier(rays.node_group, "Weight")
+    assert compat.modifier_input_attribute(rays, weight) == fidelity_ops.GUARD
 
 
 def _inside(garment, body, sleeves_only=True):

@@ -9,7 +9,7 @@ import pytest
 from mathutils import Matrix, Vector
 
 from helpers import set_world_rotation
-from kimono_addon.blender import pose_reading, retargeting, runtime
+from kimono_addon.blender import compat, pose_reading, retargeting, runtime
 from kimono_addon.core import retarget as rt
 
 FRAMES = range(1, 25)
@@ -183,7 +183,7 @@ def test_world_directions_match_the_source_on_every_frame(driven_example):
 def test_a_broken_source_frame_is_held_not_passed_on(driven_example):
     example, t_rig, a_rig = driven_example
     scene = bpy.context.scene
-    curves = retargeting.scene_data.action_fcurves(a_rig.animation_data)
+    curves = compat.action_fcurves(a_rig.animation_data)
     w = curves.find('pose.bones["mixamorig:LeftArm"].rotation_quaternion', index=0)
     point = [p for p in w.keyframe_points if p.co[0] == 5][0]
     point.co[1] = float("nan")

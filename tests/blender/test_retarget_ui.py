@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from mathutils import Matrix
 
-from kimono_addon.blender import retarget_ui, retargeting
+from kimono_addon.blender import compat, retarget_ui, retargeting
 from test_panel import RecordingLayout, _labels
 from test_retarget_rest import FRAMES, _animate, _build
 
@@ -43,7 +43,7 @@ def test_detect_fills_the_bone_map_on_the_armature_and_retarget_bakes(with_sourc
     index = [p.source for p in settings.bone_map].index("mixamorig:Spine1")
     assert bpy.ops.kimono.bone_map_edit(action="REMOVE", index=index) == {"FINISHED"}
     assert bpy.ops.kimono.retarget(method="BAKE") == {"FINISHED"}
-    curves = {c.data_path for c in retargeting.scene_data.action_fcurves(example.rig.animation_data)}
+    curves = {c.data_path for c in compat.action_fcurves(example.rig.animation_data)}
     assert 'pose.bones["RightArm"].rotation_quaternion' in curves
     assert 'pose.bones["Spine"].rotation_quaternion' not in curves
     assert bpy.ops.kimono.retarget(method="LIVE") == {"FINISHED"}

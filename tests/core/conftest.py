@@ -19,6 +19,9 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow],
     print_blob=True,
 )
+# HYPOTHESIS_PROFILE=thorough: many random examples, for hunting edge cases by hand (not in CI).
+settings.register_profile("thorough", max_examples=5000, deadline=None, database=None,
+                          suppress_health_check=[HealthCheck.too_slow], print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "core"))
 
 

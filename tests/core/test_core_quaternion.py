@@ -186,9 +186,11 @@ def test_log_is_half_angle_times_axis(radians, axis_source):
 def test_log_ignores_sign_and_scale(q, scale):
     if abs(q[0]) > 1e-9:
         np.testing.assert_allclose(qn.log(-q), qn.log(q), atol=1e-12)
-    else:  # a half turn: +axis and -axis are the same rotation, either log is right
+        np.testing.assert_allclose(qn.log(scale * q), qn.log(q), atol=1e-12)
+    else:  # a half turn: +axis and -axis are the same rotation, either log is right (scaling
+        # can flush a subnormal w to -0 and so pick the other one)
         np.testing.assert_allclose(np.abs(qn.log(-q)), np.abs(qn.log(q)), atol=1e-12)
-    np.testing.assert_allclose(qn.log(scale * q), qn.log(q), atol=1e-12)
+        np.testing.assert_allclose(np.abs(qn.log(scale * q)), np.abs(qn.log(q)), atol=1e-12)
     assert 0.0 <= qn.angle(q) <= math.pi + 1e-12
 
 

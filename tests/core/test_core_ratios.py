@@ -45,6 +45,11 @@ def test_ratios_in_unit_interval_and_sum_to_one_when_used(d, mode, fallback):
     assert np.all(r >= 0.0) and np.all(r <= 1.0 + 1e-12)
     if np.any(d <= THRESHOLD) or fallback == "nearest":
         assert r.sum() == pytest.approx(1.0)
+    elif mode == "smooth":
+        # Fallback rest: beyond the threshold smooth hands its share to the rest shape gradually
+        # (all of it by twice the threshold), as documented, instead of dropping to 0 at once.
+        assert r.sum() == pytest.approx(ratios.rest_fade(float(d.min()), THRESHOLD))
+        assert r.sum() < 1.0
     else:
         assert np.all(r == 0.0)
 
@@ -52,7 +57,11 @@ def test_ratios_in_unit_interval_and_sum_to_one_when_used(d, mode, fallback):
 @given(distances, modes, fallbacks)
 def test_zero_outside_the_similar_set(d, mode, fallback):
     r = ratios.blend_ratios(d, THRESHOLD, mode, fallback)
-    if np.any(d <= THRESHOLD):
+    if mode == "smooth":
+        # smooth looks as far as its reach, which grows past the threshold with the nearest
+        # example (that is what keeps it continuous).
+        assert np.all(r[d > ratios.reach(float(d.min()), THRESHOLD)] == 0.0)
+    elif np.any(d <= THRESHOLD):
         assert np.all(r[d > THRESHOLD] == 0.0)
 
 
