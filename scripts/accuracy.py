@@ -50,7 +50,6 @@ import os
 import sys
 import tempfile
 import time
-from argparse import Namespace
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 for path in (REPO, os.path.join(REPO, "scripts")):
@@ -70,12 +69,10 @@ SCALES_POWER = 0.5  # fitted_scales' power on every joint
 
 
 def build_scene(directory):
-    import kimono_cli
+    from kimono_addon.blender.pipeline import build
 
     out = os.path.join(directory, "kimono.blend")
-    kimono_cli.cmd_build(Namespace(garment="Kimono", manifest=os.path.join(ASSETS, "manifest.json"),
-                                   armature=os.path.join(ASSETS, "base.blend"), armature_object=None,
-                                   out=out, overwrite=True, bvh_scale=1.0))
+    build.build("Kimono", os.path.join(ASSETS, "manifest.json"), os.path.join(ASSETS, "base.blend"), out, overwrite=True)
     return out
 
 
@@ -175,9 +172,9 @@ def main(argv=None):
 
     from kimono_addon.blender import runtime
     from kimono_addon.core import fidelity, kernels
-    import kimono_cli
+    from kimono_addon.blender.pipeline import scene
 
-    kimono_cli._load_addon()
+    scene.ensure_registered()
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as directory:
         blend = args.blend or build_scene(directory)
@@ -436,6 +433,6 @@ def write_heatmap(path, basis, heat, pose_name, sleeves):
 
 
 if __name__ == "__main__":
-    import kimono_cli
+    from kimono_addon.blender import cli
 
-    kimono_cli.exit_process(main())
+    cli.exit_process(main())

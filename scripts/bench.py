@@ -163,7 +163,7 @@ def kimono_complete():
 def build_kimono(frames):
     import bpy
 
-    import kimono_cli
+    from kimono_addon.blender.pipeline import motion
 
     folder = tempfile.mkdtemp(prefix="kimono_bench_")
     out = os.path.join(folder, "kimono.blend")
@@ -176,7 +176,7 @@ def build_kimono(frames):
     garment = bpy.data.objects["Kimono"]
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, frames
-    kimono_cli._retarget_bvh(CMU_01_01, 0.056, [garment])
+    motion.retarget_bvh(CMU_01_01, 0.056, [garment])
     garment.kimono.enabled = True
     return garment.kimono.armature, garment
 

@@ -20,7 +20,8 @@ sys.path[:0] = [os.path.dirname(HERE), HERE]
 import bpy  # noqa: E402
 from mathutils import Quaternion, Vector  # noqa: E402
 
-import kimono_cli  # noqa: E402
+from kimono_addon.blender import cli  # noqa: E402
+from kimono_addon.blender.pipeline import render, scene  # noqa: E402
 
 SHOULDER_DOWN_DEG = 65.0
 ELBOW_BEND_DEG = 25.0
@@ -67,7 +68,7 @@ def cloth(frames):
     from assets_lib import sim
 
     garment = _garment()
-    kimono_cli.skinning_only([garment])
+    render.skinning_only([garment])
     body = bpy.data.objects.get("Body")
     if body is not None:
         sim.ensure_collision(body)
@@ -80,14 +81,14 @@ def stage():
     scene = bpy.context.scene
     garment = _garment()
     figure = [garment] + [o for o in scene.objects if o.name == "Body"]
-    kimono_cli.add_framing_camera(scene, figure, "DemoCamera", offset=(0.55, -1.45, 0.05))
+    render.add_framing_camera(scene, figure, "DemoCamera", offset=(0.55, -1.45, 0.05))
     for name, kind, energy, rotation in (("Key", "SUN", 3.5, (50, 0, 35)), ("Fill", "SUN", 1.0, (70, 0, -120))):
         light = bpy.data.objects.new(name, bpy.data.lights.new(name, kind))
         light.data.energy = energy
         light.data.angle = math.radians(8)
         light.rotation_euler = [math.radians(a) for a in rotation]
         scene.collection.objects.link(light)
-    kimono_cli.set_world_color(scene, (0.05, 0.05, 0.055), "DemoWorld")
+    render.set_world_color(scene, (0.05, 0.05, 0.055), "DemoWorld")
 
 
 def main():
@@ -97,7 +98,7 @@ def main():
     parser.add_argument("out")
     parser.add_argument("--frames", type=int, default=48)
     args = parser.parse_args()
-    kimono_cli._load_addon()
+    scene.ensure_registered()
     bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
     if args.step == "animate":
         animate(args.frames)
@@ -107,7 +108,7 @@ def main():
         stage()
     bpy.context.preferences.filepaths.save_version = 0  # no SCENE.blend1 beside the demo's files
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.out))
-    kimono_cli.exit_process(0)
+    cli.exit_process(0)
 
 
 if __name__ == "__main__":

@@ -397,12 +397,12 @@ def main(argv=None):
     import bpy
 
     import demo_scene
-    import kimono_cli
     from kimono_addon.blender import runtime
+    from kimono_addon.blender.pipeline import motion, scene
     from kimono_addon.core import fidelity
     from kimono_addon.core.database import Database
 
-    kimono_cli._load_addon()
+    scene.ensure_registered()
     started = time.perf_counter()
     results = {}
     with tempfile.TemporaryDirectory() as directory:
@@ -417,8 +417,8 @@ def main(argv=None):
                     print(f"missing {CLIP}: skipped", file=sys.stderr)
                     continue
                 garment = bpy.data.objects["Kimono"]
-                kimono_cli._retarget_bvh(CLIP, 0.056, [garment], args.cmu_frames)
-                start, end = kimono_cli._frame_range(args.cmu_frames, bpy.context.scene)[:2]
+                motion.retarget_bvh(CLIP, 0.056, [garment], args.cmu_frames)
+                start, end = scene.frame_range(args.cmu_frames, bpy.context.scene)[:2]
             scene_obj = played_scene(bpy.data.objects["Kimono"])
             base_db = runtime.database_of(scene_obj.garment)
             databases = {m: Database(base_db.joints, base_db.targets, m, "nearest") for m in ("paper", "smooth")}
@@ -475,5 +475,6 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    kimono_cli_module = __import__("kimono_cli")
-    kimono_cli_module.exit_process(main())
+    from kimono_addon.blender import cli
+
+    cli.exit_process(main())

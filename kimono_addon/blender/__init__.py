@@ -7,9 +7,9 @@ import atexit
 
 import bpy
 
-from . import drivers_backend, fidelity_ops, handlers, operators, panel, properties, retarget_ui, runtime
+from . import cli, drivers_backend, fidelity_ops, handlers, operators, panel, properties, retarget_ui, runtime
 
-MODULES = (properties, operators, panel, handlers, drivers_backend, retarget_ui, fidelity_ops)
+MODULES = (properties, operators, panel, handlers, drivers_backend, retarget_ui, fidelity_ops, cli)
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(
     tuple(cls for module in MODULES for cls in getattr(module, "classes", ()))

@@ -156,12 +156,12 @@ def test_arguments_after_a_double_dash_as_inside_blender(scene, tmp_path):
     file open already and our arguments follow '--'."""
     import bpy
 
-    import kimono_cli
+    from kimono_addon.blender import cli
 
     bpy.ops.wm.open_mainfile(filepath=str(scene))
     out = tmp_path / "inside.jsonl"
     argv = ["blender", "--background", str(scene), "--python", CLI, "--", "evaluate", "--frames", "2:4", "--out", str(out)]
-    assert kimono_cli.main(argv) == 0
+    assert cli.main(cli.own_arguments(argv)) == 0
     lines = _read_jsonl(out)
     assert [line["frame"] for line in lines[1:]] == [2, 3, 4]
 
@@ -169,13 +169,13 @@ def test_arguments_after_a_double_dash_as_inside_blender(scene, tmp_path):
 def test_engine_names_follow_the_blender_version(blank):
     import bpy
 
-    import kimono_cli
+    from kimono_addon.blender.pipeline import render
 
     scene = bpy.context.scene
-    eevee = kimono_cli.set_engine(scene, "EEVEE")
+    eevee = render.set_engine(scene, "EEVEE")
     assert eevee == ("BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT")
-    assert kimono_cli.set_engine(scene, "WORKBENCH") == scene.render.engine == "BLENDER_WORKBENCH"
-    assert kimono_cli.set_engine(scene, "CYCLES") == "CYCLES"
+    assert render.set_engine(scene, "WORKBENCH") == scene.render.engine == "BLENDER_WORKBENCH"
+    assert render.set_engine(scene, "CYCLES") == "CYCLES"
 
 
 def test_render_with_eevee_headless(scene, tmp_path):
@@ -188,16 +188,16 @@ def test_the_world_colour_is_what_renders_in_every_blender(blank, tmp_path):
     import bpy
     import numpy as np
 
-    import kimono_cli
+    from kimono_addon.blender.pipeline import render
 
     scene = blank
     scene.world = bpy.data.worlds.new("Old")  # 5.0 gives it a grey Background node of its own
-    kimono_cli.set_world_color(scene, (0.4, 0.02, 0.02))
+    render.set_world_color(scene, (0.4, 0.02, 0.02))
     thing = bpy.data.objects.new("Thing", bpy.data.meshes.new("Thing"))
     scene.collection.objects.link(thing)
-    kimono_cli._ensure_camera_and_light(scene, [thing])  # as render does: the scene's own world stays
+    render.ensure_camera_and_light(scene, [thing])  # as render does: the scene's own world stays
     assert tuple(scene.world.color) == pytest.approx((0.4, 0.02, 0.02))
-    kimono_cli.set_engine(scene, "CYCLES")
+    render.set_engine(scene, "CYCLES")
     scene.cycles.samples = 1
     scene.render.resolution_x, scene.render.resolution_y = 8, 6
     scene.render.filepath = str(tmp_path / "world.png")

@@ -198,12 +198,12 @@ def test_cmu_01_01_on_the_example_garment(animated):
     """Motion capture (CMU 01_01, retargeted by bone name): every frame the same on both backends."""
     if not os.path.isfile(CMU_01_01):
         pytest.skip("the CMU 01_01 clip (assets/mocap/cmu_01_01.bvh) is not in this checkout")
-    import kimono_cli
+    from kimono_addon.blender.pipeline import motion
 
     garment = animated.garment
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, 90
-    kimono_cli._retarget_bvh(CMU_01_01, 0.056, [garment])
+    motion.retarget_bvh(CMU_01_01, 0.056, [garment])
     for mode in ("paper", "smooth"):
         garment.kimono.mode = mode
         _assert_backends_agree(garment, range(1, 91))
@@ -269,13 +269,12 @@ def _kimono_scene(tmp_path):
 def test_sample_kimono_on_cmu_01_01(tmp_path):
     path = _kimono_scene(tmp_path)
     bpy.ops.wm.open_mainfile(filepath=path)
-    sys.path.insert(0, os.path.join(REPO_ROOT, "scripts"))
-    import kimono_cli
+    from kimono_addon.blender.pipeline import motion
 
     garment = bpy.data.objects["Kimono"]
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, 120
-    kimono_cli._retarget_bvh(CMU_01_01, 0.056, [garment])
+    motion.retarget_bvh(CMU_01_01, 0.056, [garment])
     garment.kimono.enabled = True
     for mode in ("paper", "smooth"):
         garment.kimono.mode = mode

@@ -120,10 +120,10 @@ def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
     garment = bpy.data.objects["Kimono"]
     guard = garment.modifiers["KimonoBodyGuard"]
     assert guard.target == bpy.data.objects["Body Exposed Skin"]  # saved with the scene
-    import kimono_cli
+    from kimono_addon.blender.pipeline import render
 
     # render --skinning-only (and the demo's cloth) compare with the garment as if without the add-on.
-    kimono_cli.skinning_only([garment])
+    render.skinning_only([garment])
     switched = fidelity_ops.guard_modifiers(garment)
     assert [m.type for m in switched] == ["SHRINKWRAP", "NODES"]
     assert not any(m.show_render or m.show_viewport for m in switched)

@@ -108,6 +108,12 @@ def test_extension_builds_validates_and_installs(tmp_path, example_files):
     install = f"""
         import json, bpy, addon_utils, sys
         sys.path[:] = [p for p in sys.path if "kimono" not in p]  # only the installed copy may load
+        commands = {{}}  # the command lines the extension registers, for `blender -c NAME`
+        register_cli_command = bpy.utils.register_cli_command
+        def recording(name, execute):
+            commands[name] = execute
+            return register_cli_command(name, execute)
+        bpy.utils.register_cli_command = recording
         bpy.ops.extensions.package_install_files(filepath={zip_path!r}, repo="user_default", enable_on_install=True)
         module = "bl_ext.user_default.kimono_shape_keys"
         enabled = module in bpy.context.preferences.addons
@@ -117,12 +123,21 @@ def test_extension_builds_validates_and_installs(tmp_path, example_files):
         rig, garment = ex.build_example_scene()
         bpy.context.view_layer.objects.active = garment
         imported = bpy.ops.kimono.import_targets(filepath={example_files!r})
+        blend, jsonl = {str(tmp_path / "installed.blend")!r}, {str(tmp_path / "installed.jsonl")!r}
+        bpy.ops.wm.save_as_mainfile(filepath=blend)
+        # What `blender -c kimono evaluate ...` runs, from the installed copy alone.
+        evaluated = commands["kimono"](["evaluate", blend, "--frames", "1:3", "--out", jsonl])
+        refused = commands["kimono"](["evaluate", blend + ".missing"])
+        lines = len(open(jsonl).read().splitlines())
+        cli_module = commands["kimono"].__module__
         addon_utils.disable(module)
         left = [f.__module__ for f in bpy.app.handlers.frame_change_post if "kimono" in f.__module__]
-        print("RESULT " + json.dumps({{"enabled": enabled, "handlers": handlers, "imported": list(imported), "left": left}}))
+        print("RESULT " + json.dumps({{"enabled": enabled, "handlers": handlers, "imported": list(imported), "left": left,
+                                       "cli": [evaluated, refused, lines, cli_module]}}))
     """
     result = run_blender_python(install, tmp_path)
     assert result["enabled"]
     assert "bl_ext.user_default.kimono_shape_keys.blender.handlers" in result["handlers"]
     assert result["imported"] == ["FINISHED"]
     assert result["left"] == []
+    assert result["cli"] == [0, 2, 1 + 3, "bl_ext.user_default.kimono_shape_keys.blender.cli"]

@@ -36,13 +36,13 @@ def kimono_scene(tmp_path_factory):
 @pytest.fixture(scope="module")
 def driven(kimono_scene):
     """Open the scene, import the clip, retarget by the detected presets, and record each frame."""
-    import kimono_cli
+    from kimono_addon.blender.pipeline import motion
 
     bpy.ops.wm.open_mainfile(filepath=kimono_scene)
     scene = bpy.context.scene
     garment = bpy.data.objects["Kimono"]
     rig = garment.kimono.armature
-    source = kimono_cli._import_bvh(CLIP, 0.056)
+    source = motion.import_bvh(CLIP, 0.056)
     mapping = retargeting.map_for(source, rig)
     bones = retargeting.bake_retarget(scene, source, rig, FRAMES[0], FRAMES[-1], bone_map=mapping)
     rest = np.empty(len(garment.data.vertices) * 3)
@@ -180,7 +180,7 @@ def _a_rest_copy(source, degrees=40.0, roll=0.7):
 def test_the_clip_on_an_a_rest_skeleton_with_other_rolls_gives_the_same_ratios(kimono_scene, capsys):
     """The same world motion (CMU 01_01) carried by the clip's T-rest skeleton and by an A-rest
     copy with other rolls: the kimono's ratios agree on every frame."""
-    import kimono_cli
+    from kimono_addon.blender.pipeline import motion
     from mathutils import Matrix
 
     from kimono_addon.blender import runtime
@@ -189,7 +189,7 @@ def test_the_clip_on_an_a_rest_skeleton_with_other_rolls_gives_the_same_ratios(k
     scene = bpy.context.scene
     garment = bpy.data.objects["Kimono"]
     rig = garment.kimono.armature
-    source = kimono_cli._import_bvh(CLIP, 0.056)
+    source = motion.import_bvh(CLIP, 0.056)
     frames = range(1, 13)
     names = [b.name for b in sorted(source.data.bones, key=lambda b: len(b.parent_recursive))]
     poses = {}

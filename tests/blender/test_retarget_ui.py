@@ -117,13 +117,13 @@ def _kinect_csv(path, frames=40, hz=30.0):
 
 
 def test_kinect_table_drives_the_armature_with_broken_tracking_held(example, tmp_path):
-    import kimono_cli
+    from kimono_addon.blender.pipeline import motion
 
     assert example.import_targets() == {"FINISHED"}
     scene = bpy.context.scene
     scene.render.fps, scene.render.fps_base = 24, 1.0
     times = _kinect_csv(tmp_path / "kinect.csv")
-    kimono_cli._retarget_kinect(str(tmp_path / "kinect.csv"), [example.garment], "1:1")
+    motion.retarget_kinect(str(tmp_path / "kinect.csv"), [example.garment], "1:1")
     expected_frames = int(math.floor(times[-1] * 24 + 1e-9)) + 1
     assert (scene.frame_start, scene.frame_end) == (1, expected_frames)
     lowest = 0.0
@@ -181,7 +181,7 @@ def test_retargeting_again_replaces_the_last_retarget_action(with_source):
 
 
 def test_kinect_orientations_add_the_arms_twist_relative_to_the_rest_frame(example, tmp_path):
-    import kimono_cli
+    from kimono_addon.blender.pipeline import motion
     from kimono_addon.core import quaternion as qn
     from kimono_addon.core import retarget as rt
 
@@ -199,7 +199,7 @@ def test_kinect_orientations_add_the_arms_twist_relative_to_the_rest_frame(examp
         elbow = np.array([0.18, 1.4, 2.0]) + 0.3 * d
         lines.append(",".join(f"{v:.7f}" for v in [t, 0.18, 1.4, 2.0, *elbow, *qn.from_matrix(m)]))
     (tmp_path / "k.csv").write_text("\n".join(lines) + "\n")
-    kimono_cli._retarget_kinect(str(tmp_path / "k.csv"), [example.garment], "1:1", 0)
+    motion.retarget_kinect(str(tmp_path / "k.csv"), [example.garment], "1:1", 0)
     rest = retargeting.world_rest(example.rig)["RightArm"]
     for frame in (1, 12, 25):
         scene.frame_set(frame)

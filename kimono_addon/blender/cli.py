@@ -1,0 +1,204 @@
+"""The command line: build a driven scene, evaluate, render and bake.
+
+Registered with Blender as the extension's command line, so wherever the extension is
+installed:
+
+    blender -c kimono COMMAND ARGS
+
+and with the bpy wheel (or ``blender --background --python``) through ``scripts/kimono_cli.py``,
+which calls ``main`` here. Bad input is one line on stderr and exit status 2.
+
+Commands:
+    build     garment + manifest + armature (BVH or .blend) -> a driven scene (.blend)
+    evaluate  per-frame joint rotations, distances, ratios and key values as JSON lines
+    render    PNG frames (and an MP4) with Cycles (CPU), Workbench or EEVEE
+    bake      keyframe the ratios so the .blend plays without the add-on
+"""
+import argparse
+import os
+import sys
+
+import bpy
+
+from .pipeline import PipelineError
+from .pipeline import bake as bake_step
+from .pipeline import build as build_step
+from .pipeline import evaluate as evaluate_step
+from .pipeline import render as render_step
+from .pipeline import scene as scene_step
+from .pipeline.motion import MotionSource, apply_motion
+
+COMMAND = "kimono"  # blender -c kimono ...
+
+
+def main(argv, prog="kimono"):
+    """Run one command; its exit status (0, or 2 after a one-line error on stderr)."""
+    args = parser(prog).parse_args(argv)
+    try:
+        scene_step.ensure_registered()
+        return args.handler(args) or 0
+    except PipelineError as error:
+        print(f"{prog}: error: {error}", file=sys.stderr)
+        return 2
+
+
+def own_arguments(argv):
+    """The command's arguments in ``sys.argv``: after '--' inside Blender, argv[1:] with the wheel."""
+    if "--" in argv:
+        return argv[argv.index("--") + 1:]
+    return argv[1:]
+
+
+def exit_process(code):
+    """End the process. With the bpy wheel, skip Python's own shutdown: the 4.2 wheel crashes and
+    the 4.5 wheel can hang in it once add-on classes or handlers were registered, after our work
+    is done and written. Inside Blender, leave exiting to Blender."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if not bpy.app.binary_path:
+        os._exit(code)
+    if code:
+        sys.exit(code)
+
+
+def _execute(argv):
+    # Blender's entry for ``blender -c kimono ...``: the arguments after the command's name.
+    try:
+        return main(list(argv), prog=f"blender -c {COMMAND}")
+    except SystemExit as done:  # argparse's --help and usage errors
+        return done.code if isinstance(done.code, int) else 2
+
+
+def _open_driven_scene(args):
+    """What evaluate, render and bake start from: the scene, its garments (following the motion
+    source if one is given) and the frame range."""
+    scene_step.open_blend(args.blend)
+    garments = scene_step.driven_garments(args.garment)
+    motion = MotionSource(bvh=args.bvh, source_armature=args.source_armature, kinect=args.kinect,
+                          bvh_scale=args.bvh_scale, kinect_rest_frame=args.kinect_rest_frame, mode=args.retarget_mode)
+    apply_motion(motion, garments, args.frames)
+    scene = bpy.context.scene
+    return scene, garments, scene_step.frame_range(args.frames, scene)
+
+
+def cmd_build(args):
+    build_step.build(args.garment, args.manifest, args.armature, args.out, armature_object=args.armature_object,
+                     bvh_scale=args.bvh_scale, overwrite=args.overwrite, auto_regions=args.auto_regions,
+                     auto_thresholds=args.auto_thresholds, auto_powers=args.auto_powers, body_guard=args.body_guard,
+                     body_guard_regions_only=args.body_guard_regions_only)
+
+
+def cmd_evaluate(args):
+    scene, garments, (start, end, step) = _open_driven_scene(args)
+    out = open(args.out, "w") if args.out else sys.stdout
+    try:
+        evaluate_step.evaluate(scene, garments, start, end, step, out)
+    finally:
+        if out is not sys.stdout:
+            out.close()
+
+
+def cmd_render(args):
+    scene, garments, frames = _open_driven_scene(args)
+    if args.skinning_only:
+        render_step.skinning_only(garments)
+    render_step.configure(scene, args.engine, args.resolution, args.samples)
+    render_step.render_frames(scene, garments, frames, args.out_dir, args.prefix, args.overwrite, args.mp4)
+
+
+def cmd_bake(args):
+    _, garments, frames = _open_driven_scene(args)
+    bake_step.bake_scene(garments, frames, args.out, args.overwrite)
+
+
+def _resolution(text):
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+        if width < 4 or height < 4:
+            raise ValueError
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"resolution must look like 640x480, got {text!r}") from None
+    return width, height
+
+
+def _scene_arguments(sub):
+    sub.add_argument("blend", nargs="?", help="the scene (.blend); omit when Blender opened it already")
+    sub.add_argument("--garment", help="only this garment (default: every driven garment)")
+    sub.add_argument("--bvh", help="a BVH clip to drive the armature with (imported with Blender's BVH importer), retargeted")
+    sub.add_argument("--source-armature", help="an armature to drive the armature with, retargeted: NAME in the scene or FILE.blend:NAME")
+    sub.add_argument("--kinect", help="a Kinect v2 table (CSV of joint positions per timestamp) to drive the armature with")
+    sub.add_argument("--kinect-rest-frame", type=int, default=0,
+                     help="with --kinect orientations: the table's frame (at the scene's rate) whose twist counts as rest")
+    sub.add_argument("--retarget-mode", choices=["bake", "live"], default="bake",
+                     help="bake the retargeted motion to an action (default) or keep it live with constraints")
+    sub.add_argument("--frames", help="frame range A:B (default: the scene's)")
+    sub.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    sub.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to BVH clips (CMU clips: 0.056 for metres)")
+
+
+def parser(prog="kimono"):
+    top = argparse.ArgumentParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = top.add_subparsers(dest="command", required=True)
+
+    build = commands.add_parser("build", help="make a driven scene from a garment, a manifest and an armature")
+    build.add_argument("--garment", required=True, help="garment OBJ (unskinned), or a mesh object in the --armature .blend")
+    build.add_argument("--manifest", required=True, help="target manifest (JSON)")
+    build.add_argument("--armature", required=True, help="a BVH clip (imported with its motion) or a .blend with the armature")
+    build.add_argument("--armature-object", help="which armature of the .blend, if it has several")
+    build.add_argument("--out", required=True, help="the .blend to write")
+    build.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    build.add_argument("--auto-regions", action="store_true",
+                       help="where joint regions overlap, split them anew by leave-one-out (see docs/fidelity.md; "
+                            "before --auto-thresholds and --auto-powers, which score within the regions)")
+    build.add_argument("--auto-thresholds", action="store_true",
+                       help="set each joint's threshold to the one with the least leave-one-out error (see docs/fidelity.md)")
+    build.add_argument("--auto-powers", action="store_true",
+                       help="set each joint's power of mode fitted to the one with the least leave-one-out error "
+                            "(after --auto-thresholds; the mode is not changed)")
+    build.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to a BVH armature")
+    build.add_argument("--body-guard", metavar="BODY",
+                       help="keep the garment outside this mesh (in the --armature .blend): the body guard, "
+                            "as the tab's Body Guard with its defaults")
+    build.add_argument("--body-guard-regions-only", action="store_true",
+                       help="with --body-guard: guard the joints' regions only, leaving the rest (the skirt) to the "
+                            "skinning (see docs/fidelity.md)")
+    build.set_defaults(handler=cmd_build)
+
+    evaluate = commands.add_parser("evaluate", help="write per-frame rotations, distances, ratios and key values (JSON lines)")
+    _scene_arguments(evaluate)
+    evaluate.add_argument("--out", help="JSON-lines file (default: standard output)")
+    evaluate.set_defaults(handler=cmd_evaluate)
+
+    render = commands.add_parser("render", help="render PNG frames and optionally an MP4")
+    _scene_arguments(render)
+    render.add_argument("--out-dir", required=True, help="folder for the PNG frames")
+    render.add_argument("--prefix", default="frame_", help="file name prefix of the frames")
+    render.add_argument("--mp4", help="also write this MP4")
+    render.add_argument("--engine", choices=list(render_step.ENGINES), default="CYCLES")
+    render.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
+    render.add_argument("--samples", type=int, default=16, help="samples per pixel (Cycles, EEVEE)")
+    render.add_argument("--skinning-only", action="store_true", help="render with the targets and the body guard off, for comparison")
+    render.set_defaults(handler=cmd_render)
+
+    bake = commands.add_parser("bake", help="keyframe the ratios so the file plays without the add-on")
+    _scene_arguments(bake)
+    bake.add_argument("--out", help="the baked .blend to write")
+    bake.set_defaults(handler=cmd_bake)
+    return top
+
+
+_handle = None
+
+
+def register_extra():
+    global _handle
+    register = getattr(bpy.utils, "register_cli_command", None)
+    if register is not None:
+        _handle = register(COMMAND, _execute)
+
+
+def unregister_extra():
+    global _handle
+    if _handle is not None:
+        bpy.utils.unregister_cli_command(_handle)
+        _handle = None

@@ -1,0 +1,25 @@
+"""Keyframing the ratios so that a .blend plays without the add-on."""
+import os
+import sys
+
+import bpy
+
+from .. import baking
+from .errors import PipelineError, Progress
+from .scene import check_writable
+
+
+def bake_scene(garments, frames, out=None, overwrite=False):
+    """Bake every garment over ``frames`` (start, end, step) and save to ``out`` (the open file
+    only with ``overwrite``). The path written."""
+    start, end, step = frames
+    out = out or bpy.data.filepath
+    if out == bpy.data.filepath and not overwrite:
+        raise PipelineError("give --out for the baked file, or --overwrite to bake into the open file")
+    check_writable(out, overwrite)
+    for garment in garments:
+        count = baking.bake(bpy.context, garment, start, end, step, progress=Progress(f"bake {garment.name}", end - start + 1))
+        print(f"baked {count} frames of {garment.name!r}", file=sys.stderr)
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(out))
+    print(f"wrote {out}")
+    return out

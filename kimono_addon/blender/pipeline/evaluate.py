@@ -1,0 +1,39 @@
+"""Per frame, each garment's joint rotations, distances, ratios and key values as JSON lines."""
+import json
+
+import bpy
+
+from .. import pose_reading, runtime
+
+
+def frame_record(garment, database, frame, depsgraph):
+    """One garment's record at the current frame (the scene is at ``frame``)."""
+    rig = garment.kimono.armature
+    evaluated = rig.evaluated_get(depsgraph) if rig else None
+    rotations = {j.name: (pose_reading.local_rotation(evaluated, j.bone) if evaluated else None) for j in database.joints}
+    known = {k: v for k, v in rotations.items() if v is not None}
+    evaluation = database.evaluate({j.name: known.get(j.name, (1.0, 0.0, 0.0, 0.0)) for j in database.joints})
+    keys = garment.data.shape_keys.key_blocks
+    return {
+        "garment": garment.name,
+        "frame": frame,
+        "joints": {j.name: {"bone": j.bone, "rotation_wxyz": list(rotations[j.name]) if rotations[j.name] else None}
+                   for j in database.joints},
+        "targets": {t.name: {"joint": t.joint, "distance": float(d), "ratio": float(r)}
+                    for t, d, r in zip(database.targets, evaluation.distances, evaluation.ratios)},
+        "keys": {t.name: keys[t.name].value for t in database.targets},
+        "warnings": runtime.status(garment),
+    }
+
+
+def evaluate(scene, garments, start, end, step, out):
+    """Write a header per garment, then a record per garment and frame, to the text stream ``out``."""
+    databases = {garment.name: runtime.database_of(garment) for garment in garments}
+    for garment in garments:
+        header = {"garment": garment.name, "frames": [start, end], "database": databases[garment.name].describe()}
+        out.write(json.dumps(header) + "\n")
+    for frame in range(start, end + 1, step):
+        scene.frame_set(frame)
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        for garment in garments:
+            out.write(json.dumps(frame_record(garment, databases[garment.name], frame, depsgraph)) + "\n")

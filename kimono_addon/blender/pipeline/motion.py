@@ -1,0 +1,145 @@
+"""Motion onto the garments' armatures: a BVH clip, another armature in a .blend, or a Kinect v2
+table, retargeted through the bone map stored on the armature or found from the presets."""
+import os
+import sys
+from dataclasses import dataclass
+
+import bpy
+
+from ...core import kinect_table, presets
+from .. import retargeting
+from .errors import PipelineError, Progress
+from .scene import frame_range
+
+
+@dataclass
+class MotionSource:
+    """At most one of ``bvh``, ``source_armature`` (``NAME`` or ``FILE.blend:NAME``) and
+    ``kinect``; the others are how to read it."""
+    bvh: str = None
+    source_armature: str = None
+    kinect: str = None
+    bvh_scale: float = 1.0
+    kinect_rest_frame: int = 0
+    mode: str = "bake"  # or "live": constraints instead of a baked action
+
+    def given(self):
+        return [name for name in ("bvh", "source_armature", "kinect") if getattr(self, name)]
+
+
+def import_bvh(path, scale):
+    """An armature with the clip's motion, by Blender's own BVH importer."""
+    import addon_utils
+
+    if not os.path.isfile(path):
+        raise PipelineError(f"{path}: no such BVH file")
+    addon_utils.enable("io_anim_bvh", default_set=False)
+    before = set(bpy.data.objects)
+    try:
+        bpy.ops.import_anim.bvh(filepath=os.path.abspath(path), global_scale=scale, use_fps_scale=True,
+                                update_scene_fps=False, update_scene_duration=True, rotate_mode="QUATERNION")
+    except RuntimeError as error:
+        raise PipelineError(f"{path}: Blender's BVH importer failed: {error}") from None
+    created = [o for o in bpy.data.objects if o not in before and o.type == "ARMATURE"]
+    if not created:
+        raise PipelineError(f"{path}: the BVH importer made no armature")
+    return created[0]
+
+
+def retarget_bvh(path, scale, garments, frames=None, mode="bake"):
+    """Import a clip and make each garment's armature follow it (bone map from presets)."""
+    source = import_bvh(path, scale)
+    retarget(source, garments, frames, mode, label=path)
+    source.hide_render = source.hide_viewport = True
+    return source
+
+
+def retarget(source, garments, frames=None, mode="bake", label=None):
+    """Make each garment's armature follow ``source`` (an armature object) through the bone map
+    stored on the kimono armature or detected from both skeletons' presets: baked over ``frames``
+    (A:B text, default the scene's range) or live with constraints."""
+    scene = bpy.context.scene
+    label = label or source.name
+    done = set()
+    for garment in garments:
+        target = garment.kimono.armature
+        if target is None or target.name in done:
+            continue
+        try:
+            mapping = retargeting.map_for(source, target)
+            if mode == "live":
+                bones = retargeting.constrain_live(source, target, mapping)
+            else:
+                start, end = frame_range(frames, scene)[:2]
+                bones = retargeting.bake_retarget(scene, source, target, start, end,
+                                                  Progress("retarget frame", end - start + 1), bone_map=mapping)
+        except ValueError as error:
+            raise PipelineError(f"{label}: {error}") from None
+        print(f"retargeted {len(bones)} bones of {source.name!r} onto {target.name!r} ({mode})", file=sys.stderr)
+        done.add(target.name)
+    return source
+
+
+def retarget_kinect(path, garments, frames=None, rest_frame=0):
+    """Drive each garment's armature from a Kinect v2 table (joint positions per timestamp, and
+    orientations where present: their twist is taken relative to the table's ``rest_frame``)."""
+    scene = bpy.context.scene
+    if not os.path.isfile(path):
+        raise PipelineError(f"{path}: no such Kinect table")
+    try:
+        recording = kinect_table.read_csv(path)
+        _, positions, orientations = kinect_table.resample(recording, scene.render.fps / scene.render.fps_base)
+    except kinect_table.KinectTableError as error:
+        raise PipelineError(str(error)) from None
+    directions = kinect_table.bone_directions(positions)
+    oriented = kinect_table.bone_frames(positions, orientations)
+    count = len(next(iter(positions.values())))
+    if oriented and not 0 <= rest_frame < count:
+        raise PipelineError(f"--kinect-rest-frame {rest_frame}: the table has {count} frames at the scene's rate")
+    start = frame_range(frames, scene)[0]
+    for target in {g.kimono.armature for g in garments if g.kimono.armature is not None}:
+        found = presets.detect([b.name for b in target.data.bones])
+        if not found.preset:
+            raise PipelineError(f"{target.name}: {found.message}")
+        by_bone = {found.bones[role]: d for role, d in directions.items() if role in found.bones}
+        if not by_bone:
+            raise PipelineError(f"{path}: no bone of {target.name!r} has both its joints in the table")
+        with_twist = {found.bones[role]: f for role, f in oriented.items() if role in found.bones}
+        retargeting.bake_directions(scene, target, by_bone, start, frames=with_twist, rest_index=rest_frame)
+        scene.frame_start, scene.frame_end = start, start + count - 1
+        print(f"drove {len(by_bone)} bones of {target.name!r} from {path} ({count} frames, "
+              f"{len(with_twist)} with twist from orientations)", file=sys.stderr)
+
+
+def source_armature(text):
+    """``NAME`` (an armature in the scene) or ``FILE.blend:NAME`` (appended from that file)."""
+    path, _, name = text.rpartition(":") if ".blend:" in text else ("", "", text)
+    if path:
+        if not os.path.isfile(path):
+            raise PipelineError(f"--source-armature {text}: no such .blend file")
+        with bpy.data.libraries.load(os.path.abspath(path), link=False) as (available, into):
+            if name not in available.objects:
+                raise PipelineError(f"--source-armature {text}: {path} has no object {name!r}")
+            into.objects = [name]
+        source = into.objects[0]
+        bpy.context.scene.collection.objects.link(source)
+    else:
+        source = bpy.data.objects.get(name)
+    if source is None or source.type != "ARMATURE":
+        raise PipelineError(f"--source-armature {text}: no armature object of that name")
+    return source
+
+
+def apply_motion(motion, garments, frames=None):
+    """Drive the garments' armatures from ``motion`` (a MotionSource), if it names a source."""
+    if motion is None:
+        return
+    given = motion.given()
+    if len(given) > 1:
+        raise PipelineError("give only one of --bvh, --source-armature, --kinect")
+    if motion.bvh:
+        retarget_bvh(motion.bvh, motion.bvh_scale, garments, frames, motion.mode)
+    elif motion.source_armature:
+        retarget(source_armature(motion.source_armature), garments, frames, motion.mode)
+    elif motion.kinect:
+        retarget_kinect(motion.kinect, garments, frames, motion.kinect_rest_frame)
