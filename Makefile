@@ -17,8 +17,8 @@ PY := $(VENV_DIR)/bpy-$(BPY)/bin/python
 DEMO_ARGS ?=
 BENCH_ARGS ?=
 
-.PHONY: venv test test-core test-blender extension demo bench profile accuracy clean
-venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.installed)
+.PHONY: venv test test-core test-blender lint extension demo bench profile accuracy clean
+venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.ready) $(VENV_DIR)/lint/.installed
 
 $(VENV_DIR)/bpy-%/.installed: requirements-bpy-%.txt
 	@py="$(call find_python,$(call python_of,$*))"; [ -n "$$py" ] || { echo "bpy $* needs Python $(call python_of,$*): install it (e.g. 'pyenv install $(call python_of,$*)') or pass PYTHON$(subst .,_,$(call python_of,$*))=/path/to/python$(call python_of,$*)"; exit 1; }; \
@@ -26,41 +26,58 @@ $(VENV_DIR)/bpy-%/.installed: requirements-bpy-%.txt
 	$(VENV_DIR)/bpy-$*/bin/pip install --quiet --disable-pip-version-check -r $<
 	touch $@
 
-# Pure math first (fast, no Blender) on numpy 1.26 (4.2's venv) and numpy 2 (the newest LTS's,
-# deprecations as errors), then the Blender tests on every supported version.
+# The checkout's packages (kimono_addon, kimono_lab) importable in the venv, as an editable
+# install would make them: a .pth file naming this folder.
+$(VENV_DIR)/bpy-%/.ready: $(VENV_DIR)/bpy-%/.installed
+	$(VENV_DIR)/bpy-$*/bin/python -c "import site, sys; open(site.getsitepackages()[0] + '/kimono-checkout.pth', 'w').write(sys.argv[1] + '\n')" "$(CURDIR)"
+	touch $@
+
+# The linter, pinned, in a venv of its own (any Python it supports).
+$(VENV_DIR)/lint/.installed: requirements-lint.txt
+	"$(or $(call find_python,3.13),$(call find_python,3.11))" -m venv $(VENV_DIR)/lint
+	$(VENV_DIR)/lint/bin/pip install --quiet --disable-pip-version-check -r $<
+	touch $@
+
+lint: $(VENV_DIR)/lint/.installed
+	$(VENV_DIR)/lint/bin/ruff check kimono_addon kimono_lab scripts tests
+
+# The linter; pure math and the lab's own pure tests (fast, no Blender) on numpy 1.26 (4.2's
+# venv) and numpy 2 (the newest LTS's, deprecations as errors); then the Blender tests on every
+# supported version.
 CORE_NUMPY1 := 4.2
 test: venv
-	$(VENV_DIR)/bpy-$(CORE_NUMPY1)/bin/python -m pytest -q tests/core
-	$(PY) -m pytest -q -W error::DeprecationWarning -W error::PendingDeprecationWarning tests/core
+	$(VENV_DIR)/lint/bin/ruff check kimono_addon kimono_lab scripts tests
+	$(VENV_DIR)/bpy-$(CORE_NUMPY1)/bin/python -m pytest -q tests/core tests/lab
+	$(PY) -m pytest -q -W error::DeprecationWarning -W error::PendingDeprecationWarning tests/core tests/lab
 	@set -e; for v in $(BLENDER_VERSIONS); do \
 		echo "== Blender $$v"; \
 		$(VENV_DIR)/bpy-$$v/bin/python -m pytest -q tests/blender tests/assets; \
 	done
 
-test-core: $(VENV_DIR)/bpy-$(BPY)/.installed
-	$(PY) -m pytest -q tests/core
+test-core: $(VENV_DIR)/bpy-$(BPY)/.ready
+	$(PY) -m pytest -q tests/core tests/lab
 
-test-blender: $(VENV_DIR)/bpy-$(BPY)/.installed
+test-blender: $(VENV_DIR)/bpy-$(BPY)/.ready
 	$(PY) -m pytest -q tests/blender
 
-extension: $(VENV_DIR)/bpy-$(BPY)/.installed
+extension: $(VENV_DIR)/bpy-$(BPY)/.ready
 	$(PY) scripts/build_extension.py --output-dir dist
 
-demo: $(VENV_DIR)/bpy-$(BPY)/.installed
+demo: $(VENV_DIR)/bpy-$(BPY)/.ready
 	$(PY) scripts/demo.py $(DEMO_ARGS)
 
 # Not part of `make test`: about 3 minutes on 2 cores; writes bench/results.json.
-bench: $(VENV_DIR)/bpy-$(BPY)/.installed
+bench: $(VENV_DIR)/bpy-$(BPY)/.ready
 	$(PY) scripts/bench.py $(BENCH_ARGS)
 
 # Not part of `make test`: line-by-line timings of the handler on the benchmark's scene, about
 # 15 s; writes bench/handler_profile.txt. Installs line_profiler into the venv first.
-profile: $(VENV_DIR)/bpy-$(BPY)/.installed
+profile: $(VENV_DIR)/bpy-$(BPY)/.ready
 	$(VENV_DIR)/bpy-$(BPY)/bin/pip install --quiet --disable-pip-version-check -r requirements-profile.txt
 	$(PY) scripts/profile_handler.py
 
 # Not part of `make test`: about 20 s; writes bench/accuracy.json and docs/accuracy_heatmap.png.
-accuracy: $(VENV_DIR)/bpy-$(BPY)/.installed
+accuracy: $(VENV_DIR)/bpy-$(BPY)/.ready
 	$(PY) scripts/accuracy.py
 
 clean:

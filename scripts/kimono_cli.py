@@ -7,16 +7,14 @@ Where the extension is installed, Blender's own ``blender -c kimono COMMAND ARGS
 code (``kimono_addon.blender.cli``) without this repository. Commands: build, evaluate, render,
 bake; ``--help`` lists their arguments.
 """
+import importlib.util
 import os
 import sys
 
-try:
-    import kimono_addon
-except ImportError:  # a Blender binary running this file from a checkout: the repository's copy
+if importlib.util.find_spec("kimono_addon") is None:  # a Blender binary running this file from a checkout
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    import kimono_addon
 
-from kimono_addon.blender import cli
+from kimono_addon.blender import cli  # noqa: E402
 
 if __name__ == "__main__":
     cli.exit_process(cli.main(cli.own_arguments(sys.argv), prog="kimono_cli.py"))

@@ -1,10 +1,7 @@
 """Baking the live ratios into keyframes on the key values, and removing them again."""
 import re
 
-import bpy
-
 from . import compat, runtime
-
 
 _VALUE_PATH = re.compile(r'^key_blocks\["(.*)"\]\.value$')
 

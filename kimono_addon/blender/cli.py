@@ -125,7 +125,8 @@ def _scene_arguments(sub):
     sub.add_argument("blend", nargs="?", help="the scene (.blend); omit when Blender opened it already")
     sub.add_argument("--garment", help="only this garment (default: every driven garment)")
     sub.add_argument("--bvh", help="a BVH clip to drive the armature with (imported with Blender's BVH importer), retargeted")
-    sub.add_argument("--source-armature", help="an armature to drive the armature with, retargeted: NAME in the scene or FILE.blend:NAME")
+    sub.add_argument("--source-armature",
+                     help="an armature to drive the armature with, retargeted: NAME in the scene or FILE.blend:NAME")
     sub.add_argument("--kinect", help="a Kinect v2 table (CSV of joint positions per timestamp) to drive the armature with")
     sub.add_argument("--kinect-rest-frame", type=int, default=0,
                      help="with --kinect orientations: the table's frame (at the scene's rate) whose twist counts as rest")
@@ -177,7 +178,8 @@ def parser(prog="kimono"):
     render.add_argument("--engine", choices=list(render_step.ENGINES), default="CYCLES")
     render.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
     render.add_argument("--samples", type=int, default=16, help="samples per pixel (Cycles, EEVEE)")
-    render.add_argument("--skinning-only", action="store_true", help="render with the targets and the body guard off, for comparison")
+    render.add_argument("--skinning-only", action="store_true",
+                        help="render with the targets and the body guard off, for comparison")
     render.set_defaults(handler=cmd_render)
 
     bake = commands.add_parser("bake", help="keyframe the ratios so the file plays without the add-on")

@@ -19,9 +19,9 @@ Values between drivers are single precision (Blender's driver values are floats)
 with the handler backend's to about 1e-7. Where single precision cannot tell two values apart
 the backends may differ: a distance within one float step of its threshold, or (fallback
 ``nearest``) two distinct examples equally near after rounding, which then both get 1 where the
-handler picks the first; exact duplicates of an example are handled as the handler does. Joint bones with quaternion rotation and no constraint
-read the raw channels (exactly what the handler reads); other bones read Blender's local-space
-quaternion of the evaluated bone.
+handler picks the first; exact duplicates of an example are handled as the handler does. Joint
+bones with quaternion rotation and no constraint read the raw channels (exactly what the handler
+reads); other bones read Blender's local-space quaternion of the evaluated bone.
 """
 import bpy
 from bpy.app.handlers import persistent

@@ -38,7 +38,8 @@ def exposed_skin(body):
     surface without its buried skin."""
     tree = node_groups.tagged_tree(TREE, TAG, VERSION, [("Body", "NodeSocketObject")], _build)
     socket = node_groups.input_identifier(tree, "Body")
-    helper = next((obj for obj in bpy.data.objects if is_helper(obj) and compat.modifier_input(obj.modifiers[MODIFIER], socket) == body),
+    helper = next((obj for obj in bpy.data.objects
+                   if is_helper(obj) and compat.modifier_input(obj.modifiers[MODIFIER], socket) == body),
                   None)
     if helper is None:
         name = helper_name(body)

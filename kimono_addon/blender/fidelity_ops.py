@@ -191,7 +191,8 @@ def selected_body(garment, selected):
 
 
 class KIMONO_OT_add_body_guard(bpy.types.Operator):
-    """Keep the garment out of the body: a Shrinkwrap modifier (outside mode) against the body's exposed skin after the skinning, then a ray test for what is still inside"""
+    """Keep the garment out of the body: a Shrinkwrap modifier (outside mode) against the body's
+    exposed skin after the skinning, then a ray test for what is still inside"""
 
     bl_idname = "kimono.add_body_guard"
     bl_label = "Add Body Guard"
@@ -252,7 +253,8 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
 
 
 class KIMONO_OT_remove_body_guard(bpy.types.Operator):
-    """Take the body guard off the garment: its modifiers, its vertex group, and its exposed-skin helper when no other garment's guard uses it"""
+    """Take the body guard off the garment: its modifiers, its vertex group, and its exposed-skin
+    helper when no other garment's guard uses it"""
 
     bl_idname = "kimono.remove_body_guard"
     bl_label = "Remove Body Guard"
@@ -296,7 +298,8 @@ class KIMONO_OT_auto_thresholds(_ChooseOperator, bpy.types.Operator):
 
 
 class KIMONO_OT_auto_regions(_ChooseOperator, bpy.types.Operator):
-    """Where joint regions overlap (an elbow's inside its shoulder's), split each vertex's weight between them anew, as best predicts each example when it is left out in turn"""
+    """Where joint regions overlap (an elbow's inside its shoulder's), split each vertex's weight
+    between them anew, as best predicts each example when it is left out in turn"""
 
     bl_idname = "kimono.auto_regions"
     bl_label = "Automatic Regions"

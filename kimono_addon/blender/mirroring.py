@@ -48,7 +48,8 @@ def mirror_targets(garment, source_side="Right", tolerance=None):
         joint = settings.joints[target.joint]
         other_joint, other_bone = mirror_name(joint.name), mirror_name(joint.bone)
         if other_bone not in bones:
-            raise MirrorFailure(f"joint {joint.name}'s bone {joint.bone!r} has no mirror bone {other_bone!r} in {armature.name!r}")
+            raise MirrorFailure(f"joint {joint.name}'s bone {joint.bone!r} has no mirror bone {other_bone!r} "
+                                f"in {armature.name!r}")
         rest_source = np.array(bones[joint.bone].matrix_local.to_3x3())
         rest_mirror = np.array(bones[other_bone].matrix_local.to_3x3())
         rotation = quaternion.mirror_local_rotation(target.rotation, rest_source, rest_mirror)

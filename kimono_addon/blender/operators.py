@@ -1,6 +1,6 @@
 """Operators: import targets, bake and clear, mirror, go to a target's pose."""
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from . import baking, mirroring, runtime, target_import
@@ -117,7 +117,8 @@ class KIMONO_OT_mirror_targets(bpy.types.Operator):
     source: EnumProperty(
         name="From", items=[("Right", "Right to Left", ""), ("Left", "Left to Right", "")], default="Right")
     tolerance: FloatProperty(
-        name="Tolerance", description="Largest distance between a vertex's mirror image and its partner (0: 1e-4 of the mesh's size)",
+        name="Tolerance",
+        description="Largest distance between a vertex's mirror image and its partner (0: 1e-4 of the mesh's size)",
         default=0.0, min=0.0, precision=6, unit="LENGTH")
 
     @classmethod

@@ -60,8 +60,8 @@ class KimonoJoint(bpy.types.PropertyGroup):
     )
     region: StringProperty(name="Region", description="Vertex group limiting this joint's targets", update=_changed)
     power: FloatProperty(
-        name="Power", description="Shepard power of the Shape-Aware mode; scripts/accuracy.py fits it to shape "
-        "error on held-out poses (2 is Smooth's)",
+        name="Power", description="Shepard power of the Shape-Aware mode (2 is Smooth's); Auto Powers picks "
+        "the one with the least leave-one-out error",
         default=2.0, min=0.05, soft_max=8.0, precision=2, update=_changed,
     )
 

@@ -2,7 +2,7 @@
 
 Setting key values from Python tags the Key, and Blender then copies the whole Key (every key
 block's coordinates) to its evaluated copy before the garment is evaluated: most of what a
-frame cost over baked F-curves (``scripts/bench.py``'s "tagged write" way). Instead the handler
+frame cost over baked F-curves (``make bench``'s "tagged write" way). Instead the handler
 writes the ratios into one array property on the garment object (``kimono_ratios``) and tags
 the object's transform, which copies the object alone; on each target key value a driver, the
 simple expression ``r`` of the array's element, brings the ratio to the Key. Blender writes

@@ -128,7 +128,8 @@ class KIMONO_OT_retarget(bpy.types.Operator):
                 bones = retargeting.constrain_live(settings.source, target, mapping)
             else:
                 frame = scene.frame_current
-                bones = retargeting.bake_retarget(scene, settings.source, target, scene.frame_start, scene.frame_end, bone_map=mapping)
+                bones = retargeting.bake_retarget(scene, settings.source, target, scene.frame_start, scene.frame_end,
+                                                  bone_map=mapping)
                 scene.frame_set(frame)
         except ValueError as error:
             self.report({"ERROR"}, str(error))

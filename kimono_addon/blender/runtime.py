@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.database import Database, Joint, Target
-from . import compat, pose_reading, ratio_drivers, scene_data
+from . import compat, pose_reading, ratio_drivers
 
 log = logging.getLogger("kimono_addon")
 

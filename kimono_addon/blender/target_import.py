@@ -36,7 +36,8 @@ def plan_import(garment, manifest_path, armature=None):
     modifier = scene_data.armature_modifier(garment)
     armature = armature or garment.kimono.armature or (modifier.object if modifier else None) or _only_armature()
     if armature is None or armature.type != "ARMATURE":
-        raise ImportFailure(f"{manifest.path}: no armature to drive {garment.name!r}: set the garment's armature, or add an Armature modifier")
+        raise ImportFailure(f"{manifest.path}: no armature to drive {garment.name!r}: set the garment's armature, "
+                            "or add an Armature modifier")
     _check_bones(manifest, armature)
     base = _base_positions(garment)
     faces = scene_data.face_topology(garment.data)
@@ -80,8 +81,9 @@ def _check_bones(manifest, armature):
     bones = armature.data.bones
     for joint in manifest.joints.values():
         if joint.bone not in bones:
+            some = ", ".join(b.name for b in list(bones)[:6])
             raise ImportFailure(f"{manifest.path}: joint {joint.name}: bone {joint.bone!r} is not in armature "
-                                f"{armature.name!r} (it has {len(bones)} bones, e.g. {', '.join(b.name for b in list(bones)[:6])})")
+                                f"{armature.name!r} (it has {len(bones)} bones, e.g. {some})")
     for target in manifest.targets:
         for bone in target.pose:
             if bone not in bones:
@@ -109,7 +111,8 @@ def _read_shape(target, manifest, garment, vertex_count, faces):
         source = f"object {target.shape_object!r}"
         obj = bpy.data.objects.get(target.shape_object)
         if obj is None or obj.type != "MESH":
-            raise ImportFailure(f"{manifest.path}: target {target.name!r}: no mesh object named {target.shape_object!r} in this file")
+            raise ImportFailure(f"{manifest.path}: target {target.name!r}: no mesh object named "
+                                f"{target.shape_object!r} in this file")
         positions = scene_data.vertex_positions(obj.data)
         shape_faces = scene_data.face_topology(obj.data)
     if len(positions) != vertex_count:
@@ -125,7 +128,8 @@ def _check_faces(source, target_name, garment_name, shape_faces, garment_faces):
         return  # a points-only OBJ: vertex order is all there is to check
     garment_sizes, garment_corners = garment_faces
     if len(sizes) != len(garment_sizes):
-        raise ImportFailure(f"{source}: target {target_name!r} has {len(sizes)} faces, garment {garment_name!r} has {len(garment_sizes)}")
+        raise ImportFailure(f"{source}: target {target_name!r} has {len(sizes)} faces, "
+                            f"garment {garment_name!r} has {len(garment_sizes)}")
     if not (np.array_equal(sizes, garment_sizes) and np.array_equal(corners, garment_corners)):
         face = _first_differing_face(sizes, corners, garment_sizes, garment_corners)
         raise ImportFailure(f"{source}: target {target_name!r} does not share the garment {garment_name!r}'s "

@@ -223,7 +223,8 @@ def _segment_shepard(d, c, power, segment, starts, count, rest=None):
         total = np.bincount(segment, w, count)
         if rest is not None:
             rest_power = power[starts] if np.ndim(power) else power
-            total = total + np.where(rest_similar & (n_exact == 0), ((limit_used - rest) * (nearest_used / rest)) ** rest_power, 0.0)
+            total = total + np.where(rest_similar & (n_exact == 0),
+                                     ((limit_used - rest) * (nearest_used / rest)) ** rest_power, 0.0)
         total = total[segment]
         shared = np.where(n_exact[segment] > 0, exact / n_exact[segment], 1.0 / n_similar[segment])
         return np.where(similar, np.where((n_exact[segment] == 0) & (total > 0), w / total, shared), 0.0)

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import quaternion
-from .joints import KINECT_JOINTS, DEFAULT_THRESHOLD
+from .joints import DEFAULT_THRESHOLD, KINECT_JOINTS
 from .ratios import FALLBACKS, MODES
 
 FORMAT_VERSION = 1

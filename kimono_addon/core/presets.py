@@ -61,7 +61,8 @@ class Preset:
 
 PRESETS = {
     "CMU": Preset("CMU", "CMU BVH (LeftArm, LeftForeArm)", _expand(_ROLES, 0), extra_bones=("LowerBack", "LHipJoint", "Neck1")),
-    "MIXAMO": Preset("MIXAMO", "Mixamo (mixamorig:LeftArm)", _expand(_ROLES, 1), prefixes=("mixamorig:", ""), extra_bones=("Spine2",)),
+    "MIXAMO": Preset("MIXAMO", "Mixamo (mixamorig:LeftArm)", _expand(_ROLES, 1), prefixes=("mixamorig:", ""),
+                     extra_bones=("Spine2",)),
     "RIGIFY": Preset("RIGIFY", "Rigify (upper_arm.L, DEF-/ORG-)", _expand(_ROLES, 2), prefixes=("", "DEF-", "ORG-")),
     "MAKEHUMAN": Preset("MAKEHUMAN", "MakeHuman default rig (upperarm01.L)", _expand(_ROLES, 3)),
     "KINECT": Preset("KINECT", "Kinect v2 JointType names", _expand(_ROLES, 4)),

@@ -86,7 +86,7 @@ def fitted_ratios(distances, rest_distance, threshold, power=2.0):
     ``C = reach(min D, c)``, normalised over both; the rest pose's share goes to no key. So the
     rest pose is exact (all ratios 0), each example is exact at its own pose, and the ratios are
     continuous in the pose everywhere. ``rest_distance``: the pose difference to the rest pose.
-    The power (2 is ``smooth``'s) is what ``scripts/accuracy.py`` fits to shape error."""
+    The power (2 is ``smooth``'s) is what ``make accuracy`` (``kimono_lab.accuracy``) fits to shape error."""
     every = np.append(np.asarray(distances, dtype=float), float(rest_distance))
     return _shepard(every, threshold, power)[:-1]
 
@@ -104,7 +104,8 @@ def _shepard(distances, threshold, power):
         return ratios
     # Scaled by (C * D_min)^power, which the normalisation cancels, so that tiny distances cannot
     # overflow to inf (and inf / inf to NaN): every scaled weight is at most C^power.
-    weights = np.where(similar, (np.maximum(limit - distances, 0.0) * (nearest / np.where(similar, distances, 1.0))) ** power, 0.0)
+    weights = np.where(similar, (np.maximum(limit - distances, 0.0) * (nearest / np.where(similar, distances, 1.0))) ** power,
+                       0.0)
     total = float(np.sum(weights))
     if total > 0.0:
         return weights / total

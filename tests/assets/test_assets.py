@@ -9,26 +9,21 @@ Bounds (also documented in assets/kimono/README.md):
     most P999_EDGE_STRETCH x), and no garment
     vertex farther than MAX_BODY_DISTANCE from the posed body's surface;
   * penetration (body posed at the shape's own pose, distance to the nearest surface with
-    mathutils.bvhtree, inside where a ray leaves the body more often than it enters): at most MAX_INSIDE_FRACTION of the garment vertices inside
-    the body, none deeper than MAX_INSIDE_DEPTH.
+    mathutils.bvhtree, inside where a ray leaves the body more often than it enters): at most MAX_INSIDE_FRACTION of the
+    garment vertices inside the body, none deeper than MAX_INSIDE_DEPTH.
 """
 import gzip
 import json
 import math
 import os
-import sys
 
 import numpy as np
 import pytest
 
 bpy = pytest.importorskip("bpy")
-from mathutils import Quaternion, Vector  # noqa: E402
-from mathutils.bvhtree import BVHTree  # noqa: E402
+from mathutils import Quaternion  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-for _path in (ROOT, os.path.join(ROOT, "scripts")):  # fidelity_motion's inside test
-    if _path not in sys.path:
-        sys.path.insert(0, _path)
 ASSETS = os.path.join(ROOT, "assets", "kimono")
 
 MAX_EDGE_STRETCH = 1.6        # edge length / rest edge length, worst single edge
@@ -314,7 +309,7 @@ def _posed_body_bvh(scene, pose):
         pb.rotation_mode = "QUATERNION"
         pb.rotation_quaternion = pose.get(pb.name, (1, 0, 0, 0))
     bpy.context.view_layer.update()
-    import fidelity_motion
+    from kimono_lab import fidelity_motion
 
     # Its triangles, not its quads: a ray through a bent quad can miss the half it crossed.
     return fidelity_motion.body_surface(scene.objects["Body"], bpy.context.evaluated_depsgraph_get())
@@ -322,9 +317,9 @@ def _posed_body_bvh(scene, pose):
 
 def body_metrics(bvh, verts_zup):
     """Farthest vertex from the body, fraction inside and deepest inside, by the analysis's
-    inside test (``scripts/fidelity_motion.signed_depths``: where the body winds around the
+    inside test (``kimono_lab.fidelity_motion.signed_depths``: where the body winds around the
     vertex, not the side of the nearest triangle, which is wrong beside fingers and folds)."""
-    import fidelity_motion
+    from kimono_lab import fidelity_motion
 
     depth = fidelity_motion.signed_depths(bvh, np.asarray(verts_zup, dtype=float))
     inside = depth < 0

@@ -4,17 +4,10 @@ import os
 import shutil
 import sys
 
+import bpy
 import pytest
 
-REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-for path in (REPO_ROOT, os.path.join(REPO_ROOT, "scripts"), os.path.join(REPO_ROOT, "tests")):
-    if path not in sys.path:
-        sys.path.insert(0, path)
-
-import bpy  # noqa: E402
-
-import kimono_addon  # noqa: E402
-
+import kimono_addon
 
 _exit_status = 0
 
@@ -48,7 +41,7 @@ def blank():
 @pytest.fixture(scope="session")
 def example_files(tmp_path_factory):
     """The example's target OBJs and manifest, written once per session."""
-    import example_garment
+    from kimono_lab import example_garment
 
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     rig, garment = example_garment.build_example_scene()
@@ -60,7 +53,7 @@ def example_files(tmp_path_factory):
 def example(blank, example_files, tmp_path):
     """A fresh example scene (armature + skinned garment, no targets yet) and a private copy of
     its manifest directory that a test may damage."""
-    import example_garment
+    from kimono_lab import example_garment
 
     rig, garment = example_garment.build_example_scene()
     directory = tmp_path / "delivery"

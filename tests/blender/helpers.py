@@ -5,8 +5,7 @@ import json
 import bpy
 import numpy as np
 
-
-from example_garment import evaluated_positions  # noqa: F401  (shared with the example's builder)
+from kimono_lab.example_garment import evaluated_positions  # noqa: F401  (shared with the example's builder)
 
 
 def scene_fingerprint(garment):

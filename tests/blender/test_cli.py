@@ -5,7 +5,6 @@ import subprocess
 import sys
 
 import pytest
-
 from test_lifecycle import run_blender_python
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -22,7 +21,8 @@ def cli(*args, expect=0):
 def delivery(tmp_path_factory):
     directory = tmp_path_factory.mktemp("delivery")
     code = f"""
-        import json, example_garment
+        import json
+        from kimono_lab import example_garment
         manifest, blend = example_garment.write_example_delivery({str(directory)!r})
         print("RESULT " + json.dumps([manifest, blend]))
     """
@@ -79,7 +79,9 @@ def test_bake_plays_back_without_the_addon(scene, tmp_path):
             values[frame] = {{k.name: k.value for k in garment.data.shape_keys.key_blocks}}
         print("RESULT " + json.dumps(values))
     """
-    played = run_blender_python(code.replace("import json, bpy", "import json, bpy, sys; sys.path[:] = [p for p in sys.path if 'kimono' not in p]"), tmp_path)
+    played = run_blender_python(code.replace("import json, bpy",
+                                             "import json, bpy, sys; "
+                                             "sys.path[:] = [p for p in sys.path if 'kimono' not in p]"), tmp_path)
     for frame, values in played.items():
         for name, value in expected[int(frame)].items():
             assert values[name] == pytest.approx(value, abs=1e-6), (frame, name)
@@ -92,7 +94,8 @@ def test_render_writes_frames_and_mp4_and_refuses_to_overwrite(scene, tmp_path):
     assert sorted(os.listdir(frames)) == ["clip.mp4", "frame_0001.png", "frame_0002.png", "frame_0003.png"]
     assert "render frame 3/3" in done.stderr and "ETA" in done.stderr
     assert os.path.getsize(frames / "clip.mp4") > 1000
-    again = cli("render", scene, "--frames", "1:3", "--engine", "WORKBENCH", "--resolution", "64x48", "--out-dir", frames, expect=2)
+    again = cli("render", scene, "--frames", "1:3", "--engine", "WORKBENCH", "--resolution", "64x48", "--out-dir", frames,
+                expect=2)
     assert "exists: pass --overwrite" in again.stderr
 
 
@@ -107,7 +110,8 @@ def test_build_from_obj_garment_and_bvh_armature(delivery, tmp_path):
         rig = bpy.data.objects["Armature"]
         bpy.context.view_layer.objects.active = rig
         rig.select_set(True)
-        bpy.ops.export_anim.bvh(filepath={str(bvh)!r}, frame_start=1, frame_end=48, rotate_mode="NATIVE", root_transform_only=True)
+        bpy.ops.export_anim.bvh(filepath={str(bvh)!r}, frame_start=1, frame_end=48, rotate_mode="NATIVE",
+                                root_transform_only=True)
         garment = bpy.data.objects["Garment"]
         bpy.ops.object.select_all(action="DESELECT")
         garment.select_set(True)
@@ -128,9 +132,12 @@ def test_build_from_obj_garment_and_bvh_armature(delivery, tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["build", "--garment", "Garment", "--manifest", "missing.json", "--armature", "{blend}", "--out", "{tmp}/x.blend"], "manifest file not found"),
-    (["build", "--garment", "Garment", "--manifest", "{manifest}", "--armature", "nothing.bvh", "--out", "{tmp}/x.blend"], "no such BVH file"),
-    (["build", "--garment", "NoSuchObject", "--manifest", "{manifest}", "--armature", "{blend}", "--out", "{tmp}/x.blend"], "not an OBJ file nor a mesh object"),
+    (["build", "--garment", "Garment", "--manifest", "missing.json", "--armature", "{blend}", "--out", "{tmp}/x.blend"],
+     "manifest file not found"),
+    (["build", "--garment", "Garment", "--manifest", "{manifest}", "--armature", "nothing.bvh", "--out", "{tmp}/x.blend"],
+     "no such BVH file"),
+    (["build", "--garment", "NoSuchObject", "--manifest", "{manifest}", "--armature", "{blend}", "--out", "{tmp}/x.blend"],
+     "not an OBJ file nor a mesh object"),
     (["evaluate", "{tmp}/absent.blend"], "no such .blend file"),
     (["evaluate", "{blend}"], "no garment with kimono targets"),
     (["render", "{blend}", "--out-dir", "{tmp}/r", "--resolution", "big"], "resolution must look like 640x480"),

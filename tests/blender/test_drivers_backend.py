@@ -6,12 +6,11 @@ import subprocess
 import sys
 
 import bpy
-import numpy as np
 import pytest
-
-from example_garment import world_rotation_to_local
 from helpers import animate
+
 from kimono_addon.blender import drivers_backend, ratio_drivers, runtime
+from kimono_lab.example_garment import world_rotation_to_local
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 KIMONO = os.path.join(REPO_ROOT, "assets", "kimono")

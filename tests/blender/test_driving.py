@@ -6,10 +6,10 @@ import math
 import bpy
 import numpy as np
 import pytest
-
-from example_garment import world_rotation_to_local
 from helpers import animate, evaluated_positions
+
 from kimono_addon.blender import compat, handlers, pose_reading, ratio_drivers, runtime, scene_data
+from kimono_lab.example_garment import world_rotation_to_local
 
 
 def _arm_down_keys(rig, frames=(1, 24), side="Right"):
@@ -47,7 +47,8 @@ def animated(example):
     example.import_targets()
     example.rig.animation_data_create()
     animate(example.rig, "RightArm", _arm_down_keys(example.rig))
-    animate(example.rig, "LeftForeArm", [(1, (1, 0, 0, 0)), (24, world_rotation_to_local(example.rig, "LeftForeArm", (0, 0, 1), 80))])
+    animate(example.rig, "LeftForeArm",
+            [(1, (1, 0, 0, 0)), (24, world_rotation_to_local(example.rig, "LeftForeArm", (0, 0, 1), 80))])
     return example
 
 
@@ -251,7 +252,8 @@ def test_smooth_mode_and_rest_fallback(animated):
     values = animated.key_values()
     assert values["ShoulderRight_20"] == pytest.approx(1.0) and values["ShoulderRight_00"] == pytest.approx(0.0)
     garment.kimono.fallback = "rest"
-    rig.pose.bones["RightArm"].rotation_quaternion = world_rotation_to_local(rig, "RightArm", (0, 1, 0), 80)  # arm up: no example near
+    # arm up: no example near
+    rig.pose.bones["RightArm"].rotation_quaternion = world_rotation_to_local(rig, "RightArm", (0, 1, 0), 80)
     bpy.context.view_layer.update()
     assert all(v == 0.0 for k, v in animated.key_values().items() if k.startswith("ShoulderRight"))
 
@@ -270,7 +272,6 @@ def test_go_to_target_pose(animated):
 
 def test_mirror_targets_match_the_other_sides_authored_ones(example):
     """The example garment is symmetric: Right -> Left mirrors reproduce the authored left targets."""
-    from kimono_addon.blender import scene_data
 
     example.import_targets()
     garment = example.garment
@@ -292,7 +293,8 @@ def test_mirror_reports_an_asymmetric_mesh(example):
     example.import_targets()
     garment = example.garment
     garment.data.shape_keys.key_blocks["Basis"].data[7].co.x += 0.01
-    with pytest.raises(RuntimeError, match="not left-right symmetric: 2 of 1248 vertices have no mirror partner within [0-9.e-]+ \\(largest gap 0.01"):
+    with pytest.raises(RuntimeError, match="not left-right symmetric: 2 of 1248 vertices have no mirror partner "
+                                           "within [0-9.e-]+ \\(largest gap 0.01"):
         bpy.ops.kimono.mirror_targets(source="Right")
 
 

@@ -1,4 +1,4 @@
-"""Accuracy measurement on the sample kimono (scripts/accuracy.py): the superposition it relies
+"""Accuracy measurement on the sample kimono (kimono_lab.accuracy): the superposition it relies
 on, and what the database without a 0-degree example does at the T-pose."""
 import os
 
@@ -6,9 +6,9 @@ import bpy
 import numpy as np
 import pytest
 
-import accuracy
 from kimono_addon.blender import runtime
 from kimono_addon.core import fidelity
+from kimono_lab import accuracy, fits
 
 KIMONO = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "assets", "kimono")
 
@@ -46,7 +46,7 @@ def test_at_the_t_pose_the_nearest_fallback_adds_the_13_and_20_degree_shapes(sce
         "ElbowLeft_20", "ElbowRight_20", "ShoulderLeft_13", "ShoulderRight_13"]
     assert fidelity.error_stats(fidelity.vertex_errors(base, truth))["max"] < 0.1  # skinning: the rest drape
     assert fidelity.error_stats(fidelity.vertex_errors(fidelity.blend(base, cols, paper), truth))["mean"] > 2.0
-    with_rest = fidelity.with_rest_examples(database).evaluate(rest).ratios[:len(paper)]
+    with_rest = fits.with_rest_examples(database).evaluate(rest).ratios[:len(paper)]
     assert not np.any(with_rest)
 
 
@@ -73,8 +73,9 @@ def test_leave_one_out_predicts_an_inner_target_better_than_skinning(scene):
 
 
 def test_signed_depths_are_negative_inside_a_closed_mesh(blank):
-    import fidelity_motion
     from mathutils.bvhtree import BVHTree
+
+    from kimono_lab import fidelity_motion
 
     bpy.ops.mesh.primitive_cube_add(size=2.0)  # from -1 to 1, normals outwards
     cube = bpy.context.object
@@ -87,10 +88,10 @@ def test_signed_depths_follow_the_winding_number_where_body_parts_overlap(blank)
     # A hand pushed into a belly: two closed boxes overlapping, in one mesh, and a thin
     # 6 degree wedge like a fingertip. The side of the nearest triangle is wrong for some points
     # here; the ray count must agree with the exact winding number everywhere.
-    import fidelity_motion
     from closed_meshes import box, joined, wedge
 
-    from kimono_addon.core.winding import winding_numbers
+    from kimono_lab import fidelity_motion
+    from kimono_lab.winding import winding_numbers
 
     v, t = joined(box((0.0, 0.0, 0.0), (1.0, 1.0, 1.0)), box((0.5, 0.15, 0.05), (1.0, 0.6, 0.8)),
                   wedge((1.2, 0.0, 0.0)))
@@ -104,10 +105,10 @@ def test_signed_depths_follow_the_winding_number_where_body_parts_overlap(blank)
 def test_signed_depths_count_two_parts_a_hair_apart_as_two_crossings(blank):
     # Leaving one part and entering the next 40 microns on (two toes touching) are two
     # crossings, not one surface found twice: the point above both is outside.
-    import fidelity_motion
     from closed_meshes import box, joined
 
-    from kimono_addon.core.winding import winding_numbers
+    from kimono_lab import fidelity_motion
+    from kimono_lab.winding import winding_numbers
 
     v, t = joined(box((0.0, 0.0, 1.01), (1.0, 1.0, 1.0)),  # 2 mm above the point: its nearest surface
                   box((0.0, 0.0, 0.25), (1.0, 1.0, 0.5)), box((0.0, 0.0, -0.25002), (1.0, 1.0, 0.49996)))
@@ -121,10 +122,10 @@ def test_signed_depths_count_both_sides_of_a_fold_micrometres_thick(blank):
     # A part (x from 0.2 to 0.4) and, beyond its -x side, a fold of skin 3 micrometres thick.
     # The rays from a point inside go away from its nearest skin (the +x side), through the
     # fold: the point is inside only if they count both sides of it.
-    import fidelity_motion
     from closed_meshes import box, joined
 
-    from kimono_addon.core.winding import winding_numbers
+    from kimono_lab import fidelity_motion
+    from kimono_lab.winding import winding_numbers
 
     v, t = joined(box((0.3, 0.0, 0.0), (0.2, 2.0, 2.0)), box((0.0999985, 0.0, 0.0), (0.000003, 2.0, 2.0)))
     points = np.array([[0.35, 0.0, 0.0], [0.6, 0.0, 0.0]])

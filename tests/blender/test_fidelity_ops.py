@@ -103,16 +103,16 @@ def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "body guard: 'Kimono' kept outside 'Body'" in done.stdout
-    regions = next(l for l in done.stdout.splitlines() if l.startswith("automatic regions:"))
+    regions = next(s for s in done.stdout.splitlines() if s.startswith("automatic regions:"))
     assert "10143 vertices in more than one region split anew (leave-one-out " in regions
-    line = next(l for l in done.stdout.splitlines() if l.startswith("automatic thresholds:"))
+    line = next(s for s in done.stdout.splitlines() if s.startswith("automatic thresholds:"))
     assert "ShoulderLeft 0.024 -> " in line and "ElbowRight 0.056 -> " in line
-    powers = next(l for l in done.stdout.splitlines() if l.startswith("automatic powers:"))
+    powers = next(s for s in done.stdout.splitlines() if s.startswith("automatic powers:"))
     assert "ShoulderLeft 2 -> " in powers and "leave-one-out" in powers
     evaluated = subprocess.run([sys.executable, CLI, "evaluate", str(out), "--frames", "1:1"],
                                capture_output=True, text=True, timeout=120)
     assert evaluated.returncode == 0, evaluated.stderr
-    first = next(l for l in evaluated.stdout.splitlines() if l.startswith("{"))
+    first = next(s for s in evaluated.stdout.splitlines() if s.startswith("{"))
     joints = json.loads(first)["database"]["joints"]
     manifest = json.load(open(os.path.join(KIMONO, "manifest.json")))["joints"]
     assert all(joints[name]["threshold"] != pytest.approx(manifest[name]["threshold"]) for name in manifest)
@@ -161,9 +161,8 @@ def test_cli_build_guards_the_regions_only_when_asked(tmp_path):
 def _inside(garment, body, sleeves_only=True):
     """How many sleeve (or garment) vertices are inside the body, and the deepest (the
     analysis's measure; the body and garment stand at the origin unrotated)."""
-    import fidelity_motion
-
     from kimono_addon.blender import scene_data
+    from kimono_lab import fidelity_motion
 
     depsgraph = bpy.context.evaluated_depsgraph_get()
     co = scene_data.vertex_positions(garment.evaluated_get(depsgraph).data)
@@ -173,7 +172,7 @@ def _inside(garment, body, sleeves_only=True):
 
 
 def test_body_guard_keeps_the_garment_outside_the_body(tmp_path):
-    import accuracy
+    from kimono_lab import accuracy
 
     bpy.ops.wm.open_mainfile(filepath=accuracy.build_scene(str(tmp_path)))
     scene = accuracy.Scene()

@@ -8,8 +8,8 @@ import time
 import bpy
 import numpy as np
 import pytest
-
 from helpers import evaluated_positions, scene_fingerprint
+
 from kimono_addon.blender import scene_data
 
 
@@ -44,8 +44,8 @@ def test_generated_regions_do_not_double_count(example):
 
 def test_posed_targets_reproduce_the_authored_shape_at_their_pose(example):
     """Skinning plus the key gives back the posed OBJ, within 1e-4 of the garment's size."""
-    from example_garment import example_poses
     from kimono_addon.core import obj_io
+    from kimono_lab.example_garment import example_poses
 
     example.import_targets()
     garment, rig = example.garment, example.rig
@@ -56,7 +56,8 @@ def test_posed_targets_reproduce_the_authored_shape_at_their_pose(example):
     key = garment.data.shape_keys
     for name, joint, bone, q in example_poses(rig):
         target = next(t for t in manifest["targets"] if t["name"] == name)
-        authored = obj_io.to_blender_axes(obj_io.read_obj(os.path.join(os.path.dirname(example.manifest), target["shape"])).positions)
+        authored = obj_io.to_blender_axes(
+            obj_io.read_obj(os.path.join(os.path.dirname(example.manifest), target["shape"])).positions)
         for block in key.key_blocks:
             block.value = 1.0 if block.name == name else 0.0
         region = key.key_blocks[name].vertex_group
@@ -194,7 +195,7 @@ def test_bad_json_and_missing_manifest(example):
 
 def test_eighteen_targets_of_15k_vertices_import_quickly(blank, tmp_path):
     """The issue's budget: 18 targets of 15k vertices in well under 2 s, skinning inversion included."""
-    from example_garment import build_armature, write_obj
+    from kimono_lab.example_garment import build_armature, write_obj
 
     rig = build_armature()
     bpy.ops.mesh.primitive_grid_add(x_subdivisions=149, y_subdivisions=99, size=1.0, location=(-0.4, 0, 1.4))

@@ -6,14 +6,13 @@ import sys
 import textwrap
 
 import bpy
-import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def run_blender_python(code, tmp_path, env_extra=None):
     """Run ``code`` in a new Python with the bpy wheel and a private Blender user folder; return its JSON."""
-    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"), PYTHONPATH=os.pathsep.join([REPO, os.path.join(REPO, "scripts")]))
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"), PYTHONPATH=REPO)
     env.update(env_extra or {})
     script = tmp_path / f"script_{abs(hash(code))}.py"
     # os._exit: the bpy 4.2 wheel crashes in Python's shutdown once add-on classes were registered.
@@ -53,8 +52,9 @@ def test_handlers_do_not_stack_when_registered_again():
 def test_saved_file_plays_the_same_in_a_fresh_process(tmp_path, example_files):
     blend = tmp_path / "scene.blend"
     build = f"""
-        import json, bpy, kimono_addon, example_garment as ex
-        from example_garment import world_rotation_to_local
+        import json, bpy, kimono_addon
+        from kimono_lab import example_garment as ex
+        from kimono_lab.example_garment import world_rotation_to_local
         kimono_addon.register()
         bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
         rig, garment = ex.build_example_scene()
@@ -100,7 +100,8 @@ def test_saved_file_plays_the_same_in_a_fresh_process(tmp_path, example_files):
 
 
 def test_extension_builds_validates_and_installs(tmp_path, example_files):
-    done = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "build_extension.py"), "--output-dir", str(tmp_path / "dist")],
+    done = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "build_extension.py"),
+                           "--output-dir", str(tmp_path / "dist")],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
     zip_path = done.stdout.strip().splitlines()[-1]
@@ -118,7 +119,7 @@ def test_extension_builds_validates_and_installs(tmp_path, example_files):
         module = "bl_ext.user_default.kimono_shape_keys"
         enabled = module in bpy.context.preferences.addons
         handlers = [f.__module__ for f in bpy.app.handlers.frame_change_post]
-        import example_garment as ex
+        from kimono_lab import example_garment as ex
         bpy.ops.wm.read_homefile(use_empty=True)
         rig, garment = ex.build_example_scene()
         bpy.context.view_layer.objects.active = garment

@@ -10,8 +10,8 @@ import sys
 import bpy
 import numpy as np
 import pytest
-
 from helpers import set_world_rotation
+
 from kimono_addon.blender import retargeting
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -70,7 +70,9 @@ def test_cmu_preset_maps_the_arms_by_side(driven):
         assert mapping[f"{side}Arm"] == f"{side}Arm" and mapping[f"{side}ForeArm"] == f"{side}ForeArm"
     # The actor's right is Blender's -X after the importer's axis conversion, as on the kimono.
     source, rig = driven["source_obj"], driven["rig"]
-    head = lambda obj, bone: (obj.matrix_world @ obj.data.bones[bone].head_local).x
+    def head(obj, bone):
+        return (obj.matrix_world @ obj.data.bones[bone].head_local).x
+
     assert head(source, "RightArm") < 0 < head(source, "LeftArm")
     assert head(rig, "RightArm") < 0 < head(rig, "LeftArm")
 
@@ -166,7 +168,7 @@ def _a_rest_copy(source, degrees=40.0, roll=0.7):
         pivot = bones[f"{side}Arm"].head.copy()
         chain = [bones[f"{side}Arm"]] + list(bones[f"{side}Arm"].children_recursive)
         for bone in chain:
-            head, tail, r = bone.head.copy(), bone.tail.copy(), bone.roll
+            head, tail = bone.head.copy(), bone.tail.copy()
             bone.head, bone.tail = pivot + local @ (head - pivot), pivot + local @ (tail - pivot)
             turns[bone.name] = turn
     for i, bone in enumerate(bones):
@@ -180,10 +182,10 @@ def _a_rest_copy(source, degrees=40.0, roll=0.7):
 def test_the_clip_on_an_a_rest_skeleton_with_other_rolls_gives_the_same_ratios(kimono_scene, capsys):
     """The same world motion (CMU 01_01) carried by the clip's T-rest skeleton and by an A-rest
     copy with other rolls: the kimono's ratios agree on every frame."""
-    from kimono_addon.blender.pipeline import motion
     from mathutils import Matrix
 
     from kimono_addon.blender import runtime
+    from kimono_addon.blender.pipeline import motion
 
     bpy.ops.wm.open_mainfile(filepath=kimono_scene)
     scene = bpy.context.scene

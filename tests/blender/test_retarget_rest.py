@@ -6,11 +6,10 @@ import math
 import bpy
 import numpy as np
 import pytest
+from helpers import set_world_rotation
 from mathutils import Matrix, Vector
 
-from helpers import set_world_rotation
 from kimono_addon.blender import compat, pose_reading, retargeting, runtime
-from kimono_addon.core import retarget as rt
 
 FRAMES = range(1, 25)
 SHOULDER = 1.4
@@ -145,7 +144,8 @@ def test_same_world_pose_on_t_and_a_rest_skeletons_gives_the_same_ratios(driven_
     rotations_a, ratios_a = _read(example)
     gap = np.max(np.abs(ratios_t - ratios_a))
     with capsys.disabled():
-        print(f"\n  T vs A rest: largest ratio gap {gap:.2e}, largest joint rotation gap {_rotation_gap(rotations_t, rotations_a):.2e} deg")
+        print(f"\n  T vs A rest: largest ratio gap {gap:.2e}, "
+              f"largest joint rotation gap {_rotation_gap(rotations_t, rotations_a):.2e} deg")
     assert gap < 1e-3
     assert _rotation_gap(rotations_t, rotations_a) < 0.01
     # The motion really moves the ratios: the arms come down from T.

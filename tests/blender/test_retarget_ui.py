@@ -6,10 +6,10 @@ import bpy
 import numpy as np
 import pytest
 from mathutils import Matrix
-
-from kimono_addon.blender import compat, retarget_ui, retargeting
 from test_panel import RecordingLayout, _labels
 from test_retarget_rest import FRAMES, _animate, _build
+
+from kimono_addon.blender import compat, retarget_ui, retargeting
 
 
 @pytest.fixture
@@ -190,7 +190,8 @@ def test_kinect_orientations_add_the_arms_twist_relative_to_the_rest_frame(examp
     scene.render.fps, scene.render.fps_base = 24, 1.0
     times = np.linspace(0.0, 1.0, 31)
     base = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # y along Kinect +x
-    header = ["time"] + [f"{j}.{a}" for j in ("ShoulderRight", "ElbowRight") for a in "xyz"] + [f"ElbowRight.q{a}" for a in "wxyz"]
+    header = (["time"] + [f"{j}.{a}" for j in ("ShoulderRight", "ElbowRight") for a in "xyz"]
+              + [f"ElbowRight.q{a}" for a in "wxyz"])
     lines = [",".join(header)]
     for t in times:
         drop, twist = math.radians(50.0) * t, math.radians(40.0) * t

@@ -1,27 +1,18 @@
 """Error statistics, leave-one-out and automatic thresholds (kimono_addon.core.fidelity)."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
+from example_databases import linear_deltas, spaced_database, turn
 
 from kimono_addon.core import fidelity
 from kimono_addon.core import quaternion as qn
-from kimono_addon.core.database import Database, Joint, Target
+from kimono_addon.core.database import Database
 
 
-def turn(degrees, axis=(0, 1, 0)):
-    return tuple(qn.from_axis_angle(axis, np.radians(degrees)))
-
-
-def spaced_database(mode="paper", threshold=0.05, angles=(13, 26, 39, 52, 65)):
-    joints = [Joint("ShoulderLeft", "LeftArm", threshold, "ShoulderLeft"), Joint("ElbowLeft", "LeftForeArm", 0.05)]
-    targets = [Target(f"S{a}", "ShoulderLeft", turn(a)) for a in angles] + [Target("E20", "ElbowLeft", turn(20, (0, 0, 1)))]
-    return Database(joints, targets, mode)
-
-
-def linear_deltas(database, vertices=50, seed=1):
-    """Key offsets proportional to each example's angle: interpolation is exact for them."""
-    direction = np.random.default_rng(seed).normal(size=(vertices, 3))
-    angles = [2 * np.degrees(np.arccos(min(1.0, abs(t.rotation[0])))) for t in database.targets]
-    return np.stack([a / 100.0 * direction for a in angles])
+def with_power(database, power):
+    """``database`` in mode fitted with every joint at ``power`` (the lab's what-if, spelled out)."""
+    return Database([replace(j, power=float(power)) for j in database.joints], database.targets, "fitted", database.fallback)
 
 
 def test_error_stats_in_millimetres():
@@ -32,8 +23,6 @@ def test_error_stats_in_millimetres():
     assert stats["p95"] == pytest.approx(np.percentile(errors, 95) * 1000)
     assert fidelity.error_stats(errors, mask=[True, False, False, False])["max"] == pytest.approx(1.0)
     assert fidelity.error_stats(errors, mask=np.zeros(4, bool))["count"] == 0
-    pooled = fidelity.pooled_stats([errors, errors * 2], mask=[True, True, False, False])
-    assert pooled["count"] == 4 and pooled["max"] == pytest.approx(4.0)
 
 
 def test_vertex_errors_checks_shapes():
@@ -49,12 +38,6 @@ def test_blend_is_base_plus_weighted_columns():
     base, cols, r = rng.normal(size=(7, 3)), rng.normal(size=(4, 7, 3)), rng.uniform(size=4)
     expected = base + sum(r[k] * cols[k] for k in range(4))
     assert np.allclose(fidelity.blend(base, cols, r), expected)
-
-
-def test_nearest_only_is_one_hot_per_joint():
-    database = fidelity.nearest_only(spaced_database())
-    ratios = database.evaluate({"ShoulderLeft": turn(30), "ElbowLeft": turn(0)}).ratios
-    assert ratios.tolist() == [0, 1, 0, 0, 0, 1]
 
 
 def test_ratios_without_holds_the_target_at_zero():
@@ -110,46 +93,6 @@ def test_candidate_thresholds_span_the_examples_and_keep_the_current_one():
     assert fidelity.candidate_thresholds(database, "ElbowLeft").tolist() == [0.05]
 
 
-def test_rest_examples_give_the_base_shape_at_rest_and_blend_towards_it():
-    database = spaced_database("smooth")
-    augmented = fidelity.with_rest_examples(database)
-    k = len(database.targets)
-    assert len(augmented.targets) == k + 2
-    at_rest = augmented.evaluate({"ShoulderLeft": turn(0), "ElbowLeft": turn(0)}).ratios
-    assert np.all(at_rest[:k] == 0)  # the base shape, where plain nearest would give S13 and E20
-    assert database.evaluate({"ShoulderLeft": turn(0), "ElbowLeft": turn(0)}).ratios[0] == 1.0
-    half = augmented.evaluate({"ShoulderLeft": turn(6.5), "ElbowLeft": turn(0)}).ratios
-    assert half[0] == pytest.approx(0.5, abs=0.01)  # halfway to S13: the rest example has the other half
-
-
-def test_fitted_with_a_low_power_mixes_more_evenly_and_is_exact_at_rest():
-    database = spaced_database("smooth")
-    at = {"ShoulderLeft": turn(17), "ElbowLeft": turn(0)}
-    steep = fidelity.with_power(database, 4.0).evaluate(at).ratios
-    flat = fidelity.with_power(database, 0.5).evaluate(at).ratios
-    assert steep[0] > flat[0] and flat[1] > steep[1]
-    assert not np.any(fidelity.with_power(database, 2.0).evaluate({"ShoulderLeft": turn(0), "ElbowLeft": turn(0)}).ratios)
-    # leave-one-out keeps the powers
-    held_out = fidelity.ratios_without(fidelity.with_power(database, 0.5), 1, at)
-    assert held_out[1] == 0.0 and held_out[0] > 0.0
-
-
-
-def test_fit_powers_finds_each_joints_own_power():
-    # Two joints, two targets each; the truth is each joint's blend at its own power.
-    joint_of = ["A", "A", "B", "B"]
-    rng = np.random.default_rng(3)
-    columns = rng.normal(size=(4, 50, 3))
-    by_power = {p: np.array([0.3 + 0.1 * p, 0.1, 0.5 - 0.05 * p, 0.2 * p]) for p in (0.5, 1.0, 2.0)}
-    truth_powers = {"A": 0.5, "B": 2.0}
-    base = rng.normal(size=(50, 3))
-    truth = fidelity.blend(base, columns, fidelity.combine_powers(by_power, joint_of, truth_powers))
-    cases = [(base, columns, truth, by_power)]
-    assert fidelity.fit_powers(cases, joint_of, (0.5, 1.0, 2.0)) == truth_powers
-    # one power for all would have been worse
-    assert fidelity.combine_powers(by_power, joint_of, {"A": 1.0, "B": 1.0}).tolist() == by_power[1.0].tolist()
-
-
 def test_auto_powers_pick_the_fitted_power_with_the_least_leave_one_out_error():
     # Uneven spacing: a held-out example's neighbours are at different distances, so the power
     # decides their shares; offsets curved in the angle, so neither end of the range is exact.
@@ -160,7 +103,7 @@ def test_auto_powers_pick_the_fitted_power_with_the_least_leave_one_out_error():
     shoulder = picked["ShoulderLeft"]
     by_power = {}
     for p in fidelity.POWERS:
-        errors = fidelity.joint_loo_errors(fidelity.with_power(database, p), "ShoulderLeft", deltas, weights["ShoulderLeft"])
+        errors = fidelity.joint_loo_errors(with_power(database, p), "ShoulderLeft", deltas, weights["ShoulderLeft"])
         by_power[p] = np.mean(list(errors.values())) * 1000.0
     assert shoulder["error_mm"] == pytest.approx(min(by_power.values()))
     assert by_power[shoulder["power"]] == pytest.approx(shoulder["error_mm"])

@@ -14,9 +14,9 @@ def read_obj_verts(path):
     op = gzip.open if path.endswith(".gz") else open
     v = []
     with op(path, "rt") as fh:
-        for l in fh:
-            if l.startswith("v "):
-                v.append([float(t) for t in l.split()[1:4]])
+        for ln in fh:
+            if ln.startswith("v "):
+                v.append([float(t) for t in ln.split()[1:4]])
     v = np.array(v)
     return np.stack([v[:, 0], -v[:, 2], v[:, 1]], axis=1)
 

@@ -9,7 +9,7 @@ import os
 
 import bpy
 import numpy as np
-from mathutils import Matrix, Quaternion, Vector
+from mathutils import Quaternion, Vector
 
 SHOULDER_HEIGHT = 1.4
 ARM_BONES = {  # name: (head, tail, parent)

@@ -1,12 +1,13 @@
-"""RBF and scaled Shepard ratios and their leave-one-out fits (kimono_addon.core.kernels)."""
+"""RBF and scaled Shepard ratios and their leave-one-out fits (kimono_lab.kernels)."""
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kimono_addon.core import fidelity, kernels, ratios
+from kimono_addon.core import fidelity, ratios
 from kimono_addon.core import quaternion as qn
 from kimono_addon.core.database import Database, Joint, Target
+from kimono_lab import fits, kernels
 
 UNEVEN = (10, 18, 40, 52, 70)
 
@@ -191,7 +192,7 @@ def test_scales_of_one_are_mode_fitted_exactly(degrees, threshold, power):
 
 @given(st.floats(0.0, 170.0), st.sampled_from(fidelity.POWERS))
 def test_scaled_database_ratios_with_scales_of_one_are_the_fitted_database(degrees, power):
-    database = fidelity.with_power(uneven_database(), power)
+    database = fits.with_power(uneven_database(), power)
     at = rest_rotations(database, ShoulderLeft=tuple(turn(degrees)), ElbowLeft=tuple(turn(degrees / 2, (0, 0, 1))))
     ones = np.ones(len(database.targets))
     assert np.allclose(kernels.scaled_database_ratios(database, at, ones, power), database.evaluate(at).ratios,

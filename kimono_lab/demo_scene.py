@@ -14,14 +14,11 @@ import math
 import os
 import sys
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:0] = [os.path.dirname(HERE), HERE]
+import bpy
+from mathutils import Quaternion, Vector
 
-import bpy  # noqa: E402
-from mathutils import Quaternion, Vector  # noqa: E402
-
-from kimono_addon.blender import cli  # noqa: E402
-from kimono_addon.blender.pipeline import render, scene  # noqa: E402
+from kimono_addon.blender import cli
+from kimono_addon.blender.pipeline import render, scene
 
 SHOULDER_DOWN_DEG = 65.0
 ELBOW_BEND_DEG = 25.0
@@ -65,7 +62,7 @@ def animate(frames):
 def cloth(frames):
     """The same garment under Blender's cloth simulation: keys and body guard off, body as
     collider, the pinned collar and obi following the skinning."""
-    from assets_lib import sim
+    from .assets import sim
 
     garment = _garment()
     render.skinning_only([garment])

@@ -1,10 +1,9 @@
 import numpy as np
+from closed_meshes import box, joined
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from closed_meshes import box, joined
-
-from kimono_addon.core.winding import winding_numbers
+from kimono_lab.winding import winding_numbers
 
 
 def test_box_inside_and_outside():

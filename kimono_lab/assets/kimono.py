@@ -105,8 +105,8 @@ def build_kimono(body_obj, arm_obj, params=None):
     W_raw = np.abs(below[:, 0]).max() + p["side_ease"]
     iW = int(round(W_raw / h))
     W = iW * h
-    I = int(round((wrist[0] - 0.015) / h))
-    X_out = I * h
+    cells_out = int(round((wrist[0] - 0.015) / h))
+    X_out = cells_out * h
 
     # waist: narrowest torso half-depth*width between 0.95 and 1.2
     zs = np.arange(0.9, 1.25, 0.01)
@@ -118,7 +118,7 @@ def build_kimono(body_obj, arm_obj, params=None):
     obi_lo, obi_hi = z_waist - p["obi_below"], z_waist + p["obi_above"]
 
     # shoulder line: top surface by downward rays, made monotone outward along the arm
-    xs = np.arange(-I, I + 1) * h
+    xs = np.arange(-cells_out, cells_out + 1) * h
     z_from = neck[2] + 0.085  # below the chin: the neck base, not the head
     ztop_raw = np.full(len(xs), -1.0)
     for k, x in enumerate(xs):
@@ -154,7 +154,7 @@ def build_kimono(body_obj, arm_obj, params=None):
     blend = 0.25
 
     def zrow(i, j):
-        x_off = ztop[i + I] - z_ref
+        x_off = ztop[i + cells_out] - z_ref
         return z_ref - j * h + x_off * max(0.0, 1.0 - j * h / blend)
 
     # ---- cells of the silhouette -------------------------------------------------
@@ -191,11 +191,11 @@ def build_kimono(body_obj, arm_obj, params=None):
             return True
         if j == J_s and a >= iW + 1:
             return True
-        if a == I and j >= j_cuff:
+        if a == cells_out and j >= j_cuff:
             return True
         return False
 
-    cells = [(i, j) for j in range(J_t) for i in range(-I, I) if cell_in(i, j)]
+    cells = [(i, j) for j in range(J_t) for i in range(-cells_out, cells_out) if cell_in(i, j)]
 
     def front_in(layer, i, j):
         x, z = vxz(i, j)

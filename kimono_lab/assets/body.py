@@ -9,9 +9,7 @@ Blender space (metres, Z up, front = -Y).  We convert the mesh with
 (x, y, z)_mh -> 0.1 * (x, -z, y) and then lift everything so the soles touch z = 0.
 """
 import gzip
-import io
 import json
-import math
 import os
 import zipfile
 
@@ -36,14 +34,14 @@ def derive_from_wheel(wheel_path, body_dir):
         tpose = z.read(WHEEL_PREFIX + "poses/cmu_mb_fk/t-pose.json")
         lic = z.read(WHEEL_PREFIX + "LICENSE.md")
     lines = obj.splitlines()
-    header = [l for l in lines[:16] if l.startswith("#")]
-    verts = [l for l in lines if l.startswith("v ")]
+    header = [ln for ln in lines[:16] if ln.startswith("#")]
+    verts = [ln for ln in lines if ln.startswith("v ")]
     faces, group = [], None
-    for l in lines:
-        if l.startswith("g "):
-            group = l.split()[1]
-        elif l.startswith("f ") and group == "body":
-            faces.append([t.split("/")[0] for t in l.split()[1:]])
+    for ln in lines:
+        if ln.startswith("g "):
+            group = ln.split()[1]
+        elif ln.startswith("f ") and group == "body":
+            faces.append([t.split("/")[0] for t in ln.split()[1:]])
     out = header + [
         '# Derived file: only the "body" group of the MakeHuman/MPFB2 base mesh (hm08),',
         "# vertex positions (decimetres, Y up, as in the original) and faces, no UVs.",
@@ -70,11 +68,11 @@ class BodyData:
     def __init__(self, body_dir):
         with gzip.open(os.path.join(body_dir, "base_body.obj.gz"), "rt") as fh:
             v, f = [], []
-            for l in fh:
-                if l.startswith("v "):
-                    v.append([float(t) for t in l.split()[1:4]])
-                elif l.startswith("f "):
-                    f.append([int(t) - 1 for t in l.split()[1:]])
+            for ln in fh:
+                if ln.startswith("v "):
+                    v.append([float(t) for t in ln.split()[1:4]])
+                elif ln.startswith("f "):
+                    f.append([int(t) - 1 for t in ln.split()[1:]])
         v = np.array(v, dtype=np.float64)
         v = 0.1 * np.stack([v[:, 0], -v[:, 2], v[:, 1]], axis=1)
         self.lift = -float(v[:, 2].min())
@@ -192,7 +190,7 @@ def apply_pose_as_rest(bpy, arm, body, rotations):
 def straighten_arms(bpy, arm, body):
     """Rotate each arm chain (about its shoulder joint) so upper arm and forearm lie
     horizontally along +-X: an exact T.  Small corrections after the MPFB T-pose."""
-    from mathutils import Quaternion, Vector
+    from mathutils import Vector
 
     rots = {}
     for side, sx in (("Left", 1.0), ("Right", -1.0)):

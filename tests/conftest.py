@@ -1,15 +1,9 @@
-"""Shared set-up for the pure-Python core tests: no Blender, deterministic hypothesis runs."""
+"""Shared by every test folder: deterministic hypothesis runs, a seeded random generator."""
 import os
-import sys
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
-
-REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-for path in (REPO_ROOT, os.path.join(REPO_ROOT, "tests")):  # tests/: shared test meshes
-    if path not in sys.path:
-        sys.path.insert(0, path)
 
 settings.register_profile(
     "core",

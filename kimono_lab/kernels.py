@@ -16,8 +16,8 @@ Both are fitted per joint by leave-one-out over the garment's own targets in key
 """
 import numpy as np
 
-from . import fidelity, ratios
-from .quaternion import IDENTITY, pose_distance
+from kimono_addon.core import fidelity, ratios
+from kimono_addon.core.quaternion import IDENTITY, pose_distance
 
 RBF_REGULARISATIONS = (0.0, 1e-4, 1e-3, 1e-2, 1e-1)
 RBF_WIDTH_COUNT = 16

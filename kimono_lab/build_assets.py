@@ -1,0 +1,337 @@
+"""Build the sample kimono assets (body, armature, kimono, 18 target shapes, validation
+shapes, manifest, base.blend) deterministically with headless Blender (bpy wheel).
+
+    python scripts/build_assets.py                    # everything, final quality
+    python scripts/build_assets.py --quality draft    # fast iteration (fewer substeps)
+    python scripts/build_assets.py --only-base        # body + kimono + rest settle only
+    python scripts/build_assets.py --only ShoulderLeft_39 --only V3_A45
+    python scripts/build_assets.py --render-only      # contact sheets of what is built
+    python scripts/build_assets.py --refresh-base     # base.blend's collar edge and bone weights only
+    python scripts/build_assets.py --from-anny-wheel anny-0.6.2-py3-none-any.whl
+                                                     # re-derive assets/kimono/body/
+"""
+import argparse
+import gzip
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+
+import bpy
+import numpy as np
+from mathutils import Quaternion
+
+from kimono_addon.blender import scene_data
+
+from .assets import body as bodylib
+from .assets import kimono as kimonolib
+from .assets import poses as poselib
+from .assets import sim
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+OUT = os.path.join(ROOT, "assets", "kimono")
+BODY_DIR = os.path.join(OUT, "body")
+
+SETTLE_FRAMES = 150     # rest-pose drape of the freshly cut kimono
+MOVE_FRAMES = 24        # rest -> pose
+MOVE_FRAMES_LARGE = 36  # rest -> pose when a bone turns more than LARGE_ANGLE (slower
+LARGE_ANGLE = 70.0      # forearm: the sleeve otherwise snags on the swinging hand)
+HOLD_FRAMES = 48        # hold the pose while the cloth settles
+FPS = 24
+
+T0 = time.time()
+
+
+def log(msg):
+    print(f"[{time.time() - T0:7.1f}s] {msg}", flush=True)
+
+
+def gz_write(path, data: bytes):
+    with open(path, "wb") as fh:
+        with gzip.GzipFile(fileobj=fh, mode="wb", mtime=0, filename="") as gz:
+            gz.write(data)
+
+
+def reset_scene():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.context.preferences.filepaths.save_version = 0  # no .blend1 backups
+    sc = bpy.context.scene
+    sc.render.fps = FPS
+    sc.frame_start = 1
+    sc.frame_end = 1
+    sc.unit_settings.system = "METRIC"
+    sc.unit_settings.scale_length = 1.0
+
+
+def material(name, rgba):
+    m = bpy.data.materials.new(name)
+    m.diffuse_color = rgba
+    return m
+
+
+KIMONO_RGBA, ERI_RGBA = (0.13, 0.22, 0.50, 1), (0.92, 0.90, 0.84, 1)
+
+
+def eri_edge(me, km):
+    """The eri's colour edge, straight: its faces (material Eri) and the Kimono's both shade
+    by the per-vertex attribute ``eri_side`` (metres inside the band), white above 0. Faces
+    are in the band or not, so by the material alone its slanted inner edge is a staircase
+    of the lattice's cells; the attribute, interpolated across each face, is not. The
+    viewport colours (Workbench) stay per material."""
+    attribute = me.attributes.get("eri_side") or me.attributes.new("eri_side", "FLOAT", "POINT")
+    attribute.data.foreach_set("value", km.eri_side.astype(np.float32))
+    for name in ("Kimono", "Eri"):
+        m = me.materials[name]
+        m.use_nodes = True
+        nodes, link = m.node_tree.nodes, m.node_tree.links.new
+        nodes.clear()
+        side = nodes.new("ShaderNodeAttribute")
+        side.attribute_name = "eri_side"
+        inside = nodes.new("ShaderNodeMath")
+        inside.operation = "GREATER_THAN"
+        inside.inputs[1].default_value = 0.0
+        link(side.outputs["Fac"], inside.inputs[0])
+        colour = nodes.new("ShaderNodeMix")
+        colour.data_type = "RGBA"
+        link(inside.outputs[0], colour.inputs[0])  # Factor
+        colour.inputs[6].default_value, colour.inputs[7].default_value = KIMONO_RGBA, ERI_RGBA  # A, B (colour)
+        # A diffuse BSDF: what Cycles renders a material without nodes with.
+        shader = nodes.new("ShaderNodeBsdfDiffuse")
+        link(colour.outputs[2], shader.inputs["Color"])
+        link(shader.outputs[0], nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
+
+
+REGIONS = ("ShoulderLeft", "ShoulderRight", "ElbowLeft", "ElbowRight")
+
+
+def set_skin_weights(ob, km, body, arm):
+    """The kimono's bone vertex groups from the body's weights (``kimonolib.skin_weights``),
+    made anew; returns the joints' region weights they give."""
+    bones = [b.name for b in arm.data.bones]
+    W = kimonolib.skin_weights(km, body, bones, scene_data.group_weights(body, bones))
+    for j, b in enumerate(bones):
+        if np.any(W[:, j] > 0):
+            scene_data.set_group_weights(ob, b, W[:, j])
+        elif b in ob.vertex_groups:
+            ob.vertex_groups.remove(ob.vertex_groups[b])
+    return kimonolib.region_weights(km, bones, W)
+
+
+def refresh_base():
+    """What base.blend derives from the kimono's cut without simulating, made again on the
+    existing file, its geometry untouched: the eri's colour edge (``eri_edge``) and the bone
+    weights (``set_skin_weights``).  The kimono is cut again (deterministic); its faces'
+    materials and the joints' regions must agree with the file's, since the targets were
+    simulated with them, before anything is saved."""
+    path = os.path.join(OUT, "base.blend")
+    bpy.ops.wm.open_mainfile(filepath=path)
+    ob, arm = bpy.data.objects["Kimono"], bpy.data.objects["Armature"]
+    km = kimonolib.build_kimono(bpy.data.objects["Body"], arm)
+    index = np.empty(len(ob.data.polygons), dtype=np.int64)
+    ob.data.polygons.foreach_get("material_index", index)
+    if len(km.verts) != len(ob.data.vertices) or not np.array_equal(index, km.face_mat):
+        sys.exit("the kimono cut again does not match base.blend: rebuild the assets instead")
+    before = scene_data.group_weights(ob, list(REGIONS))
+    regions = set_skin_weights(ob, km, bpy.data.objects["Body"], arm)
+    after = np.stack([np.where(regions[g] > 1e-4, regions[g], 0.0) for g in REGIONS], axis=1)
+    if not np.allclose(before, after, atol=1e-6):
+        sys.exit("the joints' regions came out other than base.blend's: rebuild the assets instead")
+    eri_edge(ob.data, km)
+    bpy.ops.wm.save_as_mainfile(filepath=path, compress=True)
+    log("base.blend: eri edge and bone weights refreshed")
+
+
+def build_base(quality):
+    reset_scene()
+    data = bodylib.BodyData(BODY_DIR)
+    arm, body = bodylib.build_body_and_armature(bpy, data)
+    body.data.materials.append(material("Skin", (0.80, 0.62, 0.52, 1.0)))
+    log(f"body: {len(body.data.vertices)} verts, {len(body.data.polygons)} faces; "
+        f"armature: {len(arm.data.bones)} bones (T rest)")
+
+    km = kimonolib.build_kimono(body, arm)
+    log(f"kimono cut: {km.info['n_verts']} verts, {km.info['n_faces']} faces")
+    me = bpy.data.meshes.new("Kimono")
+    me.from_pydata(km.verts.tolist(), [], [list(f) for f in km.faces])
+    me.update()
+    for nm, c in (("Kimono", KIMONO_RGBA), ("Obi", (0.78, 0.58, 0.18, 1)), ("Eri", ERI_RGBA)):
+        me.materials.append(material(nm, c))
+    me.polygons.foreach_set("material_index", km.face_mat.tolist())
+    eri_edge(me, km)
+    for p in me.polygons:
+        p.use_smooth = True
+    ob = bpy.data.objects.new("Kimono", me)
+    bpy.context.scene.collection.objects.link(ob)
+
+    regions = set_skin_weights(ob, km, body, arm)
+    for g in REGIONS:
+        vg = ob.vertex_groups.new(name=g)
+        for i in np.nonzero(regions[g] > 1e-4)[0]:
+            vg.add([int(i)], float(regions[g][i]), "REPLACE")
+    vg = ob.vertex_groups.new(name="Pin")
+    for i in np.nonzero(km.pin > 0)[0]:
+        vg.add([int(i)], float(km.pin[i]), "REPLACE")
+    mod = ob.modifiers.new("Armature", "ARMATURE")
+    mod.object = arm
+    log("kimono skinned: bone groups + ShoulderLeft/Right, ElbowLeft/Right regions + Pin")
+
+    # drape at rest
+    sim.ensure_collision(body)
+    sim.add_cloth(ob, quality=quality, frame_end=SETTLE_FRAMES)
+    log(f"rest drape: {SETTLE_FRAMES} frames ({quality})")
+    co, res, _ = sim.run(bpy, ob, SETTLE_FRAMES, log=log, every=15)
+    log(f"rest drape settled: residual {res * 1000:.2f} mm/frame max, "
+        f"{sim.run.last_p95 * 1000:.2f} mm p95")
+    for m in list(ob.modifiers):
+        if m.type == "CLOTH":
+            ob.modifiers.remove(m)
+    for m in list(body.modifiers):
+        if m.type == "COLLISION":
+            body.modifiers.remove(m)
+    bpy.context.scene.frame_set(1)
+    ob.data.vertices.foreach_set("co", co.ravel())
+    ob.data.update()
+    bpy.context.scene.frame_end = MOVE_FRAMES + HOLD_FRAMES
+    path = os.path.join(OUT, "base.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path, compress=True)
+    log(f"saved {os.path.relpath(path, ROOT)}")
+    export_obj(ob, os.path.join(OUT, "kimono_rest.obj.gz"))
+    return dict(settle_residual_mm=round(res * 1000, 3),
+                settle_residual_p95_mm=round(sim.run.last_p95 * 1000, 3), n_verts=len(me.vertices),
+                n_faces=len(me.polygons), info={k: (round(v, 5) if isinstance(v, float) else v)
+                                                for k, v in km.info.items()})
+
+
+def export_obj(ob, gz_path):
+    """Blender's OBJ exporter (default axes: Y up, -Z forward), gzip'd."""
+    for o in bpy.context.scene.objects:
+        o.select_set(o == ob)
+    bpy.context.view_layer.objects.active = ob
+    with tempfile.TemporaryDirectory() as td:
+        p = os.path.join(td, "shape.obj")
+        bpy.ops.wm.obj_export(filepath=p, export_selected_objects=True, apply_modifiers=True,
+                              export_eval_mode="DAG_EVAL_VIEWPORT", export_uv=False,
+                              export_normals=False, export_materials=False,
+                              export_triangulated_mesh=False, export_vertex_groups=False,
+                              forward_axis="NEGATIVE_Z", up_axis="Y")
+        with open(p, "rb") as fh:
+            data = fh.read()
+    gz_write(gz_path, data)
+
+
+def simulate_pose(name, pose, quality, rel_path):
+    """Open base.blend, animate rest -> pose, simulate, export.  pose: {bone: Quaternion}."""
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+    arm = bpy.data.objects["Armature"]
+    body = bpy.data.objects["Body"]
+    ob = bpy.data.objects["Kimono"]
+    big = max(math.degrees(q.angle) for q in pose.values()) > LARGE_ANGLE + 1e-6
+    move = MOVE_FRAMES_LARGE if big else MOVE_FRAMES
+    n = move + HOLD_FRAMES
+    for pb in arm.pose.bones:
+        pb.rotation_mode = "QUATERNION"
+    for bn, q in pose.items():
+        pb = arm.pose.bones[bn]
+        pb.rotation_quaternion = (1, 0, 0, 0)
+        pb.keyframe_insert("rotation_quaternion", frame=1)
+        pb.rotation_quaternion = q
+        pb.keyframe_insert("rotation_quaternion", frame=1 + move)
+    sim.ensure_collision(body)
+    sim.add_cloth(ob, quality=quality, frame_end=n)
+    t = time.time()
+    co, res, hist = sim.run(bpy, ob, n, log=None)
+    export_obj(ob, os.path.join(OUT, rel_path))
+    log(f"  {name:22s} {n} frames in {time.time() - t:5.1f} s, residual "
+        f"{res * 1000:5.2f} mm/frame max, {sim.run.last_p95 * 1000:4.2f} p95 "
+        f"(peak {max(hist) * 1000:5.1f})")
+    return res, sim.run.last_p95
+
+
+def q_list(q):
+    return [round(float(c), 6) for c in q]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--quality", choices=sorted(sim.QUALITY), default="final")
+    ap.add_argument("--only-base", action="store_true")
+    ap.add_argument("--skip-base", action="store_true", help="reuse the existing base.blend")
+    ap.add_argument("--only", action="append", default=[], help="simulate only these shapes")
+    ap.add_argument("--render-only", action="store_true")
+    ap.add_argument("--no-render", action="store_true")
+    ap.add_argument("--from-anny-wheel", help="re-derive assets/kimono/body from the anny wheel")
+    ap.add_argument("--refresh-base", action="store_true",
+                    help="only make the eri's colour edge and the bone weights again in the existing "
+                         "base.blend (see refresh_base)")
+    a = ap.parse_args()
+    if a.refresh_base:
+        refresh_base()
+        return
+
+    if a.from_anny_wheel:
+        bodylib.derive_from_wheel(a.from_anny_wheel, BODY_DIR)
+        log("body files derived from the anny wheel")
+    os.makedirs(os.path.join(OUT, "targets"), exist_ok=True)
+    os.makedirs(os.path.join(OUT, "validation"), exist_ok=True)
+    report_path = os.path.join(OUT, "build_report.json")
+    report = {}
+    if os.path.exists(report_path):
+        with open(report_path) as fh:
+            report = json.load(fh)
+    report["quality"] = a.quality
+    report["frames"] = dict(settle=SETTLE_FRAMES, move=MOVE_FRAMES, hold=HOLD_FRAMES, fps=FPS,
+                            move_large=MOVE_FRAMES_LARGE, large_angle_deg=LARGE_ANGLE)
+
+    if not a.render_only:
+        if not a.skip_base and not a.only:
+            report["base"] = build_base(a.quality)
+        if a.only_base:
+            write_report(report_path, report)
+            return
+        # bone rest frames, for world -> local rotations
+        bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+        arm = bpy.data.objects["Armature"]
+        targets = poselib.database(arm)
+        valid = poselib.validation(arm)
+        manifest = poselib.manifest(targets)
+        with open(os.path.join(OUT, "manifest.json"), "w") as fh:
+            json.dump(manifest, fh, indent=1)
+            fh.write("\n")
+        vj = poselib.validation_json(valid)
+        with open(os.path.join(OUT, "validation.json"), "w") as fh:
+            json.dump(vj, fh, indent=1)
+            fh.write("\n")
+        res = report.setdefault("residual_mm", {})
+        jobs = [(t["name"], t["pose"], t["shape"]) for t in targets] + \
+               [(v["name"], v["pose"], v["shape"]) for v in valid]
+        log(f"simulating {len(jobs)} shapes ({a.quality}, {MOVE_FRAMES}+{HOLD_FRAMES} frames)")
+        for name, pose, shape in jobs:
+            if a.only and name not in a.only:
+                continue
+            r, r95 = simulate_pose(name, {b: Quaternion(q) for b, q in pose.items()},
+                                   a.quality, shape)
+            res[name] = round(r * 1000, 3)
+            report.setdefault("residual_p95_mm", {})[name] = round(r95 * 1000, 3)
+            write_report(report_path, report)
+        if res:
+            report["residual_mm_max"] = max(res.values())
+        if not a.only and not a.skip_base:
+            report["build_seconds_without_renders"] = round(time.time() - T0, 1)
+        write_report(report_path, report)
+    if not a.no_render:
+        from .assets import check
+        check.render_all(bpy, OUT, os.path.join(ROOT, "out", "asset_check"), log)
+    log("done")
+
+
+def write_report(path, report):
+    with open(path, "w") as fh:
+        json.dump(report, fh, indent=1, sort_keys=True)
+        fh.write("\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,1 +1,0 @@
-"""Helpers for scripts/build_assets.py (kimono sample assets)."""
