@@ -167,7 +167,7 @@ def main(argv=None):
 
     import bpy
 
-    from kimono_addon.blender import runtime
+    from kimono_addon.blender.drive import runtime
     from kimono_addon.blender.pipeline import scene
     from kimono_addon.core import fidelity
 

@@ -53,7 +53,7 @@ LIMIT = 1.25
 # ---------------------------------------------------------------------------------------------
 # Scenes (inside a worker process)
 
-# The body guard's settings measured: label -> fidelity_ops.switch_body_guard's (regions only,
+# The body guard's settings measured: label -> body_guard.switch_body_guard's (regions only,
 # against the exposed skin only, with the ray test).
 GUARDS = {"guard_all": (False, True, True), "guard": (True, True, True), "guard_no_rays": (False, True, False),
           "guard_body": (False, False, False)}
@@ -186,7 +186,7 @@ def build_kimono(frames):
 def _timed_handlers(samples):
     import bpy
 
-    from kimono_addon.blender import handlers
+    from kimono_addon.blender.drive import python_backend
 
     def wrap(function):
         def timed(scene, depsgraph=None):
@@ -196,9 +196,24 @@ def _timed_handlers(samples):
         timed.__name__ = function.__name__
         return timed
 
-    for handler_list, function in ((bpy.app.handlers.frame_change_pre, handlers.on_frame_change_pre),
-                                   (bpy.app.handlers.frame_change_post, handlers.on_frame_change_post)):
+    for handler_list, function in ((bpy.app.handlers.frame_change_pre, python_backend.on_frame_change_pre),
+                                   (bpy.app.handlers.frame_change_post, python_backend.on_frame_change_post)):
         handler_list[handler_list.index(function)] = wrap(function)
+
+
+def count_writes(runtime):
+    """Count the handler's key-value writes (each makes Blender evaluate the garment again), by
+    wrapping the two functions that make them; the list holds the count."""
+    count = [0]
+
+    def counting(function):
+        def counted(*args):
+            count[0] += 1
+            return function(*args)
+        return counted
+
+    runtime._write_keys, runtime._relay = counting(runtime._write_keys), counting(runtime._relay)
+    return count
 
 
 def measure(config):
@@ -206,8 +221,10 @@ def measure(config):
     import numpy as np
 
     import kimono_addon
+    from kimono_addon.blender.drive import runtime
 
     kimono_addon.register()
+    writes = count_writes(runtime)
     frames = config["frames"]
     if config["scene"] == "kimono":
         rig, garment = build_kimono(frames)
@@ -216,7 +233,7 @@ def measure(config):
                 obj.hide_viewport = obj.hide_render = True  # the body: measure the garment alone
     else:
         rig, garment = build_synthetic(config["vertices"], config["joints"], config["targets"], frames)
-    from kimono_addon.blender import drivers_backend, runtime
+    from kimono_addon.blender.drive import native_backend
 
     scene = bpy.context.scene
     key = garment.data.shape_keys
@@ -276,14 +293,14 @@ def measure(config):
     _timed_handlers(handler_samples)
     objects = {"handler": garment, **copies}
     objects["write_tagged"] = objects["write_evaluated"] = objects.pop("writes")
-    # The body guard (fidelity_ops.add_body_guard) on the handler's garment: it needs the body
+    # The body guard (body_guard.add_body_guard) on the handler's garment: it needs the body
     # evaluated, so it is compared with the baked run with the body shown as well.
     body = bpy.data.objects.get("Body") if config["scene"] == "kimono" else None
     guard = None
     if body is not None:
-        from kimono_addon.blender import fidelity_ops
+        from kimono_addon.blender.guard import body_guard
 
-        guard = fidelity_ops.add_body_guard(garment, body, regions_only=True)
+        guard = body_guard.add_body_guard(garment, body, regions_only=True)
         for label in GUARDS:
             objects[label] = garment
         objects["baked_body"] = copies["baked"]
@@ -295,7 +312,7 @@ def measure(config):
         # The handler runs on every driven garment, hidden or not: drive only while it is measured.
         garment.kimono.enabled = label == "handler" or label in GUARDS
         if guard is not None:
-            fidelity_ops.switch_body_guard(garment, body, label in GUARDS, *GUARDS.get(label, (False, True, True)))
+            body_guard.switch_body_guard(garment, body, label in GUARDS, *GUARDS.get(label, (False, True, True)))
             body.hide_viewport = label not in GUARDS and label != "baked_body"
         writing["mode"] = label if label.startswith("write_") else None
         bpy.context.view_layer.update()
@@ -362,11 +379,11 @@ def measure(config):
         result["cloth_ms_median"] = statistics.median(times[1:]) * 1e3
         result["cloth_ratio_vs_baked"] = result["cloth_ms_median"] / result["baked_ms_median"]
         result["cloth_frames"] = config["cloth_frames"]
-    stats = drivers_backend.compile_drivers(copies["drivers"])
+    stats = native_backend.compile_drivers(copies["drivers"])
     result["drivers"] = stats["drivers"]
     result["driver_properties"] = stats["properties"]
     result["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    result["handler_writes"] = runtime.writes
+    result["handler_writes"] = writes[0]
     return result
 
 
@@ -395,6 +412,17 @@ def _worker(config):
     return result
 
 
+def _write_tables(page_path, results):
+    from . import bench_tables
+
+    with open(page_path) as handle:
+        page = bench_tables.rewrite(handle.read(), results)  # all of it, before the page is touched
+    with open(page_path + ".tmp", "w") as handle:
+        handle.write(page)
+    os.replace(page_path + ".tmp", page_path)
+    print(f"wrote the tables of {page_path}", file=sys.stderr)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--frames", type=int, default=48)
@@ -403,8 +431,15 @@ def main():
     parser.add_argument("--no-scaling", action="store_true", help="only the kimono (or its stand-in)")
     parser.add_argument("--big", action="store_true", help="longer series: 360 targets, 32 joints, 240k vertices")
     parser.add_argument("--out", default=os.path.join(ROOT, "bench", "results.json"))
+    parser.add_argument("--docs", default=os.path.join(ROOT, "docs", "benchmark.md"),
+                        help="the manual's page whose tables are rewritten from the results")
+    parser.add_argument("--tables", action="store_true", help="only rewrite the page's tables from --out, measure nothing")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.tables:
+        with open(args.out) as handle:
+            _write_tables(args.docs, json.load(handle))
+        return
     if args.worker:
         result = measure(json.loads(args.worker))
         print("RESULT " + json.dumps(result), flush=True)
@@ -461,6 +496,8 @@ def main():
         json.dump(results, handle, indent=1)
         handle.write("\n")
     print(f"wrote {args.out} in {results['seconds']:.0f} s", file=sys.stderr)
+    if not args.no_scaling:
+        _write_tables(args.docs, results)
     ok = kimono["full_frame_ratio_vs_baked"] <= LIMIT
     print(f"check: default backend full frame x{kimono['full_frame_ratio_vs_baked']:.2f} of baked "
           f"({'within' if ok else 'OVER'} the {LIMIT}x limit)", file=sys.stderr)

@@ -44,10 +44,10 @@ WAYS = ("skinning", "nearest", "paper", "smooth", "smooth_rest", "fitted", "pape
         "paper_guard", "smooth_guard", "smooth_guard_regions", "smooth_guard_no_rays", "smooth_guard_body",
         "paper_regions_guard", "paper_regions_guard_regions")
 # Played on a copy of the garment whose regions Automatic Regions has split anew
-# (fidelity_ops.choose_regions, in the garment's mode), with its own body guard.
+# (choose.choose_regions, in the garment's mode), with its own body guard.
 REGION_WAYS = ("paper_regions", "smooth_regions", "paper_regions_guard", "paper_regions_guard_regions")
 FITTED_POWER = 0.5  # mode fitted's power for every joint, as scripts/accuracy.py fits it
-# With the body guard on: the mode, then fidelity_ops.switch_body_guard's settings: whether the
+# With the body guard on: the mode, then body_guard.switch_body_guard's settings: whether the
 # guard is limited to the regions, whether it targets the body's exposed skin (the default) or
 # the whole body surface, and whether the ray test follows the Shrinkwrap (the default).
 GUARDED = {"paper_guard": ("paper", False, True, True), "smooth_guard": ("smooth", False, True, True),
@@ -168,7 +168,7 @@ def inside_by_winding(triangles, points):
 def run_motion(label, scene_obj, databases, names, start, end, body, inside_tolerance, twin=None):
     import bpy
 
-    from kimono_addon.blender import pose_reading
+    from kimono_addon.blender.drive import pose_reading
     from kimono_addon.core import quaternion
 
     garment, rig = scene_obj.garment, scene_obj.rig
@@ -181,9 +181,9 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
     from kimono_addon.blender import scene_data
 
     sleeves = scene_data.group_weights(garment, [j.region for j in databases["paper"].joints]).max(axis=1) > 0
-    from kimono_addon.blender import fidelity_ops
+    from kimono_addon.blender.guard import body_guard
 
-    guard = garment.modifiers.get(fidelity_ops.GUARD)
+    guard = garment.modifiers.get(body_guard.GUARD)
     joint_step = []
     guard_state = {}  # object name -> the guard setting last switched to
     frames = list(range(start, end + 1))
@@ -211,7 +211,7 @@ def run_motion(label, scene_obj, databases, names, start, end, body, inside_tole
                 for obj in (garment, twin.garment) if twin is not None else (garment,):
                     wanted = (True, *settings) if way in GUARDED and obj is played else (False,)
                     if guard_state.get(obj.name) != wanted:
-                        fidelity_ops.switch_body_guard(obj, bpy.data.objects["Body"], wanted[0], *settings)
+                        body_guard.switch_body_guard(obj, bpy.data.objects["Body"], wanted[0], *settings)
                         guard_state[obj.name] = wanted
                 if way in GUARDED and settings[1]:
                     # In playback the body moves every frame and the exposed skin is rebuilt with
@@ -283,7 +283,7 @@ def key_refinement(rig, databases, names, start, end, divisions=(1, 4, 16)):
     continuous way's largest step shrinks with the sampling step, a jump keeps its size."""
     import bpy
 
-    from kimono_addon.blender import pose_reading
+    from kimono_addon.blender.drive import pose_reading
 
     result = {}
     for n in divisions:
@@ -348,15 +348,15 @@ def region_twin(scene_obj):
     shown: it is evaluated again only when its own keys or guard change."""
     import bpy
 
-    from kimono_addon.blender import fidelity_ops
+    from kimono_addon.blender.fit import choose
 
     garment = scene_obj.garment
     twin_obj = garment.copy()
     twin_obj.data = garment.data.copy()
     twin_obj.name = f"{garment.name} Regions"
     bpy.context.scene.collection.objects.link(twin_obj)
-    chosen = fidelity_ops.choose_regions(twin_obj)
-    print("automatic regions on the copy: " + fidelity_ops.describe_regions(chosen), file=sys.stderr)
+    chosen = choose.choose_regions(twin_obj)
+    print("automatic regions on the copy: " + choose.describe_regions(chosen), file=sys.stderr)
     return played_scene(twin_obj), {k: v for k, v in chosen.items() if k != "weights"}
 
 
@@ -393,7 +393,7 @@ def main(argv=None):
 
     import bpy
 
-    from kimono_addon.blender import runtime
+    from kimono_addon.blender.drive import runtime
     from kimono_addon.blender.pipeline import motion, scene
     from kimono_addon.core.database import Database
 
@@ -424,9 +424,9 @@ def main(argv=None):
             databases["fitted"] = fits.with_power(databases["smooth"], FITTED_POWER)
             body = None if args.no_penetration else bpy.data.objects.get("Body")
             if not args.no_guard:
-                from kimono_addon.blender import fidelity_ops
+                from kimono_addon.blender.guard import body_guard
 
-                fidelity_ops.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset, regions_only=True)
+                body_guard.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset, regions_only=True)
             if body is not None:
                 for obj in bpy.context.scene.objects:
                     if obj.type == "MESH" and obj is not body and obj is not scene_obj.garment:

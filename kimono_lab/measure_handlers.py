@@ -26,7 +26,7 @@ import bpy
 import numpy as np
 
 import kimono_addon
-from kimono_addon.blender import baking, handlers, runtime
+from kimono_addon.blender.drive import baking, python_backend, runtime
 
 from . import example_garment
 
@@ -72,7 +72,7 @@ def main():
     depsgraph = bpy.context.evaluated_depsgraph_get()
     buffer = np.empty(len(garment.data.vertices) * 3)
 
-    # Reference shapes: the blend for each frame's pose, from the shipped handlers.
+    # Reference shapes: the blend for each frame's pose, from the shipped python_backend.
     reference = {}
     for frame in range(1, args.frames + 1):
         scene.frame_set(frame)
@@ -91,11 +91,11 @@ def main():
         return label, statistics.median(times) * 1e3, wrong / (args.repeats * args.frames)
 
     rows = [run("pre+post")]
-    swap_handlers(None, handlers.on_frame_change_post)
+    swap_handlers(None, python_backend.on_frame_change_post)
     rows.append(run("post"))
     swap_handlers(late_pre_handler, None)
     rows.append(run("pre-late"))
-    swap_handlers(handlers.on_frame_change_pre, handlers.on_frame_change_post)
+    swap_handlers(python_backend.on_frame_change_pre, python_backend.on_frame_change_post)
     baking.bake(bpy.context, garment, 1, args.frames)
     rows.append(run("baked"))
     baked_ms = rows[-1][1]

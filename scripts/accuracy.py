@@ -1,8 +1,6 @@
 """Measured accuracy of every way of shaping the sample kimono, against cloth-simulated shapes.
 
-    python scripts/accuracy.py [--out bench/accuracy.json] [--heatmap docs/accuracy_heatmap.png]
-
-The work is ``kimono_lab.accuracy``; ``--help`` lists the options.
+The work, and the options (``--help``), are in ``kimono_lab/accuracy.py``.
 """
 from kimono_addon.blender import cli
 from kimono_lab import accuracy

@@ -1,8 +1,6 @@
 """How close the add-on comes to the fastest way Blender can show the same shapes.
 
-    python scripts/bench.py [--frames 48] [--repeats 5] [--cloth-frames 6] [--no-scaling]
-
-The work is ``kimono_lab.bench``; ``--help`` lists the options.
+The work, and the options (``--help``), are in ``kimono_lab/bench.py``.
 """
 from kimono_lab import bench
 

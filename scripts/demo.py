@@ -1,9 +1,7 @@
 """The main job: a kimono's sleeves following a T-pose -> A-pose arm motion, rendered, beside
 skinning alone and Blender's cloth simulation, and the same kimono driven by motion capture.
 
-    python scripts/demo.py [--out-dir out/demo] [--engine CYCLES] [--resolution 480x360] ...
-
-The work is ``kimono_lab.demo``; ``--help`` lists the options.
+The work, and the options (``--help``), are in ``kimono_lab/demo.py``.
 """
 from kimono_lab import demo
 

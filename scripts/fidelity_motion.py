@@ -1,8 +1,6 @@
 """Popping and body penetration of the sample kimono over smooth motions, per way of shaping it.
 
-    python scripts/fidelity_motion.py [--out bench/motion.json] [--plot docs/penetration.png]
-
-The work is ``kimono_lab.fidelity_motion``; ``--help`` lists the options.
+The work, and the options (``--help``), are in ``kimono_lab/fidelity_motion.py``.
 """
 from kimono_addon.blender import cli
 from kimono_lab import fidelity_motion

@@ -1,8 +1,6 @@
 """How much a frame costs with each way of driving the keys, and whether it is on time.
 
-    python scripts/measure_handlers.py [--density 4] [--frames 96] [--repeats 3]
-
-The work is ``kimono_lab.measure_handlers``; ``--help`` lists the options.
+The work, and the options (``--help``), are in ``kimono_lab/measure_handlers.py``.
 """
 from kimono_lab import measure_handlers
 

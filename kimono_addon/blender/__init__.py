@@ -1,4 +1,7 @@
-"""Blender glue: properties, operators, panel and handlers, registered together.
+"""Blender glue, by feature: ``drive`` (how a frame is driven, both backends), ``guard`` (the body
+guard), ``fit`` (automatic thresholds, powers, regions), ``targets`` (import, mirror, the tab's
+operators), ``retarget`` (motion from other skeletons), ``pipeline`` and ``cli`` (the command
+line); settings (``properties``) and the tab (``panel``). Registered together here.
 
 Each module in ``MODULES`` may define ``classes`` (registered in order) and ``register_extra``
 / ``unregister_extra`` for what is not a class (properties on Blender types, menus, handlers).
@@ -7,9 +10,15 @@ import atexit
 
 import bpy
 
-from . import cli, drivers_backend, fidelity_ops, handlers, operators, panel, properties, retarget_ui, runtime
+from . import cli, panel, properties
+from .drive import app_handlers, runtime
+from .fit import operators as fit_operators
+from .guard import operators as guard_operators
+from .retarget import ui as retarget_ui
+from .targets import operators as target_operators
 
-MODULES = (properties, operators, panel, handlers, drivers_backend, retarget_ui, fidelity_ops, cli)
+# Settings first (the operators and panels read them), the app handlers once all is in place.
+MODULES = (properties, target_operators, panel, app_handlers, retarget_ui, fit_operators, guard_operators, cli)
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(
     tuple(cls for module in MODULES for cls in getattr(module, "classes", ()))

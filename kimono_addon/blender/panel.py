@@ -2,7 +2,8 @@
 import bpy
 from bpy.props import PointerProperty, StringProperty
 
-from . import fidelity_ops, runtime
+from .drive import runtime
+from .guard import body_guard
 
 
 class KimonoUIState(bpy.types.PropertyGroup):
@@ -46,7 +47,7 @@ class KIMONO_PT_garment(bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("kimono.auto_regions", text="Auto Regions", icon="GROUP_VERTEX")
         row.operator("kimono.add_body_guard", text="Body Guard", icon="MOD_SHRINKWRAP")
-        if fidelity_ops.guard_modifiers(garment):
+        if body_guard.guard_modifiers(garment):
             row = layout.row(align=True)
             row.label(text="Body Guard in")
             row.prop(settings, "guard_in_viewport", text="Viewport", toggle=True)

@@ -11,25 +11,26 @@ from bpy.props import (
 )
 
 from ..core.joints import DEFAULT_THRESHOLD
-from . import drivers_backend, fidelity_ops, ratio_drivers, runtime
+from .drive import key_relay, native_backend, runtime
+from .guard import body_guard
 
 
 def _changed(self, context):
     runtime.invalidate()
-    drivers_backend.mark_stale(self.id_data)
+    native_backend.mark_stale(self.id_data)
     _release_keys(self.id_data)
 
 
 def _backend_changed(self, context):
     runtime.invalidate()
     _release_keys(self.id_data)
-    drivers_backend.refresh(self.id_data)
+    native_backend.refresh(self.id_data)
 
 
 def _release_keys(garment):
     # Not driven by the handler any more: its drivers would hold the keys at the last ratios.
     if garment.type == "MESH" and not runtime.is_driven(garment):
-        ratio_drivers.remove(garment)
+        key_relay.remove(garment)
 
 
 def _is_armature(self, obj):
@@ -40,11 +41,11 @@ def _guard_flag(flag):
     """Get and set for a switch of the body guard's modifiers: the state is theirs (also when
     switched in the modifier stack), on when every one of them is on."""
     def get(settings):
-        guard = fidelity_ops.guard_modifiers(settings.id_data)
+        guard = body_guard.guard_modifiers(settings.id_data)
         return bool(guard) and all(getattr(m, flag) for m in guard)
 
     def set(settings, value):
-        for modifier in fidelity_ops.guard_modifiers(settings.id_data):
+        for modifier in body_guard.guard_modifiers(settings.id_data):
             setattr(modifier, flag, value)
 
     return {"get": get, "set": set}

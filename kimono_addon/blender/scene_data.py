@@ -99,3 +99,15 @@ def plain_driver(owner, path):
     while len(fcurve.keyframe_points):
         fcurve.keyframe_points.remove(fcurve.keyframe_points[0], fast=True)
     return fcurve
+
+
+def active_garment(context):
+    """The active object when it is a mesh (a garment, maybe without targets yet), else None."""
+    obj = context.object
+    return obj if obj is not None and obj.type == "MESH" else None
+
+
+def garment_with_targets(context):
+    """The active object when it is a garment holding kimono targets, else None (operator polls)."""
+    garment = active_garment(context)
+    return garment if garment is not None and len(garment.kimono.targets) > 0 else None

@@ -62,12 +62,12 @@ class Database:
         bad = [j.name for j in self.joints if not (j.power > 0 and np.isfinite(j.power))]
         if bad:
             raise ValueError(f"joints {', '.join(bad)} need a positive power")
-        self._examples = quaternion.as_unit(np.array([t.rotation for t in self.targets], dtype=float).reshape(-1, 4))
+        self.examples = quaternion.as_unit(np.array([t.rotation for t in self.targets], dtype=float).reshape(-1, 4))
         target_joint = np.array([joint_index[t.joint] for t in self.targets], dtype=int)
         # Sorted copy: ``_order[k]`` is the database index of the k-th sorted target.
         self._order = np.argsort(target_joint, kind="stable")
         self._segment = target_joint[self._order]
-        self._sorted_examples = self._examples[self._order]
+        self._sorted_examples = self.examples[self._order]
         self._thresholds = np.array([self.joints[j].threshold for j in self._segment], dtype=float)
         self._powers = np.array([self.joints[j].power for j in self._segment], dtype=float)
         used = np.unique(self._segment)
@@ -80,7 +80,7 @@ class Database:
         # within the threshold can have, and its examples as (database index, w, x, y, z).
         self._plain = [
             (self.joints[j].name, float(self.joints[j].threshold), _dot_bound(self.joints[j].threshold),
-             [(int(k), *(float(v) for v in self._examples[k])) for k in self._order[self._segment == j]],
+             [(int(k), *(float(v) for v in self.examples[k])) for k in self._order[self._segment == j]],
              float(self.joints[j].power))
             for j in used.tolist()
         ]
@@ -153,7 +153,7 @@ class Database:
             "fallback": self.fallback,
             "joints": {j.name: {"bone": j.bone, "threshold": j.threshold, "region": j.region} for j in self.joints},
             "targets": [
-                {"name": t.name, "joint": t.joint, "rotation_wxyz": [float(v) for v in self._examples[i]]}
+                {"name": t.name, "joint": t.joint, "rotation_wxyz": [float(v) for v in self.examples[i]]}
                 for i, t in enumerate(self.targets)
             ],
         }

@@ -139,10 +139,3 @@ def bone_map(source_names, target_names, source_preset=None, target_preset=None)
         raise ValueError(f"target: {target.message}")
     mapping = {source.bones[role]: target.bones[role] for role in source.bones if role in target.bones}
     return mapping, source, target
-
-
-def role_of(bone_name, detection):
-    for role, name in detection.bones.items():
-        if name == bone_name:
-            return role
-    return None

@@ -5,6 +5,8 @@ import json
 import bpy
 import numpy as np
 
+from kimono_addon.blender.drive import runtime
+from kimono_lab.bench import count_writes
 from kimono_lab.example_garment import evaluated_positions  # noqa: F401  (shared with the example's builder)
 
 
@@ -52,3 +54,13 @@ def set_world_rotation(rig, pose_bone, rotation):
     m.translation = pose_bone.matrix.translation
     pose_bone.matrix = m
     bpy.context.view_layer.update()
+
+
+# The handler's key-value writes, counted as the benchmark counts them (each write makes Blender
+# evaluate the garment again).
+_writes = count_writes(runtime)
+
+
+def key_writes():
+    """How many times the handler has written key values so far in this test session."""
+    return _writes[0]

@@ -1,7 +1,8 @@
 """The version shims in kimono_addon.blender.compat, on whichever Blender runs the tests."""
 import bpy
 
-from kimono_addon.blender import compat, node_groups
+from kimono_addon.blender import compat
+from kimono_addon.blender.guard import node_groups
 
 
 def _modifier_with_inputs():

@@ -6,7 +6,7 @@ import sys
 
 import bpy
 
-from kimono_addon.blender import fidelity_ops
+from kimono_addon.blender.guard import body_guard
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DEMO = os.path.join(REPO, "scripts", "demo.py")
@@ -32,9 +32,9 @@ def test_the_demo_runs_every_step_on_the_sample_kimono(tmp_path):
     assert again.returncode != 0 and "--overwrite" in again.stderr
     # The scene it built carries the guard, on the whole garment; the cloth copy has it switched off.
     bpy.ops.wm.open_mainfile(filepath=str(out / "scene.blend"))
-    guard = fidelity_ops.guard_modifiers(bpy.data.objects["Kimono"])
+    guard = body_guard.guard_modifiers(bpy.data.objects["Kimono"])
     assert len(guard) == 2 and guard[0].vertex_group == "" and all(m.show_render for m in guard)
     bpy.ops.wm.open_mainfile(filepath=str(out / "cloth.blend"))
     garment = bpy.data.objects["Kimono"]
-    assert not any(m.show_render for m in fidelity_ops.guard_modifiers(garment))
+    assert not any(m.show_render for m in body_guard.guard_modifiers(garment))
     assert any(m.type == "CLOTH" for m in garment.modifiers)

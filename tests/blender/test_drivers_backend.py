@@ -7,9 +7,9 @@ import sys
 
 import bpy
 import pytest
-from helpers import animate
+from helpers import animate, key_writes
 
-from kimono_addon.blender import drivers_backend, ratio_drivers, runtime
+from kimono_addon.blender.drive import key_relay, native_backend, runtime
 from kimono_lab.example_garment import world_rotation_to_local
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -34,11 +34,11 @@ def _values_over(garment, frames):
 def _assert_backends_agree(garment, frames, tolerance=1e-6):
     garment.kimono.backend = "handler"
     handler = _values_over(garment, frames)
-    writes = runtime.writes
+    writes = key_writes()
     garment.kimono.backend = "drivers"
-    assert drivers_backend.is_compiled(garment), runtime.status(garment)
+    assert native_backend.is_compiled(garment), runtime.status(garment)
     drivers = _values_over(garment, frames)
-    assert runtime.writes == writes, "the handlers wrote key values on the drivers backend"
+    assert key_writes() == writes, "the handlers wrote key values on the drivers backend"
     worst = max(abs(h[name] - d[name]) for h, d in zip(handler, drivers) for name in h)
     assert worst <= tolerance, f"largest difference {worst:.3g}"
     # The motion really moves the keys: the comparison is not between constants.
@@ -123,12 +123,12 @@ def test_removing_the_backend_removes_everything_it_made(animated):
     bpy.context.scene.frame_set(3)
     # On the handler backend: one plain driver per target key, reading the handler's ratios.
     handler_drivers, before_props = _key_drivers(garment), set(garment.keys()) - {"kimono"}
-    assert len(handler_drivers) == len(garment.kimono.targets) and before_props == {ratio_drivers.PROPERTY}
+    assert len(handler_drivers) == len(garment.kimono.targets) and before_props == {key_relay.PROPERTY}
     assert garment.animation_data is None
     garment.kimono.backend = "drivers"
     assert _our_drivers(garment)
-    assert any(name.startswith(drivers_backend.PREFIX) for name in garment.keys())
-    assert ratio_drivers.PROPERTY not in garment.keys() and ("r" not in {e for _, e in _key_drivers(garment)})
+    assert any(name.startswith(native_backend.PREFIX) for name in garment.keys())
+    assert key_relay.PROPERTY not in garment.keys() and ("r" not in {e for _, e in _key_drivers(garment)})
     garment.kimono.backend = "handler"
     assert set(garment.keys()) <= {"kimono"} and _key_drivers(garment) == [] and garment.animation_data is None
     # The handler drives again, with its own drivers back.
@@ -143,7 +143,7 @@ def test_settings_changes_recompile(animated):
     garment.kimono.backend = "drivers"
     garment.kimono.joints["ShoulderRight"].threshold = 0.02
     bpy.context.scene.frame_set(12)
-    threshold = [f for f in garment.keys() if f.startswith(drivers_backend.PREFIX + "c_")]
+    threshold = [f for f in garment.keys() if f.startswith(native_backend.PREFIX + "c_")]
     assert any(garment[name] == pytest.approx(0.02) for name in threshold)
     garment.kimono.backend = "handler"
     handler = _values_over(garment, [12, 13])
@@ -155,10 +155,10 @@ def test_settings_changes_recompile(animated):
     # Switching driving off removes the drivers; on again compiles them.
     garment.kimono.enabled = False
     bpy.context.scene.frame_set(14)
-    assert not drivers_backend.is_compiled(garment) and not _our_drivers(garment)
+    assert not native_backend.is_compiled(garment) and not _our_drivers(garment)
     garment.kimono.enabled = True
     bpy.context.scene.frame_set(15)
-    assert drivers_backend.is_compiled(garment)
+    assert native_backend.is_compiled(garment)
 
 
 def test_the_blend_plays_without_the_addon(animated, tmp_path):
@@ -234,13 +234,13 @@ def test_bake_and_clear_bake_on_the_drivers_backend(animated):
     live = _values_over(garment, [4, 11, 25])
     assert bpy.ops.kimono.bake(frame_start=1, frame_end=30) == {"FINISHED"}
     bpy.context.scene.frame_set(2)
-    assert not _our_drivers(garment) and not drivers_backend.is_compiled(garment)
+    assert not _our_drivers(garment) and not native_backend.is_compiled(garment)
     for expected, baked in zip(live, _values_over(garment, [4, 11, 25])):
         for name in expected:
             assert baked[name] == pytest.approx(expected[name], abs=1e-6), name
     assert bpy.ops.kimono.clear_bake() == {"FINISHED"}
     bpy.context.scene.frame_set(3)
-    assert drivers_backend.is_compiled(garment)
+    assert native_backend.is_compiled(garment)
     for expected, again in zip(live, _values_over(garment, [4, 11, 25])):
         for name in expected:
             assert again[name] == pytest.approx(expected[name], abs=1e-6), name

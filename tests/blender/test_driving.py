@@ -6,9 +6,10 @@ import math
 import bpy
 import numpy as np
 import pytest
-from helpers import animate, evaluated_positions
+from helpers import animate, evaluated_positions, key_writes
 
-from kimono_addon.blender import compat, handlers, pose_reading, ratio_drivers, runtime, scene_data
+from kimono_addon.blender import compat, scene_data
+from kimono_addon.blender.drive import key_relay, pose_reading, python_backend, runtime
 from kimono_lab.example_garment import world_rotation_to_local
 
 
@@ -19,7 +20,7 @@ def _arm_down_keys(rig, frames=(1, 24), side="Right"):
 
 
 def _expected(example, frame_rotations):
-    """Key values the method gives for these joint rotations, computed without Blender's handlers."""
+    """Key values the method gives for these joint rotations, computed without Blender's python_backend."""
     database = runtime.database_of(example.garment)
     evaluation = database.evaluate(frame_rotations)
     return {t.name: r for t, r in zip(database.targets, evaluation.ratios)}
@@ -75,16 +76,16 @@ def _post_handler_writes():
     post_writes = []
 
     def spy(scene, depsgraph=None):
-        before = runtime.writes
-        handlers.on_frame_change_post(scene, depsgraph)
-        post_writes.append(runtime.writes - before)
+        before = key_writes()
+        python_backend.on_frame_change_post(scene, depsgraph)
+        post_writes.append(key_writes() - before)
 
     post = bpy.app.handlers.frame_change_post
-    post[post.index(handlers.on_frame_change_post)] = spy
+    post[post.index(python_backend.on_frame_change_post)] = spy
     try:
         yield post_writes
     finally:
-        post[post.index(spy)] = handlers.on_frame_change_post
+        post[post.index(spy)] = python_backend.on_frame_change_post
 
 
 def test_same_frame_with_action_uses_the_pre_handler(animated):
@@ -157,7 +158,7 @@ def test_posing_by_hand_updates_without_a_frame_change(animated):
     rig = animated.rig
     rig.animation_data.action = None
     frame = bpy.context.scene.frame_current
-    writes = runtime.writes
+    writes = key_writes()
     rig.pose.bones["RightArm"].rotation_quaternion = world_rotation_to_local(rig, "RightArm", (0, 1, 0), -40)
     bpy.context.view_layer.update()
     assert bpy.context.scene.frame_current == frame
@@ -165,9 +166,9 @@ def test_posing_by_hand_updates_without_a_frame_change(animated):
     # Paper ratios at an example's own pose with its two neighbours similar: 1/(n-1) = 0.5.
     assert values["ShoulderRight_40"] == pytest.approx(0.5)
     assert values["ShoulderRight_20"] + values["ShoulderRight_60"] == pytest.approx(0.5)
-    assert runtime.writes == writes + 1  # one write, then the garment's own update wrote nothing
+    assert key_writes() == writes + 1  # one write, then the garment's own update wrote nothing
     bpy.context.view_layer.update()
-    assert runtime.writes == writes + 1
+    assert key_writes() == writes + 1
 
 
 def test_render_animation_renders_each_frames_own_shape(animated, tmp_path):
@@ -238,7 +239,7 @@ def test_bake_then_clear(animated):
             assert baked[name] == pytest.approx(live[frame][name], abs=1e-6)
     assert bpy.ops.kimono.clear_bake() == {"FINISHED"}
     assert garment.kimono.enabled
-    from kimono_addon.blender import baking
+    from kimono_addon.blender.drive import baking
     assert baking.baked_fcurves(garment) == []
 
 
@@ -300,7 +301,7 @@ def test_mirror_reports_an_asymmetric_mesh(example):
 
 def _carrier_drivers(garment):
     data = garment.data.shape_keys.animation_data
-    return [] if data is None else [f for f in data.drivers if ratio_drivers._reads(f, garment)]
+    return [] if data is None else [f for f in data.drivers if key_relay._reads(f, garment)]
 
 
 def test_ratios_reach_the_keys_through_plain_drivers(animated):
@@ -313,7 +314,7 @@ def test_ratios_reach_the_keys_through_plain_drivers(animated):
     # Off: the drivers go, the keys keep the values they had.
     values = animated.key_values()
     garment.kimono.enabled = False
-    assert _carrier_drivers(garment) == [] and ratio_drivers.PROPERTY not in garment.keys()
+    assert _carrier_drivers(garment) == [] and key_relay.PROPERTY not in garment.keys()
     assert animated.key_values() == values
 
 

@@ -6,7 +6,7 @@ import bpy
 import numpy as np
 import pytest
 
-from kimono_addon.blender import runtime
+from kimono_addon.blender.drive import runtime
 from kimono_addon.core import fidelity
 from kimono_lab import accuracy, fits
 

@@ -9,7 +9,11 @@ import bpy
 import numpy as np
 import pytest
 
-from kimono_addon.blender import compat, fidelity_ops, guard_rays, runtime
+from kimono_addon.blender import compat, scene_data
+from kimono_addon.blender.drive import runtime
+from kimono_addon.blender.fit import choose
+from kimono_addon.blender.guard import body_guard
+from kimono_addon.blender.guard import rays as guard_rays
 from kimono_addon.core import fidelity
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -20,7 +24,7 @@ CLI = os.path.join(REPO, "scripts", "kimono_cli.py")
 def _chosen_by_core(garment, fit):
     """What ``fit`` (a ``fidelity.auto_*``) chooses for the garment, with its database and regions."""
     database = runtime.database_of(garment)
-    deltas, weights = fidelity_ops.key_space(garment, database)
+    deltas, weights = choose.key_space(garment, database)
     return database, weights, fit(database, deltas, weights)
 
 
@@ -57,7 +61,7 @@ def test_operator_splits_overlapping_regions_as_core_chooses(example):
     database, weights, expected = _chosen_by_core(garment, fidelity.auto_regions)
     assert expected["overlapping"] > 0 and expected["error_mm"] < expected["current_error_mm"]
     assert bpy.ops.kimono.auto_regions() == {"FINISHED"}
-    _, written = fidelity_ops.key_space(garment, database)
+    _, written = choose.key_space(garment, database)
     for joint in database.joints:  # vertex group weights are float32
         np.testing.assert_allclose(written[joint.name], expected["weights"][joint.name], atol=1e-6)
     np.testing.assert_allclose(sum(written.values()), sum(weights.values()), atol=1e-6)
@@ -70,10 +74,10 @@ def test_auto_regions_refuse_joints_sharing_a_group_and_change_nothing(example):
     garment = example.garment
     joints = garment.kimono.joints
     joints[1].region = joints[0].region
-    before = fidelity_ops.key_space(garment, runtime.database_of(garment))[1]
+    before = choose.key_space(garment, runtime.database_of(garment))[1]
     with pytest.raises(RuntimeError, match="share the region vertex group"):
         bpy.ops.kimono.auto_regions()
-    after = fidelity_ops.key_space(garment, runtime.database_of(garment))[1]
+    after = choose.key_space(garment, runtime.database_of(garment))[1]
     assert all(np.array_equal(before[j], after[j]) for j in before)
 
 
@@ -88,11 +92,11 @@ def test_operator_refuses_a_garment_whose_keys_are_gone(example, operator, setti
     with bpy.context.temp_override(object=garment, active_object=garment):
         assert bpy.ops.object.shape_key_remove() == {"FINISHED"}
     before = [getattr(j, setting) for j in garment.kimono.joints]
-    groups = fidelity_ops.scene_data.group_weights(garment, [j.region for j in garment.kimono.joints])
+    groups = scene_data.group_weights(garment, [j.region for j in garment.kimono.joints])
     with pytest.raises(RuntimeError, match="shape keys missing"):
         getattr(bpy.ops.kimono, operator)()
     assert [getattr(j, setting) for j in garment.kimono.joints] == before
-    assert np.array_equal(fidelity_ops.scene_data.group_weights(garment, [j.region for j in garment.kimono.joints]), groups)
+    assert np.array_equal(scene_data.group_weights(garment, [j.region for j in garment.kimono.joints]), groups)
 
 
 def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
@@ -124,7 +128,7 @@ def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
 
     # render --skinning-only (and the demo's cloth) compare with the garment as if without the add-on.
     render.skinning_only([garment])
-    switched = fidelity_ops.guard_modifiers(garment)
+    switched = body_guard.guard_modifiers(garment)
     assert [m.type for m in switched] == ["SHRINKWRAP", "NODES"]
     assert not any(m.show_render or m.show_viewport for m in switched)
     assert not garment.kimono.enabled and all(garment.data.shape_keys.key_blocks[t.name].value == 0.0
@@ -152,10 +156,10 @@ def test_cli_build_guards_the_regions_only_when_asked(tmp_path):
     assert "body guard: the joints' regions of 'Kimono' kept outside 'Body'" in done.stdout
     bpy.ops.wm.open_mainfile(filepath=str(out))
     garment = bpy.data.objects["Kimono"]
-    shrinkwrap, rays = fidelity_ops.guard_modifiers(garment)
-    assert shrinkwrap.vertex_group == fidelity_ops.GUARD
+    shrinkwrap, rays = body_guard.guard_modifiers(garment)
+    assert shrinkwrap.vertex_group == body_guard.GUARD
     weight = guard_rays.node_groups.input_identifier(rays.node_group, "Weight")
-    assert compat.modifier_input_attribute(rays, weight) == fidelity_ops.GUARD
+    assert compat.modifier_input_attribute(rays, weight) == body_guard.GUARD
 
 
 def _inside(garment, body, sleeves_only=True):
@@ -216,10 +220,10 @@ def test_body_guard_picks_the_other_selected_mesh(blank):
     garment = _mesh_object("Cloth", [(0.0, 0.0, 0.0)], [])
     body = _mesh_object("Body", [(0.0, 0.0, 0.0)], [])
     rig = bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig"))
-    assert fidelity_ops.selected_body(garment, [garment, body, rig]) == body
-    assert fidelity_ops.selected_body(garment, [garment]) is None
+    assert body_guard.selected_body(garment, [garment, body, rig]) == body
+    assert body_guard.selected_body(garment, [garment]) is None
     other = _mesh_object("Other", [(0.0, 0.0, 0.0)], [])
-    assert fidelity_ops.selected_body(garment, [garment, body, other]) is None  # which one: the dialog asks
+    assert body_guard.selected_body(garment, [garment, body, other]) is None  # which one: the dialog asks
 
 
 def _mesh_object(name, vertices, faces):
@@ -329,7 +333,7 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     garment = _mesh_object("Cloth", [(0.45, 0.0, 0.0), (0.0, 0.0, 1.5)], [])
 
     def guarded(**options):
-        fidelity_ops.add_body_guard(garment, body, 0.003, **options)
+        body_guard.add_body_guard(garment, body, 0.003, **options)
         return _evaluated(garment)
 
     assert guarded(exposed_only=False, ray_test=False)[0] == pytest.approx((0.45, 0.0, 0.0))  # left inside the trunk
@@ -343,11 +347,11 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     assert co[0] == pytest.approx((0.643, 0.0, 0.0), abs=1e-5)
     assert co[1] == pytest.approx((0.0, 0.0, 1.5))  # outside already: not moved
     # The measuring scripts switch settings without rebuilding the guard.
-    fidelity_ops.switch_body_guard(garment, body, ray_test=False)
+    body_guard.switch_body_guard(garment, body, ray_test=False)
     assert _evaluated(garment)[0] == pytest.approx((0.603, 0.0, 0.0), abs=1e-5)
-    fidelity_ops.switch_body_guard(garment, body, on=False)
+    body_guard.switch_body_guard(garment, body, on=False)
     assert _evaluated(garment)[0] == pytest.approx((0.45, 0.0, 0.0))
-    fidelity_ops.switch_body_guard(garment, body)
+    body_guard.switch_body_guard(garment, body)
     assert _evaluated(garment)[0] == pytest.approx((0.643, 0.0, 0.0), abs=1e-5)
     exposed = helper.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     kept = np.array([v.co[:] for v in exposed.vertices])
@@ -358,7 +362,7 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     tree = helper.modifiers[0].node_group
     tree["kimono_exposed_skin"] = 0  # as a file from an older version would hold it
     tree.nodes.clear()
-    fidelity_ops.add_body_guard(garment, body, 0.003)  # again: the same helper, not a second one
+    body_guard.add_body_guard(garment, body, 0.003)  # again: the same helper, not a second one
     assert [o.name for o in bpy.data.objects if "Exposed" in o.name] == ["Body Exposed Skin"]
     assert helper.modifiers[0].node_group == tree and len(tree.nodes) > 5  # rebuilt in place
 
@@ -368,7 +372,7 @@ def test_the_guard_switches_for_viewport_and_renders_are_its_modifiers(example):
     garment, settings = example.garment, example.garment.kimono
     assert not settings.guard_in_viewport and not settings.guard_in_render  # no guard yet
     settings.guard_in_viewport = False  # nothing to switch: no error, nothing made
-    assert fidelity_ops.guard_modifiers(garment) == []
+    assert body_guard.guard_modifiers(garment) == []
     from test_panel import draw
 
     def shown():
@@ -377,8 +381,8 @@ def test_the_guard_switches_for_viewport_and_renders_are_its_modifiers(example):
     assert "guard_in_viewport" not in shown()
     body = bpy.data.objects.new("Body", bpy.data.meshes.new("Body"))
     bpy.context.scene.collection.objects.link(body)
-    fidelity_ops.add_body_guard(garment, body)
-    guard = fidelity_ops.guard_modifiers(garment)
+    body_guard.add_body_guard(garment, body)
+    guard = body_guard.guard_modifiers(garment)
     assert settings.guard_in_viewport and settings.guard_in_render
     settings.guard_in_viewport = False
     assert not any(m.show_viewport for m in guard) and all(m.show_render for m in guard)
@@ -398,17 +402,17 @@ def test_removing_the_guard_takes_off_all_it_added_and_leaves_a_shared_helper(bl
     other = _mesh_object("Other", [(0.0, 0.45, 0.0)], [])
     cloth.vertex_groups.new(name="KimonoBodyGuard")  # as Regions Only leaves it
     for garment in (cloth, other):
-        fidelity_ops.add_body_guard(garment, body, 0.003)
+        body_guard.add_body_guard(garment, body, 0.003)
     helper = bpy.data.objects["Body Exposed Skin"]
     assert _evaluated(cloth)[0][0] == pytest.approx(0.643, abs=1e-5)
     bpy.context.view_layer.objects.active = cloth
     assert bpy.ops.kimono.remove_body_guard() == {"FINISHED"}
-    assert fidelity_ops.guard_modifiers(cloth) == [] and "KimonoBodyGuard" not in cloth.vertex_groups
+    assert body_guard.guard_modifiers(cloth) == [] and "KimonoBodyGuard" not in cloth.vertex_groups
     assert _evaluated(cloth)[0] == pytest.approx((0.45, 0.0, 0.0))  # back where the cloth put it
     assert bpy.data.objects.get("Body Exposed Skin") == helper  # the other garment's guard uses it
     assert _evaluated(other)[0][1] > 0.6  # still guarded
     assert not bpy.ops.kimono.remove_body_guard.poll()  # nothing left to remove
-    assert fidelity_ops.remove_body_guard(other)
+    assert body_guard.remove_body_guard(other)
     assert "Body Exposed Skin" not in bpy.data.objects and "Body Exposed Skin" not in bpy.data.meshes
-    assert not fidelity_ops.remove_body_guard(other)
+    assert not body_guard.remove_body_guard(other)
     assert {o.name for o in bpy.data.objects} == {"Body", "Cloth", "Other"}

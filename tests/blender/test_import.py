@@ -233,8 +233,8 @@ def test_overlapping_given_regions_are_reported(example):
     manifest["joints"]["ElbowRight"]["region"] = "ElbowRight"
     path = os.path.join(os.path.dirname(example.manifest), "overlap.json")
     json.dump(manifest, open(path, "w"))
-    from kimono_addon.blender import target_import
+    from kimono_addon.blender.targets import importing
 
-    plan = target_import.plan_import(garment, path)
+    plan = importing.plan_import(garment, path)
     assert len(plan.warnings) == 1 and "overlap: at 1248 vertices" in plan.warnings[0]
     assert example.import_targets(path) == {"FINISHED"}  # a warning, not an error

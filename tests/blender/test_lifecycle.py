@@ -27,11 +27,11 @@ def run_blender_python(code, tmp_path, env_extra=None):
 def _our_handlers():
     return [f for name in dir(bpy.app.handlers) if not name.startswith("_")
             for f in (getattr(bpy.app.handlers, name) if isinstance(getattr(bpy.app.handlers, name), list) else [])
-            if getattr(f, "__module__", "").endswith("blender.handlers")]
+            if getattr(f, "__module__", "").endswith(("blender.drive.python_backend", "blender.drive.native_backend"))]
 
 
 def test_unregister_leaves_no_handler_or_property(addon):
-    assert len(_our_handlers()) == 6
+    assert len(_our_handlers()) == 8  # both backends'
     addon.unregister()
     try:
         assert _our_handlers() == []
@@ -39,14 +39,14 @@ def test_unregister_leaves_no_handler_or_property(addon):
         assert not hasattr(bpy.types, "KIMONO_PT_garment")
     finally:
         addon.register()
-    assert len(_our_handlers()) == 6
+    assert len(_our_handlers()) == 8
 
 
 def test_handlers_do_not_stack_when_registered_again():
-    from kimono_addon.blender import handlers
+    from kimono_addon.blender.drive import app_handlers
 
-    handlers.register_extra()
-    assert len(_our_handlers()) == 6
+    app_handlers.register_extra()
+    assert len(_our_handlers()) == 8
 
 
 def test_saved_file_plays_the_same_in_a_fresh_process(tmp_path, example_files):
@@ -138,7 +138,7 @@ def test_extension_builds_validates_and_installs(tmp_path, example_files):
     """
     result = run_blender_python(install, tmp_path)
     assert result["enabled"]
-    assert "bl_ext.user_default.kimono_shape_keys.blender.handlers" in result["handlers"]
+    assert "bl_ext.user_default.kimono_shape_keys.blender.drive.python_backend" in result["handlers"]
     assert result["imported"] == ["FINISHED"]
     assert result["left"] == []
     assert result["cli"] == [0, 2, 1 + 3, "bl_ext.user_default.kimono_shape_keys.blender.cli"]

@@ -3,7 +3,9 @@ draw code runs against a recording stand-in for ``UILayout``."""
 import bpy
 import pytest
 
-from kimono_addon.blender import operators, panel, runtime
+from kimono_addon.blender import panel
+from kimono_addon.blender.drive import runtime
+from kimono_addon.blender.targets import operators
 
 
 class RecordingLayout:

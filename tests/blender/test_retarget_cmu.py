@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from helpers import set_world_rotation
 
-from kimono_addon.blender import retargeting
+from kimono_addon.blender.retarget import transfer
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
@@ -43,8 +43,8 @@ def driven(kimono_scene):
     garment = bpy.data.objects["Kimono"]
     rig = garment.kimono.armature
     source = motion.import_bvh(CLIP, 0.056)
-    mapping = retargeting.map_for(source, rig)
-    bones = retargeting.bake_retarget(scene, source, rig, FRAMES[0], FRAMES[-1], bone_map=mapping)
+    mapping = transfer.map_for(source, rig)
+    bones = transfer.bake_retarget(scene, source, rig, FRAMES[0], FRAMES[-1], bone_map=mapping)
     rest = np.empty(len(garment.data.vertices) * 3)
     garment.data.vertices.foreach_get("co", rest)
     record = {"rest": rest.reshape(-1, 3), "keys": [], "positions": [], "source": [], "target": []}
@@ -58,8 +58,8 @@ def driven(kimono_scene):
         co = np.empty(len(evaluated.data.vertices) * 3)
         evaluated.data.vertices.foreach_get("co", co)
         record["positions"].append(co.reshape(-1, 3))
-        record["source"].append({b: m[:, 1] for b, m in retargeting.world_pose(source, arms).items()})
-        record["target"].append({b: m[:, 1] for b, m in retargeting.world_pose(rig, arms.values()).items()})
+        record["source"].append({b: m[:, 1] for b, m in transfer.world_pose(source, arms).items()})
+        record["target"].append({b: m[:, 1] for b, m in transfer.world_pose(rig, arms.values()).items()})
     record.update(mapping=mapping, bones=bones, source=record["source"], rig=rig, source_obj=source)
     return record
 
@@ -184,7 +184,7 @@ def test_the_clip_on_an_a_rest_skeleton_with_other_rolls_gives_the_same_ratios(k
     copy with other rolls: the kimono's ratios agree on every frame."""
     from mathutils import Matrix
 
-    from kimono_addon.blender import runtime
+    from kimono_addon.blender.drive import runtime
     from kimono_addon.blender.pipeline import motion
 
     bpy.ops.wm.open_mainfile(filepath=kimono_scene)
@@ -217,7 +217,7 @@ def test_the_clip_on_an_a_rest_skeleton_with_other_rolls_gives_the_same_ratios(k
     database = runtime.database_of(garment)
     ratios = {}
     for skeleton in (source, copy):
-        retargeting.bake_retarget(scene, skeleton, rig, frames[0], frames[-1])
+        transfer.bake_retarget(scene, skeleton, rig, frames[0], frames[-1])
         rows = []
         for frame in frames:
             scene.frame_set(frame)

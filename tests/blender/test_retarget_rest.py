@@ -9,7 +9,9 @@ import pytest
 from helpers import set_world_rotation
 from mathutils import Matrix, Vector
 
-from kimono_addon.blender import compat, pose_reading, retargeting, runtime
+from kimono_addon.blender import compat
+from kimono_addon.blender.drive import pose_reading, runtime
+from kimono_addon.blender.retarget import transfer
 
 FRAMES = range(1, 25)
 SHOULDER = 1.4
@@ -137,10 +139,10 @@ def _rotation_gap(a, b):
 def test_same_world_pose_on_t_and_a_rest_skeletons_gives_the_same_ratios(driven_example, capsys):
     example, t_rig, a_rig = driven_example
     scene = bpy.context.scene
-    bones_t = retargeting.bake_retarget(scene, t_rig, example.rig, FRAMES[0], FRAMES[-1])
+    bones_t = transfer.bake_retarget(scene, t_rig, example.rig, FRAMES[0], FRAMES[-1])
     assert {"LeftArm", "RightArm", "LeftForeArm", "RightForeArm", "Hips", "Spine"} <= set(bones_t)
     rotations_t, ratios_t = _read(example)
-    retargeting.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
+    transfer.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
     rotations_a, ratios_a = _read(example)
     gap = np.max(np.abs(ratios_t - ratios_a))
     with capsys.disabled():
@@ -155,27 +157,27 @@ def test_same_world_pose_on_t_and_a_rest_skeletons_gives_the_same_ratios(driven_
 def test_live_constraints_follow_like_the_bake(driven_example):
     example, t_rig, a_rig = driven_example
     scene = bpy.context.scene
-    retargeting.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
+    transfer.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
     baked, baked_ratios = _read(example)
-    bones = retargeting.constrain_live(a_rig, example.rig)
+    bones = transfer.constrain_live(a_rig, example.rig)
     assert example.rig.animation_data.action is None and example.rig.kimono_retarget.live
-    assert all(example.rig.pose.bones[b].constraints[retargeting.CONSTRAINT_NAME] for b in bones)
+    assert all(example.rig.pose.bones[b].constraints[transfer.CONSTRAINT_NAME] for b in bones)
     live, live_ratios = _read(example)
     assert _rotation_gap(baked, live) < 0.01
     assert np.max(np.abs(baked_ratios - live_ratios)) < 1e-3
-    retargeting.remove_live(example.rig)
+    transfer.remove_live(example.rig)
     assert not any(len(pb.constraints) for pb in example.rig.pose.bones)
 
 
 def test_world_directions_match_the_source_on_every_frame(driven_example):
     example, t_rig, a_rig = driven_example
     scene = bpy.context.scene
-    retargeting.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
+    transfer.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
     pairs = {"mixamorig:LeftArm": "LeftArm", "mixamorig:RightForeArm": "RightForeArm", "mixamorig:Spine1": "Spine"}
     for frame in FRAMES[::5]:
         scene.frame_set(frame)
-        source = retargeting.world_pose(a_rig, pairs)
-        target = retargeting.world_pose(example.rig, pairs.values())
+        source = transfer.world_pose(a_rig, pairs)
+        target = transfer.world_pose(example.rig, pairs.values())
         for s, t in pairs.items():
             np.testing.assert_allclose(target[t][:, 1], source[s][:, 1], atol=1e-4)
 
@@ -190,10 +192,10 @@ def test_a_broken_source_frame_is_held_not_passed_on(driven_example):
     w.update()
     scene.frame_set(5)
     assert not np.all(np.isfinite(np.array(a_rig.pose.bones["mixamorig:LeftArm"].matrix)))
-    retargeting.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
+    transfer.bake_retarget(scene, a_rig, example.rig, FRAMES[0], FRAMES[-1])
     held = {}
     for frame in (4, 5):
         scene.frame_set(frame)
-        held[frame] = retargeting.world_pose(example.rig, ["LeftArm"])["LeftArm"]  # the world frame is held
+        held[frame] = transfer.world_pose(example.rig, ["LeftArm"])["LeftArm"]  # the world frame is held
         assert all(math.isfinite(v) for v in example.key_values().values())
     np.testing.assert_allclose(held[5], held[4], atol=1e-5)

@@ -9,7 +9,9 @@ from mathutils import Matrix
 from test_panel import RecordingLayout, _labels
 from test_retarget_rest import FRAMES, _animate, _build
 
-from kimono_addon.blender import compat, retarget_ui, retargeting
+from kimono_addon.blender import compat
+from kimono_addon.blender.retarget import transfer
+from kimono_addon.blender.retarget import ui as retarget_ui
 
 
 @pytest.fixture
@@ -129,7 +131,7 @@ def test_kinect_table_drives_the_armature_with_broken_tracking_held(example, tmp
     lowest = 0.0
     for frame in range(1, expected_frames + 1):
         scene.frame_set(frame)
-        direction = retargeting.world_pose(example.rig, ["RightArm", "LeftArm"])
+        direction = transfer.world_pose(example.rig, ["RightArm", "LeftArm"])
         right = direction["RightArm"][:, 1]
         assert np.all(np.isfinite(right))
         assert right[0] < 0  # the person's right arm is Blender's -X: not mirrored
@@ -174,7 +176,7 @@ def test_retargeting_again_replaces_the_last_retarget_action(with_source):
     example, source = with_source
     scene = bpy.context.scene
     for _ in range(3):
-        retargeting.bake_retarget(scene, source, example.rig, FRAMES[0], FRAMES[-1])
+        transfer.bake_retarget(scene, source, example.rig, FRAMES[0], FRAMES[-1])
     names = [a.name for a in bpy.data.actions if a.name.startswith(example.rig.name + "_retarget")]
     assert names == [example.rig.name + "_retarget"]
     assert example.rig.animation_data.action.name == names[0]
@@ -201,10 +203,10 @@ def test_kinect_orientations_add_the_arms_twist_relative_to_the_rest_frame(examp
         lines.append(",".join(f"{v:.7f}" for v in [t, 0.18, 1.4, 2.0, *elbow, *qn.from_matrix(m)]))
     (tmp_path / "k.csv").write_text("\n".join(lines) + "\n")
     motion.retarget_kinect(str(tmp_path / "k.csv"), [example.garment], "1:1", 0)
-    rest = retargeting.world_rest(example.rig)["RightArm"]
+    rest = transfer.world_rest(example.rig)["RightArm"]
     for frame in (1, 12, 25):
         scene.frame_set(frame)
-        posed = retargeting.world_pose(example.rig, ["RightArm"])["RightArm"]
+        posed = transfer.world_pose(example.rig, ["RightArm"])["RightArm"]
         t = (frame - 1) / 24
         drop = math.radians(50.0) * t
         expected_direction = [-math.cos(drop), 0.0, -math.sin(drop)]

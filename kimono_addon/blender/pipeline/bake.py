@@ -4,7 +4,7 @@ import sys
 
 import bpy
 
-from .. import baking
+from ..drive import baking
 from .errors import PipelineError, Progress
 from .scene import check_writable
 

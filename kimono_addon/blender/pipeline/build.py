@@ -5,7 +5,8 @@ import os
 import bpy
 
 from ...core import manifest as manifest_io
-from .. import fidelity_ops
+from ..fit import choose
+from ..guard import body_guard
 from .errors import PipelineError
 from .motion import import_bvh
 from .scene import check_writable, ensure_registered
@@ -63,7 +64,7 @@ def add_body_guard(garment, body_name, regions_only=False):
         meshes = sorted(o.name for o in bpy.data.objects if o.type == "MESH" and o != garment)
         raise PipelineError(f"--body-guard: no object named {body_name!r} (meshes: {', '.join(meshes) or 'none'})")
     try:
-        fidelity_ops.add_body_guard(garment, body, regions_only=regions_only)
+        body_guard.add_body_guard(garment, body, regions_only=regions_only)
     except ValueError as error:
         raise PipelineError(f"--body-guard: {error}") from None
     where = "the joints' regions of " if regions_only else ""
@@ -96,11 +97,11 @@ def build(garment, manifest, armature, out, armature_object=None, bvh_scale=1.0,
     except RuntimeError as error:
         raise PipelineError(str(error).removeprefix("Error: ").strip()) from None
     if auto_regions:
-        print("automatic regions: " + fidelity_ops.describe_regions(fidelity_ops.choose_regions(mesh)))
+        print("automatic regions: " + choose.describe_regions(choose.choose_regions(mesh)))
     if auto_thresholds:
-        print("automatic thresholds: " + fidelity_ops.describe(fidelity_ops.choose_thresholds(mesh)))
+        print("automatic thresholds: " + choose.describe(choose.choose_thresholds(mesh)))
     if auto_powers:
-        print("automatic powers: " + fidelity_ops.describe(fidelity_ops.choose_powers(mesh)))
+        print("automatic powers: " + choose.describe(choose.choose_powers(mesh)))
     if body_guard:
         add_body_guard(mesh, body_guard, body_guard_regions_only)
     frame_range_from_action(bpy.context.scene, rig)

@@ -3,7 +3,7 @@ import json
 
 import bpy
 
-from .. import pose_reading, runtime
+from ..drive import pose_reading, runtime
 
 
 def frame_record(garment, database, frame, depsgraph):

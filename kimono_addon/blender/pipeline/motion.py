@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import bpy
 
 from ...core import kinect_table, presets
-from .. import retargeting
+from ..retarget import transfer
 from .errors import PipelineError, Progress
 from .scene import frame_range
 
@@ -66,12 +66,12 @@ def retarget(source, garments, frames=None, mode="bake", label=None):
         if target is None or target.name in done:
             continue
         try:
-            mapping = retargeting.map_for(source, target)
+            mapping = transfer.map_for(source, target)
             if mode == "live":
-                bones = retargeting.constrain_live(source, target, mapping)
+                bones = transfer.constrain_live(source, target, mapping)
             else:
                 start, end = frame_range(frames, scene)[:2]
-                bones = retargeting.bake_retarget(scene, source, target, start, end,
+                bones = transfer.bake_retarget(scene, source, target, start, end,
                                                   Progress("retarget frame", end - start + 1), bone_map=mapping)
         except ValueError as error:
             raise PipelineError(f"{label}: {error}") from None
@@ -105,7 +105,7 @@ def retarget_kinect(path, garments, frames=None, rest_frame=0):
         if not by_bone:
             raise PipelineError(f"{path}: no bone of {target.name!r} has both its joints in the table")
         with_twist = {found.bones[role]: f for role, f in oriented.items() if role in found.bones}
-        retargeting.bake_directions(scene, target, by_bone, start, frames=with_twist, rest_index=rest_frame)
+        transfer.bake_directions(scene, target, by_bone, start, frames=with_twist, rest_index=rest_frame)
         scene.frame_start, scene.frame_end = start, start + count - 1
         print(f"drove {len(by_bone)} bones of {target.name!r} from {path} ({count} frames, "
               f"{len(with_twist)} with twist from orientations)", file=sys.stderr)

@@ -3,18 +3,9 @@ import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
-from . import baking, mirroring, runtime, target_import
-
-
-def _garment(context):
-    obj = context.object
-    return obj if obj is not None and obj.type == "MESH" else None
-
-
-def garment_with_targets(context):
-    """The active object when it is a garment holding kimono targets, else None (operator polls)."""
-    garment = _garment(context)
-    return garment if garment is not None and len(garment.kimono.targets) > 0 else None
+from ..drive import baking, runtime
+from ..scene_data import active_garment, garment_with_targets
+from . import importing, mirroring
 
 
 class KIMONO_OT_import_targets(bpy.types.Operator, ImportHelper):
@@ -31,20 +22,20 @@ class KIMONO_OT_import_targets(bpy.types.Operator, ImportHelper):
 
     @classmethod
     def poll(cls, context):
-        return _garment(context) is not None and context.mode == "OBJECT"
+        return active_garment(context) is not None and context.mode == "OBJECT"
 
     def execute(self, context):
-        garment = _garment(context)
+        garment = active_garment(context)
         armature = bpy.data.objects.get(self.armature_name) if self.armature_name else None
         if self.armature_name and armature is None:
             self.report({"ERROR"}, f"no object named {self.armature_name!r}")
             return {"CANCELLED"}
         try:
-            plan = target_import.plan_import(garment, self.filepath, armature)
-        except target_import.ImportFailure as error:
+            plan = importing.plan_import(garment, self.filepath, armature)
+        except importing.ImportFailure as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        target_import.apply_import(garment, plan)
+        importing.apply_import(garment, plan)
         runtime.drive_from_pose(garment, context.evaluated_depsgraph_get())
         for warning in plan.warnings:
             self.report({"WARNING"}, warning)
@@ -79,7 +70,7 @@ class KIMONO_OT_bake(bpy.types.Operator):
         wm = context.window_manager
         wm.progress_begin(0, self.frame_end - self.frame_start + 1)
         try:
-            count = baking.bake(context, _garment(context), self.frame_start, self.frame_end, self.step,
+            count = baking.bake(context, active_garment(context), self.frame_start, self.frame_end, self.step,
                                 progress=lambda done, total: wm.progress_update(done))
         except ValueError as error:
             self.report({"ERROR"}, str(error))
@@ -99,10 +90,10 @@ class KIMONO_OT_clear_bake(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _garment(context) is not None
+        return active_garment(context) is not None
 
     def execute(self, context):
-        removed = baking.clear(_garment(context))
+        removed = baking.clear(active_garment(context))
         self.report({"INFO"}, f"removed {removed} baked curves")
         return {"FINISHED"}
 
@@ -127,7 +118,7 @@ class KIMONO_OT_mirror_targets(bpy.types.Operator):
 
     def execute(self, context):
         try:
-            made = mirroring.mirror_targets(_garment(context), self.source, self.tolerance or None)
+            made = mirroring.mirror_targets(active_garment(context), self.source, self.tolerance or None)
         except mirroring.MirrorFailure as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -146,11 +137,11 @@ class KIMONO_OT_go_to_target_pose(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        garment = _garment(context)
+        garment = active_garment(context)
         return garment is not None and garment.kimono.armature is not None
 
     def execute(self, context):
-        settings = _garment(context).kimono
+        settings = active_garment(context).kimono
         target = settings.targets.get(self.target)
         if target is None:
             self.report({"ERROR"}, f"no target named {self.target!r}")

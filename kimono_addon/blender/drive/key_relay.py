@@ -9,17 +9,17 @@ simple expression ``r`` of the array's element, brings the ratio to the Key. Ble
 the drivers' results into the evaluated Key and back into the original one, so the panel, a
 bake and a saved file see them. Opened without the add-on, the keys keep the last ratios.
 """
-from . import scene_data
+from bpy.utils import escape_identifier
+
+from .. import scene_data
 
 PROPERTY = "kimono_ratios"
 
 
-def _escape(name):
-    return name.replace("\\", "\\\\").replace('"', '\\"')
 
 
 def _value_path(name):
-    return f'key_blocks["{_escape(name)}"].value'
+    return f'key_blocks["{escape_identifier(name)}"].value'
 
 
 def _element(index):

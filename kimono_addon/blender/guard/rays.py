@@ -11,7 +11,8 @@ than it enters it (for a closed body that overlaps itself, the number of parts a
 vertex). Those vertices move out past the nearest point of the guard's target, along its
 normal. A geometry nodes modifier after the Shrinkwrap: Blender evaluates it every frame, in C.
 """
-from . import compat, node_groups
+from .. import compat
+from . import node_groups
 
 TREE = "KimonoBodyGuardRays"
 TAG, VERSION = "kimono_guard_rays", 3

@@ -5,11 +5,13 @@ loads or undo runs.
 """
 import logging
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
-from ..core.database import Database, Joint, Target
-from . import compat, pose_reading, ratio_drivers
+from ...core.database import Database, Joint, Target
+from .. import compat
+from . import key_relay, pose_reading
 
 log = logging.getLogger("kimono_addon")
 
@@ -23,7 +25,6 @@ _compiled = {}  # garment session_uid -> Compiled
 _status = {}  # garment name -> list of messages shown in the panel
 _logged = set()
 _scene_garments = {}  # scene session_uid -> (generation, object count, names of its driven garments)
-writes = 0  # key-value writes this session (each makes Blender evaluate the garment again)
 
 
 def invalidate():
@@ -32,6 +33,19 @@ def invalidate():
     _generation += 1
     _compiled.clear()
     _scene_garments.clear()
+
+
+class Prediction(NamedTuple):
+    """The joints' rotations the pre handler predicted for a frame, for the post handler to check."""
+    frame: float
+    rotations: dict
+
+
+class LastDrive(NamedTuple):
+    """What the last drive of a garment saw and wrote, to skip an unchanged frame."""
+    rotations: dict
+    values: bytes  # the key values after the write (None when the relay carries them)
+    ratios: list
 
 
 @dataclass
@@ -44,9 +58,9 @@ class Compiled:
     problems: list = field(default_factory=list)
     spline_below: dict = field(default_factory=dict)  # bone name -> pose_reading.spline_ik_below
     predictors: dict = None  # joint name -> pose_reading.Predictor, made on the first prediction
-    predicted: tuple = None  # (frame, rotations) predicted by the pre handler, for the post handler
-    last: tuple = None  # (rotations, key values as bytes, ratios) of the last drive, to skip an unchanged frame
-    carried: bool = False  # the ratios reach the keys through ratio_drivers
+    predicted: Prediction = None
+    last: LastDrive = None
+    carried: bool = False  # the ratios reach the keys through key_relay
     sent: list = None  # the ratios last handed to those drivers, in database order
 
     def __post_init__(self):
@@ -108,6 +122,16 @@ def database_of(garment):
     return Database(joints, targets, settings.mode, settings.fallback)
 
 
+def missing_keys(garment, database):
+    """The database's targets that have no shape key on ``garment`` (all of them without keys)."""
+    key = garment.data.shape_keys
+    return [t.name for t in database.targets if key is None or t.name not in key.key_blocks]
+
+
+def missing_keys_message(missing):
+    return f"shape keys missing for targets: {', '.join(missing)}"
+
+
 def compiled(garment):
     uid = garment.session_uid
     entry = _compiled.get(uid)
@@ -124,14 +148,14 @@ def compiled(garment):
     if key is None:
         report(garment, "the garment has no shape keys: import targets first")
         return None
-    missing = [n for n in names if n not in key.key_blocks]
+    missing = missing_keys(garment, database)
     if missing:
-        report(garment, f"shape keys missing for targets: {', '.join(missing)}")
+        report(garment, missing_keys_message(missing))
         return None
     indices = np.array([key.key_blocks.find(n) for n in names], dtype=int)
     entry = Compiled(_generation, database, indices, len(key.key_blocks), {j.name: j.bone for j in database.joints})
     if is_driven(garment):
-        problem = ratio_drivers.ensure(garment, names)
+        problem = key_relay.ensure(garment, names)
         entry.carried = problem is None
         if problem:
             report(garment, problem)
@@ -164,28 +188,24 @@ def _drive(entry, garment, rotations):
     blocks.foreach_get("value", values)
     # The post handler after a correct prediction: same rotations, keys as written. Nothing to do.
     last = entry.last
-    if last is not None and last[0] == known and last[1] == values.tobytes():
-        return last[2]
+    if last is not None and last.rotations == known and last.values == values.tobytes():
+        return last.ratios
     ratios = _ratios(entry, known)
     wanted = values.tolist()
     if _merge(known, entry.database.targets, ratios, wanted, entry.key_list):
         _widen_sliders(key, entry.key_indices, ratios)
-        # Blender then copies the whole Key (every block's coordinates) to its evaluated copy.
-        blocks.foreach_set("value", wanted)
-        key.update_tag()
-        global writes
-        writes += 1
+        _write_keys(key, wanted)
         blocks.foreach_get("value", values)  # as stored (float32, slider limits)
-    entry.last = (known, values.tobytes(), ratios)
+    entry.last = LastDrive(known, values.tobytes(), ratios)
     return ratios
 
 
 def _drive_carried(entry, garment, blocks, known):
-    """``_drive`` through ``ratio_drivers``: the keys follow the array on the next evaluation."""
+    """``_drive`` through ``key_relay``: the keys follow the array on the next evaluation."""
     last = entry.last
-    if last is not None and last[0] == known:
+    if last is not None and last.rotations == known:
         if _keys_show(entry, blocks, entry.sent):
-            return last[2]
+            return last.ratios
         # The drivers no longer carry the ratios (removed or muted by hand): set them up again.
         entry.carried = False
         invalidate()
@@ -197,11 +217,19 @@ def _drive_carried(entry, garment, blocks, known):
         entry.sent = [entry.values[i].item() for i in entry.key_list]
     if _merge(known, entry.database.targets, ratios, entry.sent, range(len(entry.sent))) or first:
         _widen_sliders(garment.data.shape_keys, entry.key_indices, ratios)
-        ratio_drivers.write(garment, entry.sent)
-        global writes
-        writes += 1
-    entry.last = (known, None, ratios)
+        _relay(garment, entry.sent)
+    entry.last = LastDrive(known, None, ratios)
     return ratios
+
+
+def _write_keys(key, values):
+    # Blender then copies the whole Key (every block's coordinates) to its evaluated copy.
+    key.key_blocks.foreach_set("value", values)
+    key.update_tag()
+
+
+def _relay(garment, ratios):
+    key_relay.write(garment, ratios)
 
 
 def _keys_show(entry, blocks, sent):
@@ -248,7 +276,7 @@ def drive_ahead(garment, frame):
     rotations = {joint: predictor.rotation(bones, frame, fcurves)
                  for joint, predictor in entry.predictors_for(armature).items()}
     _drive(entry, garment, rotations)
-    entry.predicted = (frame, rotations) if None not in rotations.values() else None
+    entry.predicted = Prediction(frame, rotations) if None not in rotations.values() else None
 
 
 def drive_after_frame(garment, depsgraph, frame):
@@ -258,12 +286,13 @@ def drive_after_frame(garment, depsgraph, frame):
         return None
     predicted, entry.predicted = entry.predicted, None
     armature = garment.kimono.armature
-    if predicted is not None and predicted[0] == frame and armature is not None:
+    if predicted is not None and predicted.frame == frame and armature is not None:
         bones = armature.evaluated_get(depsgraph).pose.bones
         channels = {joint: bones.get(bone) for joint, bone in entry.joint_bones.items()}
-        if all(b is not None and pose_reading.channel_rotation(b) == predicted[1][joint] for joint, b in channels.items()):
+        if all(b is not None and pose_reading.channel_rotation(b) == predicted.rotations[joint]
+               for joint, b in channels.items()):
             # The pose is as predicted; the keys may not be (an animation on them, say).
-            return _drive(entry, garment, predicted[1])
+            return _drive(entry, garment, predicted.rotations)
         entry.predictors = None  # something moved the bones besides the curves we read: look again
     return drive_from_pose(garment, depsgraph)
 

@@ -3,8 +3,8 @@ Detect / Retarget / Stop Live operators and a "Retarget" sub-panel of the Kimono
 import bpy
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, IntProperty, PointerProperty, StringProperty
 
-from ..core import presets
-from . import retargeting
+from ...core import presets
+from . import transfer
 
 
 def _is_armature(self, obj):
@@ -67,11 +67,11 @@ class KIMONO_OT_detect_bone_map(bpy.types.Operator):
         target = kimono_armature(context)
         source = target.kimono_retarget.source
         try:
-            mapping, found_source, found_target = retargeting.detect_map(source, target)
+            mapping, found_source, found_target = transfer.detect_map(source, target)
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        retargeting.store_map(target, mapping, found_source.preset, found_target.preset)
+        transfer.store_map(target, mapping, found_source.preset, found_target.preset)
         self.report({"INFO"}, f"{len(mapping)} bones: source {found_source.message}; target {found_target.message}")
         return {"FINISHED"}
 
@@ -121,14 +121,14 @@ class KIMONO_OT_retarget(bpy.types.Operator):
         method = settings.method if self.method == "SETTINGS" else self.method
         scene = context.scene
         try:
-            mapping = retargeting.map_for(settings.source, target)
+            mapping = transfer.map_for(settings.source, target)
             if not len(settings.bone_map):
-                retargeting.store_map(target, mapping)
+                transfer.store_map(target, mapping)
             if method == "LIVE":
-                bones = retargeting.constrain_live(settings.source, target, mapping)
+                bones = transfer.constrain_live(settings.source, target, mapping)
             else:
                 frame = scene.frame_current
-                bones = retargeting.bake_retarget(scene, settings.source, target, scene.frame_start, scene.frame_end,
+                bones = transfer.bake_retarget(scene, settings.source, target, scene.frame_start, scene.frame_end,
                                                   bone_map=mapping)
                 scene.frame_set(frame)
         except ValueError as error:
@@ -151,7 +151,7 @@ class KIMONO_OT_retarget_stop_live(bpy.types.Operator):
         return target is not None and target.kimono_retarget.live
 
     def execute(self, context):
-        retargeting.remove_live(kimono_armature(context))
+        transfer.remove_live(kimono_armature(context))
         return {"FINISHED"}
 
 

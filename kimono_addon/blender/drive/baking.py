@@ -1,7 +1,8 @@
 """Baking the live ratios into keyframes on the key values, and removing them again."""
 import re
 
-from . import compat, runtime
+from .. import compat
+from . import runtime
 
 _VALUE_PATH = re.compile(r'^key_blocks\["(.*)"\]\.value$')
 

@@ -14,7 +14,8 @@ hidden, and is evaluated even so because the guard depends on it.
 """
 import bpy
 
-from . import compat, node_groups
+from .. import compat
+from . import node_groups
 
 TREE = "KimonoExposedSkin"  # the node group; one for every body (the body is its input)
 TAG, VERSION = "kimono_exposed_skin", 2  # the node group's tag, and the version of its nodes

@@ -1,6 +1,8 @@
 """Joint rotations read from an armature: evaluated (exact, after the depsgraph) or predicted
 from the action's F-curves (before it, so a frame can be set up in one evaluation)."""
-from . import compat
+from bpy.utils import escape_identifier
+
+from .. import compat
 
 
 def channel_rotation(pose_bone):
@@ -109,7 +111,7 @@ class Predictor:
         if mode != self.mode:
             self.mode = mode
             self.prop, self.size = _CHANNELS.get(mode, ("rotation_euler", 3))
-            self.path = f'pose.bones["{_escape(self.bone)}"].{self.prop}'
+            self.path = f'pose.bones["{escape_identifier(self.bone)}"].{self.prop}'
             self.forget()
         if len(fcurves) != self.count:
             self._scan(fcurves)
@@ -143,7 +145,3 @@ def predicted_rotation(armature, bone_name, frame):
     fcurves = compat.action_fcurves(armature.animation_data)
     return None if fcurves is None else Predictor(bone_name, spline_ik_below(armature, bone_name)).rotation(
         armature.pose.bones, frame, fcurves)
-
-
-def _escape(name):
-    return name.replace("\\", "\\\\").replace('"', '\\"')

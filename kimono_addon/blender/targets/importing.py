@@ -6,9 +6,10 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from ..core import manifest as manifest_io
-from ..core import obj_io, regions, skinning
-from . import runtime, scene_data
+from ...core import manifest as manifest_io
+from ...core import obj_io, regions, skinning
+from .. import scene_data
+from ..drive import runtime
 
 
 class ImportFailure(ValueError):

@@ -1,4 +1,5 @@
-"""Frame and depsgraph handlers that keep every driven garment's shape keys on the pose.
+"""The handler backend: frame and depsgraph handlers that keep every driven garment's shape keys
+on the pose (registered by ``app_handlers``).
 
 Same-frame correctness comes from ``frame_change_post``: it reads the evaluated armature and
 writes only when the ratios changed, which makes Blender re-evaluate the garment once more.
@@ -42,32 +43,3 @@ def on_depsgraph_update_post(scene, depsgraph=None):
 @persistent
 def on_file_change(*_args):
     runtime.invalidate()
-
-
-_HANDLERS = (
-    (bpy.app.handlers.frame_change_pre, on_frame_change_pre),
-    (bpy.app.handlers.frame_change_post, on_frame_change_post),
-    (bpy.app.handlers.depsgraph_update_post, on_depsgraph_update_post),
-    (bpy.app.handlers.load_post, on_file_change),
-    (bpy.app.handlers.undo_post, on_file_change),
-    (bpy.app.handlers.redo_post, on_file_change),
-)
-
-
-def register_extra():
-    for handler_list, function in _HANDLERS:
-        _remove(handler_list, function)
-        handler_list.append(function)
-
-
-def unregister_extra():
-    for handler_list, function in _HANDLERS:
-        _remove(handler_list, function)
-
-
-def _remove(handler_list, function):
-    # Match by name too: a reloaded add-on's old functions are other objects with the same name.
-    for existing in list(handler_list):
-        if existing is function or (getattr(existing, "__name__", None) == function.__name__
-                                    and getattr(existing, "__module__", None) == function.__module__):
-            handler_list.remove(existing)

@@ -25,8 +25,10 @@ reads); other bones read Blender's local-space quaternion of the evaluated bone.
 """
 import bpy
 from bpy.app.handlers import persistent
+from bpy.utils import escape_identifier
 
-from . import pose_reading, ratio_drivers, runtime, scene_data
+from .. import scene_data
+from . import key_relay, pose_reading, runtime
 
 PREFIX = "kimono_drv_"
 MAX_EXPRESSION = 255  # Blender cuts driver expressions at 255 characters
@@ -34,8 +36,6 @@ _stale = set()  # names of garments whose drivers must be rebuilt (settings chan
 _signatures = {}  # garment name -> how its joint bones were read when compiled
 
 
-def _escape(name):
-    return name.replace("\\", "\\\\").replace('"', '\\"')
 
 
 def _prop(name):
@@ -137,7 +137,7 @@ def _channel_variables(armature, bone):
                 variable.type = "SINGLE_PROP"
                 variable.targets[0].id_type = "OBJECT"
                 variable.targets[0].id = armature
-                variable.targets[0].data_path = f'pose.bones["{_escape(bone)}"].rotation_quaternion[{index}]'
+                variable.targets[0].data_path = f'pose.bones["{escape_identifier(bone)}"].rotation_quaternion[{index}]'
             else:
                 variable.type = "TRANSFORMS"
                 target = variable.targets[0]
@@ -163,7 +163,7 @@ def compile_drivers(garment):
     Raises ValueError when the settings cannot be compiled (the garment is left without drivers).
     """
     remove(garment)
-    ratio_drivers.remove(garment)  # the handler backend's, should they still be there
+    key_relay.remove(garment)  # the handler backend's, should they still be there
     settings = garment.kimono
     armature = settings.armature
     if armature is None or armature.type != "ARMATURE":
@@ -171,12 +171,12 @@ def compile_drivers(garment):
     database = runtime.database_of(garment)
     if database.mode == "fitted":
         raise ValueError("the Shape-Aware mode is not compiled into drivers: use the handler backend")
-    key = garment.data.shape_keys
-    missing = [t.name for t in database.targets if key is None or t.name not in key.key_blocks]
+    missing = runtime.missing_keys(garment, database)
     if missing:
-        raise ValueError(f"shape keys missing for targets: {', '.join(missing)}")
+        raise ValueError(runtime.missing_keys_message(missing))
+    key = garment.data.shape_keys
     build = _Builder(garment)
-    examples = database._examples
+    examples = database.examples
     try:
         for j, joint in enumerate(database.joints):
             members = [k for k, t in enumerate(database.targets) if t.joint == joint.name]
@@ -221,7 +221,7 @@ def compile_drivers(garment):
                     names = ("C", "n", "e", "W", "f") if database.fallback == "rest" else ("C", "n", "e", "W")
                     variables.append(("w", w[k]))
                 variables += [(v, similar[v]) for v in names]
-                path = f'key_blocks["{_escape(target.name)}"].value'
+                path = f'key_blocks["{escape_identifier(target.name)}"].value'
                 block = key.key_blocks[target.name]
                 block.slider_min, block.slider_max = min(block.slider_min, 0.0), max(block.slider_max, 1.0)
                 build.driver(key, path, expression, variables)
@@ -354,21 +354,3 @@ def refresh_stale(*_args):
         _stale.discard(name)
         if garment is not None and garment.type == "MESH":
             refresh(garment)
-
-
-_HANDLERS = ((bpy.app.handlers.depsgraph_update_post, check_after_update),
-             (bpy.app.handlers.frame_change_pre, refresh_stale))
-
-
-def register_extra():
-    unregister_extra()
-    for handler_list, function in _HANDLERS:
-        handler_list.append(function)
-
-
-def unregister_extra():
-    for handler_list, function in _HANDLERS:
-        for existing in list(handler_list):
-            if getattr(existing, "__name__", None) == function.__name__ and \
-                    getattr(existing, "__module__", None) == function.__module__:
-                handler_list.remove(existing)

@@ -2,10 +2,11 @@
 map, corrected for the difference of rest poses and bone rolls (``core.retarget``): baked to an
 action, or kept live with Copy Rotation constraints."""
 import numpy as np
+from bpy.utils import escape_identifier
 
-from ..core import kinect_table, presets
-from ..core import retarget as rt
-from . import compat, scene_data
+from ...core import kinect_table, presets
+from ...core import retarget as rt
+from .. import compat, scene_data
 
 CONSTRAINT_NAME = "Kimono Retarget"
 
@@ -159,7 +160,7 @@ def key_rotations(armature, local, frames, reset_others=False):
         q = rt.continuous_quaternions(rt.matrices_to_quaternions(matrices))
         if not np.all(np.isfinite(q)):
             raise ValueError(f"retargeting gave a non-finite rotation for bone {bone!r}")
-        path = f'pose.bones["{_escape(bone)}"].rotation_quaternion'
+        path = f'pose.bones["{escape_identifier(bone)}"].rotation_quaternion'
         for index in range(4):
             curve = curves.find(path, index=index)
             points = curve.keyframe_points
@@ -217,7 +218,3 @@ def remove_live(target):
     settings = getattr(target, "kimono_retarget", None)
     if settings is not None:
         settings.live = False
-
-
-def _escape(name):
-    return name.replace("\\", "\\\\").replace('"', '\\"')

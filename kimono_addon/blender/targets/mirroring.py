@@ -1,10 +1,11 @@
 """Making the other side's targets and regions from one side's, on a left-right symmetric garment."""
 import numpy as np
 
-from ..core import quaternion
-from ..core.joints import mirror_name
-from ..core.symmetry import mirror_correspondence
-from . import runtime, scene_data
+from ...core import quaternion
+from ...core.joints import mirror_name
+from ...core.symmetry import mirror_correspondence
+from .. import scene_data
+from ..drive import runtime
 
 
 class MirrorFailure(ValueError):

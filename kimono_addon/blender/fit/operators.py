@@ -1,0 +1,53 @@
+"""The tab's Automatic Thresholds, Regions and Powers: thin operators over ``fit.choose``."""
+import bpy
+
+from ..scene_data import garment_with_targets
+from .choose import choose_powers, choose_regions, choose_thresholds, describe, describe_regions
+
+
+class _ChooseOperator:
+    bl_options = {"REGISTER", "UNDO"}
+    choose = None
+    describe = staticmethod(describe)
+
+    @classmethod
+    def poll(cls, context):
+        return garment_with_targets(context) is not None
+
+    def execute(self, context):
+        try:
+            chosen = type(self).choose(context.object)
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, type(self).describe(chosen))
+        return {"FINISHED"}
+
+
+class KIMONO_OT_auto_thresholds(_ChooseOperator, bpy.types.Operator):
+    """Set each joint's threshold to the value that predicts its examples best when each is left out in turn"""
+
+    bl_idname = "kimono.auto_thresholds"
+    bl_label = "Automatic Thresholds"
+    choose = staticmethod(choose_thresholds)
+
+
+class KIMONO_OT_auto_regions(_ChooseOperator, bpy.types.Operator):
+    """Where joint regions overlap (an elbow's inside its shoulder's), split each vertex's weight
+    between them anew, as best predicts each example when it is left out in turn"""
+
+    bl_idname = "kimono.auto_regions"
+    bl_label = "Automatic Regions"
+    choose = staticmethod(choose_regions)
+    describe = staticmethod(describe_regions)
+
+
+class KIMONO_OT_auto_powers(_ChooseOperator, bpy.types.Operator):
+    """Set each joint's Shape-Aware power to the value that predicts its examples best when each is left out in turn"""
+
+    bl_idname = "kimono.auto_powers"
+    bl_label = "Automatic Powers"
+    choose = staticmethod(choose_powers)
+
+
+classes = (KIMONO_OT_auto_thresholds, KIMONO_OT_auto_powers, KIMONO_OT_auto_regions)

@@ -1,0 +1,1 @@
+"""The body guard: garment vertices kept outside the body, by modifiers Blender evaluates."""

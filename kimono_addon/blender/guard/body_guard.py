@@ -1,0 +1,108 @@
+"""The body guard: keeps the garment out of the body with Blender's own modifiers, evaluated every
+frame in C. A Shrinkwrap (outside mode) against the body's exposed skin (``exposed_skin``), then a
+geometry nodes ray test for what is still inside (``rays``)."""
+import bpy
+import numpy as np
+
+from .. import compat, scene_data
+from . import exposed_skin, rays
+
+GUARD = "KimonoBodyGuard"  # the Shrinkwrap modifier's name and its vertex group's
+
+
+def add_body_guard(garment, body, offset=0.003, regions_only=False, exposed_only=True, ray_test=True):
+    """Keep the garment out of ``body``: a Shrinkwrap modifier after the skinning, nearest
+    surface point, *outside* mode (only vertices inside the body move, to ``offset`` outside),
+    on the whole garment or limited to the joints' regions (vertex group ``KimonoBodyGuard``:
+    1 where any joint region is > 0; cheaper, but legs then walk through the skirt). With
+    ``exposed_only`` its target is the body without the skin buried where the body meets itself
+    (``exposed_skin``), else the body itself. With ``ray_test``, a geometry nodes modifier after
+    it moves out what is still inside the body by a count of ray crossings (``rays``).
+    Blender evaluates both natively every frame; returns the Shrinkwrap."""
+    if body is None or body.type != "MESH":
+        raise ValueError("the body must be a mesh object")
+    if body == garment:
+        raise ValueError("the body must be another object than the garment")
+    group_name = ""
+    if regions_only:
+        regions = [j.region for j in garment.kimono.joints if j.region]
+        weights = scene_data.group_weights(garment, regions)
+        if weights.size == 0 or not np.any(weights > 0):
+            raise ValueError("the garment's joints have no region vertex groups to limit the guard to")
+        scene_data.set_group_weights(garment, GUARD, (weights > 0).any(axis=1).astype(float))
+        group_name = GUARD
+    elif GUARD in garment.vertex_groups:  # an earlier guard's, on the regions only
+        garment.vertex_groups.remove(garment.vertex_groups[GUARD])
+    modifier = garment.modifiers.get(GUARD) or garment.modifiers.new(GUARD, "SHRINKWRAP")
+    modifier.target = exposed_skin.exposed_skin(body) if exposed_only else body
+    modifier.wrap_method = "NEAREST_SURFACEPOINT"
+    modifier.wrap_mode = "OUTSIDE"
+    modifier.offset = offset
+    modifier.vertex_group = group_name
+    modifier.show_viewport = modifier.show_render = True
+    modifiers = [modifier]
+    if ray_test:
+        modifiers.append(rays.add_ray_test(garment, body, modifier.target, offset, group_name))
+    elif rays.MODIFIER in garment.modifiers:
+        garment.modifiers.remove(garment.modifiers[rays.MODIFIER])
+    # After the Armature modifier: the body is posed, so must the garment be.
+    for guard in modifiers:
+        if list(garment.modifiers).index(guard) != len(garment.modifiers) - 1:
+            with bpy.context.temp_override(object=garment):
+                bpy.ops.object.modifier_move_to_index(modifier=guard.name, index=len(garment.modifiers) - 1)
+    return modifier
+
+
+def switch_body_guard(garment, body, on=True, regions_only=False, exposed_only=True, ray_test=True):
+    """Switch the garment's body guard, made before by ``add_body_guard`` (with its ray test and,
+    for ``regions_only``, its vertex group), between settings without rebuilding it: for
+    measuring one setting against another."""
+    shrinkwrap = garment.modifiers[GUARD]
+    shrinkwrap.show_viewport = on
+    shrinkwrap.vertex_group = GUARD if regions_only else ""
+    shrinkwrap.target = exposed_skin.exposed_skin(body) if exposed_only else body
+    ray_test_modifier = rays.add_ray_test(garment, body, shrinkwrap.target, shrinkwrap.offset, shrinkwrap.vertex_group)
+    ray_test_modifier.show_viewport = on and ray_test
+    return shrinkwrap
+
+
+def guard_modifiers(garment):
+    """The garment's body guard modifiers (its Shrinkwrap and its ray test), those it has."""
+    return [m for m in garment.modifiers if m.name in (GUARD, rays.MODIFIER)]
+
+
+def remove_body_guard(garment):
+    """Take ``garment``'s body guard off: its two modifiers, its vertex group, and its
+    exposed-skin helper unless another object's guard still uses it. False when it had none."""
+    guard = guard_modifiers(garment)
+    helpers = {obj for m in guard for obj in _objects_used(m) if exposed_skin.is_helper(obj)}
+    for modifier in guard:
+        garment.modifiers.remove(modifier)
+    group = garment.vertex_groups.get(GUARD)
+    if group is not None:
+        garment.vertex_groups.remove(group)
+    for helper in helpers:
+        if not any(helper in _objects_used(m) for obj in bpy.data.objects for m in obj.modifiers):
+            mesh = helper.data
+            bpy.data.objects.remove(helper)
+            if mesh.users == 0:
+                bpy.data.meshes.remove(mesh)
+    garment.update_tag()
+    return bool(guard)
+
+
+def _objects_used(modifier):
+    """The objects a modifier points at: a Shrinkwrap's target, a geometry nodes modifier's
+    object inputs."""
+    if modifier.type == "SHRINKWRAP":
+        return {modifier.target} - {None}
+    if modifier.type == "NODES":
+        return {value for value in compat.modifier_inputs(modifier).values() if isinstance(value, bpy.types.Object)}
+    return set()
+
+
+def selected_body(garment, selected):
+    """The one selected mesh other than ``garment`` (the usual pick: garment active, body
+    selected too), else None."""
+    others = [o for o in selected if o is not garment and o.type == "MESH"]
+    return others[0] if len(others) == 1 else None

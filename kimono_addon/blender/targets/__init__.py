@@ -1,0 +1,1 @@
+"""The garment's example shapes: importing a delivery, mirroring one side, the tab's operators."""
