@@ -12,13 +12,15 @@ import bpy
 
 from . import cli, panel, properties
 from .drive import app_handlers, runtime
+from .examples import operators as example_operators
 from .fit import operators as fit_operators
 from .guard import operators as guard_operators
 from .retarget import ui as retarget_ui
 from .targets import operators as target_operators
 
 # Settings first (the operators and panels read them), the app handlers once all is in place.
-MODULES = (properties, target_operators, panel, app_handlers, retarget_ui, fit_operators, guard_operators, cli)
+MODULES = (properties, target_operators, example_operators, panel, app_handlers, retarget_ui, fit_operators,
+           guard_operators, cli)
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(
     tuple(cls for module in MODULES for cls in getattr(module, "classes", ()))

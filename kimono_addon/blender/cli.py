@@ -13,6 +13,7 @@ Commands:
     evaluate  per-frame joint rotations, distances, ratios and key values as JSON lines
     render    PNG frames (and an MP4) with Cycles (CPU), Workbench or EEVEE
     bake      keyframe the ratios so the .blend plays without the add-on
+    simulate  make a joint's examples with Blender's cloth at the poses asked for (-> a .blend)
 """
 import argparse
 import os
@@ -24,6 +25,7 @@ from .pipeline import PipelineError
 from .pipeline import bake as bake_step
 from .pipeline import build as build_step
 from .pipeline import evaluate as evaluate_step
+from .pipeline import examples as examples_step
 from .pipeline import render as render_step
 from .pipeline import scene as scene_step
 from .pipeline.motion import MotionSource, apply_motion
@@ -111,6 +113,30 @@ def cmd_bake(args):
     bake_step.bake_scene(garments, frames, args.out, args.overwrite)
 
 
+def cmd_simulate(args):
+    scene_step.open_blend(args.blend)
+    garment = examples_step.garment_with_joints(args.garment)
+    given = [k for k in ("angles", "grid", "current", "pose_frames") if getattr(args, k)]
+    if len(given) != 1:
+        raise PipelineError("give one of --angles, --grid, --current, --pose-frames")
+    kind = {"angles": "ANGLES", "grid": "GRID", "current": "CURRENT", "pose_frames": "FRAMES"}[given[0]]
+    request = {"kind": kind, "axis": args.axis, "angles": args.angles or "", "grid_step": args.grid or 30.0,
+               "max_swing": args.max_swing, "twists": args.twists}
+    if kind == "FRAMES":
+        request["frames"] = scene_step.frame_range(args.pose_frames, bpy.context.scene)
+    scene_step.check_writable(args.out, args.overwrite or os.path.abspath(args.out) == os.path.abspath(args.blend))
+    try:
+        made = examples_step.simulate_examples(garment, args.joint, request, args.body, args.pin, args.quality,
+                                               args.redo, args.out)
+    except KeyboardInterrupt:
+        print(f"stopped: the examples made so far are in {args.out}; run the same command on it to go on",
+              file=sys.stderr)
+        return 130
+    if not made:
+        examples_step.save(args.out)
+    print(f"wrote {args.out}: {len(made)} examples simulated for {args.joint} of {garment.name!r}")
+
+
 def _resolution(text):
     try:
         width, height = (int(v) for v in text.lower().split("x"))
@@ -181,6 +207,27 @@ def parser(prog="kimono"):
     render.add_argument("--skinning-only", action="store_true",
                         help="render with the targets and the body guard off, for comparison")
     render.set_defaults(handler=cmd_render)
+
+    simulate = commands.add_parser("simulate", help="make a joint's examples with Blender's cloth (see docs/examples.md)")
+    simulate.add_argument("blend", help="the scene (.blend) with the garment, its joints, armature and body")
+    simulate.add_argument("--garment", help="the garment (default: the scene's only mesh with kimono joints)")
+    simulate.add_argument("--joint", required=True, help="the joint whose examples to make")
+    simulate.add_argument("--angles", help="poses: degrees about --axis, e.g. 20,40,60")
+    simulate.add_argument("--axis", default="X", choices=["X", "Y", "Z"], help="with --angles: the bone's local axis")
+    simulate.add_argument("--grid", type=float, metavar="STEP",
+                          help="poses: bone directions every STEP degrees up to --max-swing, with --twists")
+    simulate.add_argument("--max-swing", type=float, default=120.0, help="with --grid: the largest swing in degrees")
+    simulate.add_argument("--twists", default="0", help="with --grid: twists about the bone in degrees, e.g. -30,0,30")
+    simulate.add_argument("--current", action="store_true", help="poses: the joint's pose in the file as saved")
+    simulate.add_argument("--pose-frames", metavar="A:B[:STEP]", help="poses: the joint's pose at these frames")
+    simulate.add_argument("--body", required=True, help="the body mesh the cloth collides with")
+    simulate.add_argument("--pin", action="append", default=[], metavar="GROUP",
+                          help="a vertex group held in place (collar, obi); repeat for more")
+    simulate.add_argument("--quality", choices=["draft", "final"], default="draft")
+    simulate.add_argument("--redo", action="store_true", help="simulate again the poses that have an example already")
+    simulate.add_argument("--out", required=True, help="the .blend to write (saved after every example)")
+    simulate.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    simulate.set_defaults(handler=cmd_simulate)
 
     bake = commands.add_parser("bake", help="keyframe the ratios so the file plays without the add-on")
     _scene_arguments(bake)

@@ -82,6 +82,27 @@ def action_fcurves(animation_data):
     return getattr(action, "fcurves", None)
 
 
+def action_and_slot(animation_data):
+    """(action, slot) of an ID's animation (slot None before 4.4); (None, None) without one."""
+    if animation_data is None:
+        return None, None
+    return animation_data.action, getattr(animation_data, "action_slot", None)
+
+
+def set_action_and_slot(animation_data, action_and_slot):
+    """Put back what ``action_and_slot`` returned (4.4+ picks a slot when an action is set; the
+    saved one is set again where it still exists)."""
+    if animation_data is None:
+        return
+    action, slot = action_and_slot
+    animation_data.action = action
+    if action is not None and slot is not None and hasattr(animation_data, "action_slot"):
+        try:
+            animation_data.action_slot = slot
+        except (TypeError, RuntimeError, ReferenceError):
+            pass
+
+
 # --- rendering ----------------------------------------------------------------------------------
 
 # EEVEE's identifier is BLENDER_EEVEE_NEXT in Blender 4.2-4.5 and BLENDER_EEVEE again from 5.0.

@@ -38,6 +38,10 @@ class KIMONO_PT_garment(bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("kimono.import_targets", text="Import", icon="IMPORT")
         row.operator("kimono.mirror_targets", text="Mirror", icon="MOD_MIRROR")
+        if settings.joints:
+            row = layout.row(align=True)
+            row.operator("kimono.simulate_examples", text="Simulate Examples", icon="MOD_CLOTH")
+            row.operator("kimono.add_example", text="Add Example", icon="ADD")
         row = layout.row(align=True)
         row.operator("kimono.bake", text="Bake", icon="REC")
         row.operator("kimono.clear_bake", text="Clear Bake", icon="X")

@@ -42,7 +42,7 @@ def plan_import(garment, manifest_path, armature=None):
     _check_bones(manifest, armature)
     base = _base_positions(garment)
     faces = scene_data.face_topology(garment.data)
-    posed_to_rest = _skinning_inverter(garment, modifier) if modifier else None
+    posed_to_rest = skinning_inverter(garment, modifier) if modifier else None
     shapes = []
     for target in manifest.targets:
         positions = _read_shape(target, manifest, garment, len(base), faces)
@@ -145,7 +145,7 @@ def _first_differing_face(sizes, corners, other_sizes, other_corners):
     return int(np.searchsorted(starts, corner, side="right") - 1)
 
 
-def _skinning_inverter(garment, modifier):
+def skinning_inverter(garment, modifier):
     """A function (pose, posed positions) -> rest positions for the garment's Armature modifier."""
     rig = modifier.object
     names, parents, rest, deform = scene_data.bone_hierarchy(rig)

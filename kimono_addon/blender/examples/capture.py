@@ -1,0 +1,90 @@
+"""A posed shape of the garment becomes one joint's example at the armature's pose: the shape,
+brought to rest space through the garment's own skinning, is a shape key limited to the joint's
+region, and the joint's rotation is stored with it, as an import would store it."""
+import numpy as np
+
+from ...core import example_poses
+from .. import scene_data
+from ..drive import native_backend, pose_reading, runtime
+from ..targets.importing import skinning_inverter
+
+MAX_NAME_BYTES = 63  # Blender keeps at most 63 bytes of a name
+
+
+class ExampleFailure(ValueError):
+    """An example that cannot be made: one line naming the example and the reason."""
+
+
+def joint_of(garment, joint_name):
+    joint = garment.kimono.joints.get(joint_name)
+    if joint is None:
+        names = ", ".join(j.name for j in garment.kimono.joints) or "none"
+        raise ExampleFailure(f"garment {garment.name!r} has no joint {joint_name!r} (its joints: {names})")
+    armature = garment.kimono.armature
+    if armature is None or armature.type != "ARMATURE":
+        raise ExampleFailure(f"garment {garment.name!r} has no armature: set the one that drives it")
+    if armature.pose.bones.get(joint.bone) is None:
+        raise ExampleFailure(f"joint {joint.name}'s bone {joint.bone!r} is not in armature {armature.name!r}")
+    return joint
+
+
+def current_rotation(garment, joint, depsgraph):
+    """The joint bone's local rotation as the add-on reads it (w, x, y, z)."""
+    armature = garment.kimono.armature.evaluated_get(depsgraph)
+    return tuple(pose_reading.local_rotation(armature, joint.bone))
+
+
+def proposed_name(garment, joint_name, rotation):
+    taken = {t.name for t in garment.kimono.targets}
+    key = garment.data.shape_keys
+    if key is not None:
+        taken |= {b.name for b in key.key_blocks}
+    return example_poses.example_name(joint_name, rotation, taken)
+
+
+def to_rest(garment, pose, posed_positions, name):
+    """``posed_positions`` (garment object space, the garment skinned to ``pose``, bone ->
+    w, x, y, z) in rest space, through the garment's Armature modifier; as they are without one."""
+    modifier = scene_data.armature_modifier(garment)
+    if modifier is None:
+        return np.asarray(posed_positions, dtype=float)
+    rest = skinning_inverter(garment, modifier)(pose, np.asarray(posed_positions, dtype=float))
+    if not np.all(np.isfinite(rest)):
+        raise ExampleFailure(f"example {name!r}: the shape cannot be brought to rest space (its skinning is "
+                             "singular at this pose)")
+    return rest
+
+
+def check_name(name):
+    if not name or len(name.encode("utf-8")) > MAX_NAME_BYTES:
+        raise ExampleFailure(f"example name {name!r}: give 1 to {MAX_NAME_BYTES} bytes (Blender cuts longer names)")
+
+
+def add_example(garment, joint_name, rotation, rest_positions, name, source=""):
+    """Write ``rest_positions`` as the shape key ``name`` (made, or replaced) limited to the joint's
+    region, and store it as the joint's example at ``rotation``. The target's settings."""
+    check_name(name)
+    joint = joint_of(garment, joint_name)
+    rest_positions = np.asarray(rest_positions, dtype=float)
+    if rest_positions.shape != (len(garment.data.vertices), 3):
+        raise ExampleFailure(f"example {name!r}: {rest_positions.shape[0]} vertices, garment {garment.name!r} has "
+                             f"{len(garment.data.vertices)}")
+    if not np.all(np.isfinite(rest_positions)) or np.abs(rest_positions).max() > 1e6:
+        raise ExampleFailure(f"example {name!r}: the shape has vertices that are not finite or are absurdly far")
+    mesh = garment.data
+    if mesh.shape_keys is None:
+        garment.shape_key_add(name="Basis", from_mix=False)
+    key = mesh.shape_keys
+    block = key.key_blocks.get(name) or garment.shape_key_add(name=name, from_mix=False)
+    block.data.foreach_set("co", rest_positions.astype(np.float32).ravel())
+    block.relative_key = key.reference_key
+    block.vertex_group = joint.region
+    block.slider_min, block.slider_max = 0.0, 1.0
+    block.value = 0.0
+    mesh.update()
+    target = garment.kimono.targets.get(name) or garment.kimono.targets.add()
+    target.name, target.joint, target.rotation, target.space = name, joint.name, tuple(rotation), "posed"
+    target.source = source
+    runtime.invalidate()
+    native_backend.mark_stale(garment)
+    return target

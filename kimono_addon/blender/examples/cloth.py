@@ -1,0 +1,80 @@
+"""Blender's cloth as the examples are made with: stiff silk, the body as collider, two quality
+presets. The sample kimono's asset build uses these same settings."""
+import numpy as np
+
+# Stiff kimono silk: barely stretches (high tension/compression), strong body (high bending),
+# fairly light. Values are Blender cloth-panel units.
+CLOTH = dict(
+    mass=0.12,
+    air_damping=5.0,
+    tension_stiffness=80.0,
+    compression_stiffness=80.0,
+    shear_stiffness=40.0,
+    bending_stiffness=6.0,
+    tension_damping=10.0,
+    compression_damping=10.0,
+    shear_damping=10.0,
+    bending_damping=1.0,
+)
+BODY_COLLISION = dict(thickness_outer=0.006, thickness_inner=0.02, damping=0.5, cloth_friction=40.0, use_culling=True)
+
+
+class Quality:
+    """What a preset sets: cloth and collision substeps, the collision distance, how many frames
+    the bone takes to reach the pose, and how the settling ends (a residual test: the largest
+    vertex step a frame under ``settle_mm`` for ``settle_frames`` frames in a row, or at most
+    ``hold_frames`` frames)."""
+
+    def __init__(self, substeps, collision_substeps, distance, move_frames, hold_frames, settle_mm, settle_frames=3):
+        self.substeps, self.collision_substeps, self.distance = substeps, collision_substeps, distance
+        self.move_frames, self.hold_frames = move_frames, hold_frames
+        self.settle_mm, self.settle_frames = settle_mm, settle_frames
+
+
+QUALITY = {
+    "final": Quality(substeps=10, collision_substeps=3, distance=0.006, move_frames=24, hold_frames=72, settle_mm=0.5),
+    "draft": Quality(substeps=5, collision_substeps=2, distance=0.006, move_frames=12, hold_frames=24, settle_mm=2.0),
+}
+
+
+def ensure_collision(body):
+    """``body`` collides with cloth (a Collision modifier, made if missing). True when it was made."""
+    made = not any(m.type == "COLLISION" for m in body.modifiers)
+    if made:
+        body.modifiers.new("Collision", "COLLISION")
+    for name, value in BODY_COLLISION.items():
+        setattr(body.collision, name, value)
+    return made
+
+
+def add_cloth(obj, pin_group="", quality="final", frame_end=100, name="Cloth"):
+    """A Cloth modifier at the end of ``obj``'s stack with the silk settings and the preset's
+    substeps, pinned by ``pin_group`` (empty: not pinned)."""
+    preset = QUALITY[quality]
+    modifier = obj.modifiers.new(name, "CLOTH")
+    settings = modifier.settings
+    for key, value in CLOTH.items():
+        setattr(settings, key, value)
+    settings.quality = preset.substeps
+    settings.vertex_group_mass = pin_group
+    settings.pin_stiffness = 1.0
+    settings.use_internal_springs = False
+    settings.use_pressure = False
+    settings.bending_model = "ANGULAR"
+    collision = modifier.collision_settings
+    collision.distance_min = preset.distance
+    collision.collision_quality = preset.collision_substeps
+    collision.impulse_clamp = 0.0
+    collision.use_collision = True
+    collision.use_self_collision = False
+    modifier.point_cache.frame_start = 1
+    modifier.point_cache.frame_end = frame_end
+    return modifier
+
+
+def evaluated_positions(obj, depsgraph):
+    """``obj``'s evaluated vertex positions (object space), (V, 3) float64."""
+    mesh = obj.evaluated_get(depsgraph).data
+    positions = np.empty(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", positions)
+    return positions.reshape(-1, 3)

@@ -1,0 +1,243 @@
+"""The tab's Simulate Examples and Add Example at Current Pose: thin operators over ``simulate``
+and ``capture``."""
+import time
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
+
+from .. import scene_data
+from . import capture, cloth, poses, simulate
+
+
+def _joints(self, context):
+    garment = context.object
+    names = [j.name for j in garment.kimono.joints] if garment is not None and garment.type == "MESH" else []
+    return [(n, n, "") for n in names] or [("", "(no joints)", "")]
+
+
+class KIMONO_OT_simulate_examples(bpy.types.Operator):
+    """Simulate the garment into poses of one joint with Blender's cloth (the body as collider) and keep each
+    settled shape as that joint's example. Esc stops, keeping the examples already made"""
+
+    bl_idname = "kimono.simulate_examples"
+    bl_label = "Simulate Examples"
+    bl_options = {"REGISTER", "UNDO"}
+
+    joint: EnumProperty(name="Joint", items=_joints)
+    poses: EnumProperty(name="Poses", default="ANGLES", items=[
+        ("ANGLES", "Angles About an Axis", "The joint's bone turned about one of its local axes by each angle"),
+        ("GRID", "Grid of Directions", "Bone directions every Step degrees up to the largest swing, with twists"),
+        ("CURRENT", "Current Pose", "The joint bone's pose now"),
+        ("FRAMES", "Frames of the Action", "The joint bone's pose at frames of the armature's action"),
+    ])
+    axis: EnumProperty(name="Axis", items=[(a, a, "") for a in "XYZ"], default="X")
+    angles: StringProperty(name="Angles", default="20, 40, 60", description="Degrees, separated by commas")
+    grid_step: FloatProperty(name="Step", default=30.0, min=1.0, max=180.0, description="Degrees between directions")
+    max_swing: FloatProperty(name="Largest Swing", default=120.0, min=0.0, max=180.0)
+    twists: StringProperty(name="Twists", default="0", description="Degrees about the bone, separated by commas")
+    frame_start: IntProperty(name="Start", default=1)
+    frame_end: IntProperty(name="End", default=48)
+    frame_step: IntProperty(name="Step", default=8, min=1)
+    body: StringProperty(name="Body", description="The body mesh the cloth collides with")
+    pins: StringProperty(name="Pin Groups", description="Vertex groups held in place (collar, obi), separated by commas")
+    quality: EnumProperty(name="Quality", default="draft", items=[
+        ("draft", "Draft", "Fewer substeps and a quicker settle: for trying poses"),
+        ("final", "Final", "The substeps and settle the sample kimono's examples were made with"),
+    ])
+    redo: BoolProperty(name="Redo Existing", default=False,
+                       description="Simulate again the poses that already have an example (else they are skipped)")
+
+    _timer = None
+
+    @classmethod
+    def poll(cls, context):
+        garment = context.object
+        return garment is not None and garment.type == "MESH" and len(garment.kimono.joints) > 0
+
+    def draw(self, context):
+        layout = self.layout
+        layout.prop(self, "joint")
+        layout.prop(self, "poses")
+        if self.poses == "ANGLES":
+            layout.prop(self, "axis")
+            layout.prop(self, "angles")
+        elif self.poses == "GRID":
+            layout.prop(self, "grid_step")
+            layout.prop(self, "max_swing")
+            layout.prop(self, "twists")
+        elif self.poses == "FRAMES":
+            row = layout.row(align=True)
+            row.prop(self, "frame_start")
+            row.prop(self, "frame_end")
+            row.prop(self, "frame_step")
+        layout.prop_search(self, "body", context.scene, "objects")
+        layout.prop(self, "pins")
+        layout.prop(self, "quality")
+        layout.prop(self, "redo")
+        layout.label(text="On a left-right symmetric garment, simulate one side and Mirror the other", icon="INFO")
+
+    def _plan(self, context):
+        garment = context.object
+        rotations = poses.requested(garment, self.joint, self.poses, self.axis, self.angles, self.grid_step,
+                                    self.max_swing, self.twists, (self.frame_start, self.frame_end, self.frame_step))
+        pins = [p.strip() for p in self.pins.split(",") if p.strip()]
+        body = bpy.data.objects.get(self.body)
+        simulate.check_inputs(garment, self.joint, body, pins)
+        return garment, body, pins, poses.planned(garment, self.joint, rotations, self.redo)
+
+    def execute(self, context):
+        if not bpy.app.background and context.window is not None:  # in the UI: frame by frame, progress, Esc
+            return self.execute_modal(context)
+        # Headless, or from a script: every example, then one report.
+        try:
+            garment, body, pins, plan = self._plan(context)
+            for name, rotation in plan:
+                simulate.simulate_example(garment, self.joint, rotation, body, pins, self.quality, name)
+        except capture.ExampleFailure as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"{len(plan)} examples simulated for {self.joint}")
+        return {"FINISHED"}
+
+    def invoke(self, context, event):
+        if not self.body:
+            others = [o for o in context.selected_objects if o is not context.object and o.type == "MESH"]
+            self.body = others[0].name if len(others) == 1 else ""
+        return context.window_manager.invoke_props_dialog(self)
+
+    def modal(self, context, event):
+        if event.type == "ESC":
+            return self._finish(context, cancelled=True)
+        if event.type != "TIMER":
+            return {"RUNNING_MODAL"}
+        try:
+            frame, frames = next(self._steps)
+        except StopIteration as done:
+            name, rotation = self._plan_left.pop(0)
+            capture.add_example(self._garment, self.joint, rotation, done.value, name, source=f"simulated:{self.quality}")
+            self._done += 1
+            if not self._plan_left:
+                return self._finish(context)
+            self._start_next()
+            return {"RUNNING_MODAL"}
+        except capture.ExampleFailure as error:
+            self.report({"ERROR"}, str(error))
+            return self._finish(context, cancelled=True)
+        elapsed = time.perf_counter() - self._started
+        share = (self._done + frame / frames) / self._total
+        left = elapsed / share * (1.0 - share) if share > 0 else 0.0
+        context.workspace.status_text_set(f"Simulating {self._plan_left[0][0]}: example {self._done + 1}/{self._total}, "
+                                          f"frame {frame}/{frames}, about {left:.0f} s left (Esc stops)")
+        return {"RUNNING_MODAL"}
+
+    def _start_next(self):
+        name, rotation = self._plan_left[0]
+        self._steps = simulate.simulation(self._garment, self.joint, rotation, self._body, self._pins, self.quality, name)
+
+    def _finish(self, context, cancelled=False):
+        if self._steps is not None:
+            self._steps.close()  # puts the scene back as it was
+        context.window_manager.event_timer_remove(self._timer)
+        context.workspace.status_text_set(None)
+        kept = f"{self._done} of {self._total} examples made for {self.joint}"
+        self.report({"WARNING" if cancelled else "INFO"}, ("stopped: " if cancelled else "") + kept)
+        return {"FINISHED"} if self._done else {"CANCELLED"}
+
+    def check(self, context):
+        return True
+
+    def execute_modal(self, context):
+        try:
+            self._garment, self._body, self._pins, self._plan_left = self._plan(context)
+        except capture.ExampleFailure as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self._total, self._done, self._steps = len(self._plan_left), 0, None
+        if not self._plan_left:
+            self.report({"INFO"}, "every pose has an example already (tick Redo Existing to simulate them again)")
+            return {"CANCELLED"}
+        self._started = time.perf_counter()
+        self._start_next()
+        self._timer = context.window_manager.event_timer_add(0.01, window=context.window)
+        context.window_manager.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+
+class KIMONO_OT_add_example(bpy.types.Operator):
+    """Keep a shape of the garment as the joint's example at the armature's current pose"""
+
+    bl_idname = "kimono.add_example"
+    bl_label = "Add Example at Current Pose"
+    bl_options = {"REGISTER", "UNDO"}
+
+    joint: EnumProperty(name="Joint", items=_joints)
+    source: EnumProperty(name="Shape From", default="EVALUATED", items=[
+        ("EVALUATED", "The Garment as It Looks", "Its evaluated shape: every modifier, a Cloth one run by hand too"),
+        ("OBJECT", "Another Mesh", "A mesh object with the garment's vertex count (an import from a simulator)"),
+        ("SHAPE_KEY", "A Shape Key", "One of the garment's shape keys, sculpted at the current pose"),
+    ])
+    shape_object: StringProperty(name="Mesh", description="The mesh holding the shape, posed like the garment")
+    shape_key: StringProperty(name="Shape Key", description="The sculpted shape key (kept as it is, in rest space)")
+    name: StringProperty(name="Name", description="The example's name (empty: proposed from the pose)")
+
+    @classmethod
+    def poll(cls, context):
+        garment = context.object
+        return garment is not None and garment.type == "MESH" and len(garment.kimono.joints) > 0
+
+    def invoke(self, context, event):
+        return context.window_manager.invoke_props_dialog(self)
+
+    def draw(self, context):
+        layout = self.layout
+        for prop in ("joint", "source"):
+            layout.prop(self, prop)
+        if self.source == "OBJECT":
+            layout.prop_search(self, "shape_object", context.scene, "objects")
+        elif self.source == "SHAPE_KEY" and context.object.data.shape_keys:
+            layout.prop_search(self, "shape_key", context.object.data.shape_keys, "key_blocks")
+        layout.prop(self, "name")
+
+    def execute(self, context):
+        garment = context.object
+        try:
+            joint = capture.joint_of(garment, self.joint)
+            depsgraph = context.evaluated_depsgraph_get()
+            rotation = capture.current_rotation(garment, joint, depsgraph)
+            name = self.name or capture.proposed_name(garment, joint.name, rotation)
+            capture.check_name(name)
+            rest = self._rest_shape(garment, joint, rotation, depsgraph, name)
+            capture.add_example(garment, joint.name, rotation, rest, name, source=f"captured:{self.source.lower()}")
+        except capture.ExampleFailure as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"example {name!r} of {joint.name} added at the current pose")
+        return {"FINISHED"}
+
+    def _rest_shape(self, garment, joint, rotation, depsgraph, name):
+        # The garment's skinning at the pose it shows: every bone's own rotation, the joint's as read.
+        pose = {b.name: tuple(b.matrix_basis.to_quaternion()) for b in garment.kimono.armature.pose.bones}
+        pose[joint.bone] = rotation
+        if self.source == "SHAPE_KEY":
+            key = garment.data.shape_keys
+            block = key.key_blocks.get(self.shape_key) if key else None
+            if block is None:
+                raise capture.ExampleFailure(f"example {name!r}: garment {garment.name!r} has no shape key {self.shape_key!r}")
+            return scene_data.key_positions(block)
+        if self.source == "OBJECT":
+            other = bpy.data.objects.get(self.shape_object)
+            if other is None or other.type != "MESH":
+                raise capture.ExampleFailure(f"example {name!r}: no mesh object named {self.shape_object!r}")
+            posed = cloth.evaluated_positions(other, depsgraph)
+            if len(posed) != len(garment.data.vertices):
+                raise capture.ExampleFailure(f"example {name!r}: {other.name!r} has {len(posed)} vertices, the garment "
+                                             f"{len(garment.data.vertices)}")
+            # Into the garment's object space, where its skinning is undone.
+            matrix = (garment.matrix_world.inverted() @ other.matrix_world)
+            posed = posed @ scene_data.matrix(matrix)[:3, :3].T + scene_data.matrix(matrix)[:3, 3]
+        else:
+            posed = cloth.evaluated_positions(garment, depsgraph)
+        return capture.to_rest(garment, pose, posed, name)
+
+
+classes = (KIMONO_OT_simulate_examples, KIMONO_OT_add_example)

@@ -1,0 +1,172 @@
+"""Simulate Examples: Blender's cloth takes the garment from its rest drape into a pose of one
+joint, with the body as collider and the garment pinned where the user says (collar, obi...);
+the settled shape becomes that joint's example at that pose (``capture``).
+
+``simulation`` is a generator, one Blender frame a step, so the tab's operator can show
+progress and stop between frames (Esc); headless runs step it to the end. Whatever happens,
+the garment, the armature, the body and the scene are left as they were: the driving and the
+body guard are switched off and every key set to 0 for the simulation (the examples are made
+from the rest drape), the other bones are at rest, and all of it is put back after.
+"""
+import math
+from contextlib import contextmanager
+
+import bpy
+import numpy as np
+
+from ...core import quaternion as qn
+from .. import compat, scene_data
+from . import capture, cloth
+
+PIN_GROUP = "KimonoSimulatePin"  # the named pin groups, combined, while a simulation runs
+MAX_STEP = 0.25  # metres a vertex may move in one frame before the cloth counts as exploded
+
+
+def check_inputs(garment, joint_name, body, pins):
+    """Everything a simulation needs, checked before anything changes. The joint's settings."""
+    if garment is None or garment.type != "MESH":
+        raise capture.ExampleFailure("select the garment: a mesh object")
+    joint = capture.joint_of(garment, joint_name)
+    if body is None:
+        raise capture.ExampleFailure("choose the body mesh the cloth collides with")
+    if body.type != "MESH":
+        raise capture.ExampleFailure(f"the body {body.name!r} is not a mesh object")
+    if body == garment:
+        raise capture.ExampleFailure("the body must be another object than the garment")
+    missing = [p for p in pins if p not in garment.vertex_groups]
+    if missing:
+        groups = ", ".join(g.name for g in garment.vertex_groups) or "none"
+        raise capture.ExampleFailure(f"garment {garment.name!r} has no vertex group {missing[0]!r} to pin (its groups: {groups})")
+    return joint
+
+
+def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", name=None):
+    """Step by step (yields ``(frame, frames)``), simulate ``garment`` into ``rotation`` of
+    ``joint_name``'s bone and return, as the generator's value, the example's rest-space
+    positions (V, 3). Raises ``ExampleFailure`` naming the example when the cloth explodes."""
+    joint = check_inputs(garment, joint_name, body, pins)
+    preset = cloth.QUALITY[quality]
+    rotation = tuple(qn.as_unit(rotation))
+    name = name or joint_name
+    armature = garment.kimono.armature
+    frames = 1 + preset.move_frames + preset.hold_frames
+    with _simulating(garment, armature, body, pins, quality, frames) as scene:
+        bone = armature.pose.bones[joint.bone]
+        rest = np.array([1.0, 0.0, 0.0, 0.0])
+        size = float(np.ptp(_positions(garment, scene), axis=0).max())
+        previous, calm = None, 0
+        for frame in range(1, frames + 1):
+            t = min(1.0, (frame - 1) / preset.move_frames)
+            bone.rotation_quaternion = _slerp(rest, np.array(rotation), _ease(t))
+            scene.frame_set(frame)
+            positions = _positions(garment, scene)
+            step = 0.0 if previous is None else float(np.sqrt(((positions - previous) ** 2).sum(1)).max())
+            if not np.all(np.isfinite(positions)) or step > MAX_STEP or np.ptp(positions, axis=0).max() > 3.0 * size:
+                raise capture.ExampleFailure(f"example {name!r}: the cloth exploded at frame {frame} (a vertex moved "
+                                             f"{step * 1000:.0f} mm in one frame); try quality 'final' or a pose "
+                                             "closer to rest")
+            previous = positions
+            yield frame, frames
+            if t >= 1.0:  # the pose is reached: settle until the cloth stops moving
+                calm = calm + 1 if step * 1000.0 < preset.settle_mm else 0
+                if calm >= preset.settle_frames:
+                    break
+        posed = previous
+    return capture.to_rest(garment, {joint.bone: rotation}, posed, name)
+
+
+def simulate_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, progress=None):
+    """Run ``simulation`` to the end and add the example; its name."""
+    name = name or capture.proposed_name(garment, joint_name, rotation)
+    capture.check_name(name)
+    steps = simulation(garment, joint_name, rotation, body, pins, quality, name)
+    while True:
+        try:
+            frame, frames = next(steps)
+        except StopIteration as done:
+            rest_positions = done.value
+            break
+        if progress is not None:
+            progress(frame, frames)
+    capture.add_example(garment, joint_name, rotation, rest_positions, name, source=f"simulated:{quality}")
+    return name
+
+
+def _positions(garment, scene):
+    return cloth.evaluated_positions(garment, bpy.context.evaluated_depsgraph_get())
+
+
+def _ease(t):
+    return 0.5 - 0.5 * math.cos(math.pi * t)  # starts and stops gently: less for the cloth to overshoot
+
+
+def _slerp(a, b, t):
+    if float(np.dot(a, b)) < 0.0:
+        b = -b
+    omega = math.acos(max(-1.0, min(1.0, float(np.dot(a, b)))))
+    if omega < 1e-9:
+        return tuple(b)
+    return tuple((math.sin((1 - t) * omega) * a + math.sin(t * omega) * b) / math.sin(omega))
+
+
+@contextmanager
+def _simulating(garment, armature, body, pins, quality, frames):
+    """The scene set up for one simulation, and put back as it was whatever happens."""
+    scene = bpy.context.scene
+    settings = garment.kimono
+    key = garment.data.shape_keys
+    saved = {
+        "frame": (scene.frame_current, scene.frame_start, scene.frame_end),
+        "enabled": settings.enabled,
+        "values": [b.value for b in key.key_blocks] if key is not None else [],
+        "modifiers": [(m, m.show_viewport) for m in garment.modifiers],
+        "action": compat.action_and_slot(armature.animation_data),
+        "pose": {b.name: (b.rotation_mode, tuple(b.location), tuple(b.rotation_quaternion), tuple(b.rotation_euler),
+                          tuple(b.rotation_axis_angle), tuple(b.scale)) for b in armature.pose.bones},
+    }
+    made_collision = False
+    modifier = None
+    try:
+        settings.enabled = False
+        if key is not None:
+            for block in key.key_blocks:
+                block.value = 0.0
+        for m in garment.modifiers:
+            if m.type not in {"ARMATURE"}:
+                m.show_viewport = False  # the body guard and the like: the cloth collides instead
+        compat.set_action_and_slot(armature.animation_data, (None, None))
+        for bone in armature.pose.bones:
+            bone.rotation_mode = "QUATERNION"
+            bone.location, bone.rotation_quaternion, bone.scale = (0, 0, 0), (1, 0, 0, 0), (1, 1, 1)
+        pin = ""
+        if pins:
+            weights = np.max(scene_data.group_weights(garment, list(pins)), axis=1)
+            scene_data.set_group_weights(garment, PIN_GROUP, weights)
+            pin = PIN_GROUP
+        made_collision = cloth.ensure_collision(body)
+        modifier = cloth.add_cloth(garment, pin, quality, frame_end=frames, name="KimonoSimulateCloth")
+        scene.frame_start, scene.frame_end = 1, frames
+        yield scene
+    finally:
+        if modifier is not None:
+            garment.modifiers.remove(modifier)
+        if made_collision:
+            body.modifiers.remove(next(m for m in body.modifiers if m.type == "COLLISION"))
+        group = garment.vertex_groups.get(PIN_GROUP)
+        if group is not None:
+            garment.vertex_groups.remove(group)
+        for bone in armature.pose.bones:
+            mode, location, quaternion, euler, axis_angle, scale = saved["pose"][bone.name]
+            bone.rotation_mode = mode
+            bone.location, bone.rotation_quaternion, bone.rotation_euler = location, quaternion, euler
+            bone.rotation_axis_angle, bone.scale = axis_angle, scale
+        compat.set_action_and_slot(armature.animation_data, saved["action"])
+        for m, shown in saved["modifiers"]:
+            m.show_viewport = shown
+        if key is not None:
+            for block, value in zip(key.key_blocks, saved["values"]):
+                block.value = value
+        settings.enabled = saved["enabled"]
+        current, start, end = saved["frame"]
+        scene.frame_start, scene.frame_end = start, end
+        scene.frame_set(current)

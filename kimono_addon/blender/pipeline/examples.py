@@ -1,0 +1,65 @@
+"""Simulate Examples headless: every requested pose of one joint simulated, the garment saved
+after each example, so a long run can be stopped (Ctrl-C) and run again to go on."""
+import os
+import sys
+import time
+
+import bpy
+
+from ..examples import capture, poses, simulate
+from .errors import PipelineError
+
+
+def garment_with_joints(name=None):
+    """The garment to make examples for: ``name``, or the scene's only mesh with kimono joints."""
+    found = [o for o in bpy.context.scene.objects if o.type == "MESH" and len(o.kimono.joints)]
+    if name:
+        found = [o for o in found if o.name == name]
+        if not found:
+            raise PipelineError(f"no garment named {name!r} with kimono joints in the scene")
+    if len(found) != 1:
+        names = ", ".join(o.name for o in found) or "none"
+        raise PipelineError(f"choose the garment with --garment (garments with joints: {names})")
+    return found[0]
+
+
+def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality="draft", redo=False, out=None):
+    """Simulate the examples ``pose_request`` (keyword arguments of ``poses.requested``) asks
+    for; after each, save the file to ``out``. The names made. Ctrl-C stops after putting the
+    scene back, keeping (and having saved) the examples made so far."""
+    try:
+        rotations = poses.requested(garment, joint, **pose_request)
+        body = bpy.data.objects.get(body_name) if body_name else None
+        simulate.check_inputs(garment, joint, body, list(pins))
+        plan = poses.planned(garment, joint, rotations, redo)
+    except capture.ExampleFailure as error:
+        raise PipelineError(str(error)) from None
+    skipped = len(rotations) - len(plan)
+    if skipped:
+        print(f"{skipped} of {len(rotations)} poses have an example already (--redo simulates them again)", file=sys.stderr)
+    made, started = [], time.perf_counter()
+    for index, (name, rotation) in enumerate(plan):
+        def progress(frame, frames, index=index, name=name):
+            elapsed = time.perf_counter() - started
+            share = (index + frame / frames) / len(plan)
+            print(f"simulate {name} ({index + 1}/{len(plan)}) frame {frame}/{frames}  {elapsed:6.1f} s  "
+                  f"ETA {elapsed / share * (1 - share):6.1f} s", file=sys.stderr, flush=True)
+        one = time.perf_counter()
+        try:
+            simulate.simulate_example(garment, joint, rotation, body, list(pins), quality, name, progress)
+        except capture.ExampleFailure as error:
+            raise PipelineError(str(error)) from None
+        made.append(name)
+        print(f"example {name}: {time.perf_counter() - one:.1f} s", file=sys.stderr)
+        if out:
+            save(out)
+    return made
+
+
+def save(path):
+    """Save the open file to ``path`` through a temporary name in the same folder, so that an
+    interrupted save never leaves a partial file under the final name."""
+    path = os.path.abspath(path)
+    temporary = os.path.join(os.path.dirname(path), f".{os.path.basename(path)}.partial.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=temporary, copy=True)
+    os.replace(temporary, path)

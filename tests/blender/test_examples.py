@@ -1,0 +1,145 @@
+"""Making examples inside Blender (Simulate Examples, Add Example at Current Pose) on the small
+example garment, in draft quality: a few short simulations."""
+import os
+import subprocess
+import sys
+
+import bpy
+import numpy as np
+import pytest
+from closed_meshes import box
+from helpers import scene_fingerprint
+
+from kimono_addon.blender import scene_data
+from kimono_addon.blender.examples import capture, simulate
+from kimono_addon.core import example_poses
+from kimono_lab.example_garment import animate_t_to_a
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CLI = os.path.join(REPO, "scripts", "kimono_cli.py")
+
+
+@pytest.fixture
+def garment(example):
+    assert example.import_targets() == {"FINISHED"}
+    animate_t_to_a(example.rig)  # an action the simulation must leave in place
+    body_v, body_t = box(centre=(0.0, 0.0, 1.0), size=(0.2, 0.15, 0.5))  # a torso between the sleeves
+    mesh = bpy.data.meshes.new("Body")
+    mesh.from_pydata(body_v.tolist(), [], body_t.tolist())
+    body = bpy.data.objects.new("Body", mesh)
+    bpy.context.scene.collection.objects.link(body)
+    return example.garment
+
+
+def _scene_state(garment):
+    rig = garment.kimono.armature
+    return (scene_fingerprint(garment), [m.name for m in garment.modifiers], [m.name for m in bpy.data.objects["Body"].modifiers],
+            {b.name: tuple(b.matrix_basis.to_quaternion()) for b in rig.pose.bones}, rig.animation_data.action,
+            bpy.context.scene.frame_current, garment.kimono.enabled)
+
+
+def _simulate(**options):
+    return bpy.ops.kimono.simulate_examples(**{"joint": "ShoulderRight", "poses": "ANGLES", "axis": "Z",
+                                               "angles": "30, 60", "body": "Body", "quality": "draft", **options})
+
+
+def test_simulate_examples_adds_each_pose_as_the_joints_example_and_leaves_the_rest_as_it_was(garment):
+    before_targets = {t.name for t in garment.kimono.targets}
+    state = _scene_state(garment)
+    assert _simulate() == {"FINISHED"}
+    made = [t for t in garment.kimono.targets if t.name not in before_targets]
+    wanted = example_poses.about_axis("Z", [30, 60])
+    assert [t.name for t in made] == [example_poses.example_name("ShoulderRight", q) for q in wanted]
+    keys = garment.data.shape_keys.key_blocks
+    basis = scene_data.key_positions(keys[0])
+    region = garment.kimono.joints["ShoulderRight"].region
+    for target, rotation in zip(made, wanted):
+        assert target.joint == "ShoulderRight" and np.allclose(tuple(target.rotation), rotation)
+        assert target.source == "simulated:draft"
+        block = keys[target.name]
+        assert block.vertex_group == region and block.relative_key == keys[0]
+        shape = scene_data.key_positions(block)
+        assert np.all(np.isfinite(shape)) and np.abs(shape - basis).max() > 1e-4  # the cloth moved
+    # Everything but the two new examples is as it was (keys, modifiers, pose, action, frame, driving).
+    after = _scene_state(garment)
+    assert after[1:] == state[1:]
+    # A second run skips the poses that have an example; Redo simulates them again in place.
+    count = len(garment.kimono.targets)
+    assert _simulate() == {"FINISHED"} and len(garment.kimono.targets) == count
+    assert _simulate(redo=True, angles="30") == {"FINISHED"} and len(garment.kimono.targets) == count
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"body": ""}, "choose the body mesh"),
+    ({"body": "Armature"}, "is not a mesh object"),
+    ({"pins": "Collar"}, "has no vertex group 'Collar' to pin"),
+    ({"angles": "30, sixty"}, "angles must be numbers"),
+    ({"poses": "GRID", "grid_step": 1.0, "max_swing": 180.0, "twists": "-30, 0, 30"}, "poses asked for; at most"),
+])
+def test_bad_input_is_one_clear_error_and_changes_nothing(garment, options, message):
+    state = _scene_state(garment)
+    with pytest.raises(RuntimeError, match=message):
+        _simulate(**options)
+    assert _scene_state(garment) == state
+
+
+def test_a_joint_whose_bone_is_gone_is_refused(garment):
+    garment.kimono.joints["ShoulderRight"].bone = "NoSuchBone"
+    state = _scene_state(garment)
+    with pytest.raises(RuntimeError, match="bone 'NoSuchBone' is not in armature"):
+        _simulate()
+    assert _scene_state(garment) == state
+
+
+def test_an_exploding_cloth_names_the_example_and_changes_nothing(garment, monkeypatch):
+    monkeypatch.setattr(simulate, "MAX_STEP", 1e-9)  # any motion counts as an explosion
+    state = _scene_state(garment)
+    name = example_poses.example_name("ShoulderRight", example_poses.about_axis("Z", [30])[0])
+    with pytest.raises(RuntimeError, match=f"example '{name}': the cloth exploded at frame"):
+        _simulate(angles="30")
+    assert _scene_state(garment) == state
+
+
+def test_add_example_at_the_current_pose_from_the_garment_and_from_a_shape_key(garment):
+    rig = garment.kimono.armature
+    bone = rig.pose.bones[garment.kimono.joints["ShoulderRight"].bone]
+    bone.rotation_mode = "QUATERNION"
+    bone.rotation_quaternion = example_poses.about_axis("Z", [45])[0]
+    bpy.context.view_layer.update()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    rotation = capture.current_rotation(garment, garment.kimono.joints["ShoulderRight"], depsgraph)
+    posed = scene_data.vertex_positions(garment.evaluated_get(depsgraph).data)
+    assert bpy.ops.kimono.add_example(joint="ShoulderRight", source="EVALUATED", name="Posed45") == {"FINISHED"}
+    target = garment.kimono.targets["Posed45"]
+    assert np.allclose(tuple(target.rotation), rotation, atol=1e-6)
+    # The key is the evaluated shape brought to rest space: skinned again, it is that shape.
+    rest = scene_data.key_positions(garment.data.shape_keys.key_blocks["Posed45"])
+    expected = capture.to_rest(garment, {b.name: tuple(b.matrix_basis.to_quaternion()) for b in rig.pose.bones}, posed, "x")
+    assert np.abs(rest - expected).max() < 1e-5
+    # A sculpted shape key is kept as it is (rest space already).
+    sculpt = garment.shape_key_add(name="Sculpt", from_mix=False)
+    co = scene_data.key_positions(sculpt) + np.array([0.0, 0.0, 0.01])
+    sculpt.data.foreach_set("co", co.astype(np.float32).ravel())
+    assert bpy.ops.kimono.add_example(joint="ShoulderRight", source="SHAPE_KEY", shape_key="Sculpt", name="S2") == {"FINISHED"}
+    assert np.abs(scene_data.key_positions(garment.data.shape_keys.key_blocks["S2"]) - co).max() < 1e-6
+    with pytest.raises(RuntimeError, match="63 bytes"):
+        bpy.ops.kimono.add_example(joint="ShoulderRight", source="EVALUATED", name="x" * 64)
+
+
+def test_cli_simulate_writes_the_examples_and_refuses_bad_input(garment, tmp_path):
+    scene = tmp_path / "scene.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene))
+    out = tmp_path / "examples.blend"
+    base = [sys.executable, CLI, "simulate", str(scene), "--joint", "ShoulderLeft", "--angles", "40", "--axis", "Z",
+            "--out", str(out)]
+    refused = subprocess.run(base + ["--body", "Nobody"], capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2 and "choose the body mesh" in refused.stderr and not out.exists()
+    done = subprocess.run(base + ["--body", "Body"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "1 examples simulated for ShoulderLeft" in done.stdout and "ETA" in done.stderr
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    name = example_poses.example_name("ShoulderLeft", example_poses.about_axis("Z", [40])[0])
+    assert name in bpy.data.objects["Garment"].kimono.targets
+    again = subprocess.run([sys.executable, CLI, "simulate", str(out), "--joint", "ShoulderLeft", "--angles", "40",
+                            "--axis", "Z", "--body", "Body", "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and "1 of 1 poses have an example already" in again.stderr
