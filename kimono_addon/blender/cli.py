@@ -127,7 +127,7 @@ def cmd_simulate(args):
     scene_step.check_writable(args.out, args.overwrite or os.path.abspath(args.out) == os.path.abspath(args.blend))
     try:
         made = examples_step.simulate_examples(garment, args.joint, request, args.body, args.pin, args.quality,
-                                               args.redo, args.out)
+                                               args.redo, args.out, args.from_nearest)
     except KeyboardInterrupt:
         print(f"stopped: the examples made so far are in {args.out}; run the same command on it to go on",
               file=sys.stderr)
@@ -225,6 +225,8 @@ def parser(prog="kimono"):
                           help="a vertex group held in place (collar, obi); repeat for more")
     simulate.add_argument("--quality", choices=["draft", "final"], default="draft")
     simulate.add_argument("--redo", action="store_true", help="simulate again the poses that have an example already")
+    simulate.add_argument("--from-nearest", action="store_true",
+                          help="start each simulation from the joint's nearest example instead of the rest drape")
     simulate.add_argument("--out", required=True, help="the .blend to write (saved after every example)")
     simulate.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     simulate.set_defaults(handler=cmd_simulate)

@@ -39,8 +39,10 @@ def _scene_state(garment):
 
 
 def _simulate(**options):
+    # The example garment hangs from its torso (the Spine group), as a kimono from its collar and obi.
     return bpy.ops.kimono.simulate_examples(**{"joint": "ShoulderRight", "poses": "ANGLES", "axis": "Z",
-                                               "angles": "30, 60", "body": "Body", "quality": "draft", **options})
+                                               "angles": "30, 60", "body": "Body", "pins": "Spine", "quality": "draft",
+                                               **options})
 
 
 def test_simulate_examples_adds_each_pose_as_the_joints_example_and_leaves_the_rest_as_it_was(garment):
@@ -60,6 +62,10 @@ def test_simulate_examples_adds_each_pose_as_the_joints_example_and_leaves_the_r
         assert block.vertex_group == region and block.relative_key == keys[0]
         shape = scene_data.key_positions(block)
         assert np.all(np.isfinite(shape)) and np.abs(shape - basis).max() > 1e-4  # the cloth moved
+        # ... and hangs from the pinned torso, which stays where the skinning puts it (unpinned, the
+        # garment drops 0.8 m in these frames).
+        pinned = scene_data.group_weights(garment, ["Spine"])[:, 0] >= 0.999
+        assert pinned.any() and np.abs(shape - basis)[pinned].max() < 2e-3
     # Everything but the two new examples is as it was (keys, modifiers, pose, action, frame, driving).
     after = _scene_state(garment)
     assert after[1:] == state[1:]
@@ -131,7 +137,7 @@ def test_cli_simulate_writes_the_examples_and_refuses_bad_input(garment, tmp_pat
     bpy.ops.wm.save_as_mainfile(filepath=str(scene))
     out = tmp_path / "examples.blend"
     base = [sys.executable, CLI, "simulate", str(scene), "--joint", "ShoulderLeft", "--angles", "40", "--axis", "Z",
-            "--out", str(out)]
+            "--pin", "Spine", "--out", str(out)]
     refused = subprocess.run(base + ["--body", "Nobody"], capture_output=True, text=True, timeout=300)
     assert refused.returncode == 2 and "choose the body mesh" in refused.stderr and not out.exists()
     done = subprocess.run(base + ["--body", "Body"], capture_output=True, text=True, timeout=300)
@@ -141,5 +147,35 @@ def test_cli_simulate_writes_the_examples_and_refuses_bad_input(garment, tmp_pat
     name = example_poses.example_name("ShoulderLeft", example_poses.about_axis("Z", [40])[0])
     assert name in bpy.data.objects["Garment"].kimono.targets
     again = subprocess.run([sys.executable, CLI, "simulate", str(out), "--joint", "ShoulderLeft", "--angles", "40",
-                            "--axis", "Z", "--body", "Body", "--out", str(out)], capture_output=True, text=True, timeout=300)
+                            "--axis", "Z", "--pin", "Spine", "--body", "Body", "--out", str(out)],
+                           capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and "1 of 1 poses have an example already" in again.stderr
+
+
+def _run(steps):
+    """Step a simulation to its end: (the frames it planned, the shape)."""
+    planned = None
+    while True:
+        try:
+            planned = next(steps)[1] if planned is None else (next(steps), planned)[1]
+        except StopIteration as done:
+            return planned, done.value
+
+
+def test_starting_from_the_nearest_example_moves_less_and_leaves_the_scene_as_it_was(garment):
+    from kimono_addon.blender.examples import cloth
+
+    assert _simulate(angles="30") == {"FINISHED"}
+    first = example_poses.example_name("ShoulderRight", example_poses.about_axis("Z", [30])[0])
+    target = example_poses.about_axis("Z", [40])[0]
+    start = simulate.nearest_example(garment, "ShoulderRight", target)
+    assert start is not None and start[0] == first  # 10 degrees away, nearer than rest (40)
+    state = _scene_state(garment)
+    body = bpy.data.objects["Body"]
+    cold, _ = _run(simulate.simulation(garment, "ShoulderRight", target, body, ["Spine"], "draft"))
+    warm, shape = _run(simulate.simulation(garment, "ShoulderRight", target, body, ["Spine"], "draft", start=start))
+    preset = cloth.QUALITY["draft"]
+    assert cold <= 1 + preset.move_frames + preset.hold_frames
+    assert cold >= warm  # both settle early; the warm start has a quarter of the move's 12 frames to go
+    assert np.all(np.isfinite(shape))
+    assert _scene_state(garment) == state

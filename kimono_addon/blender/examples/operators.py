@@ -44,6 +44,9 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         ("draft", "Draft", "Fewer substeps and a quicker settle: for trying poses"),
         ("final", "Final", "The substeps and settle the sample kimono's examples were made with"),
     ])
+    from_nearest: BoolProperty(name="Start From Nearest Example", default=False,
+                               description="Start each simulation from the settled shape of the joint's nearest "
+                                           "example instead of the rest drape: the cloth travels and settles less")
     redo: BoolProperty(name="Redo Existing", default=False,
                        description="Simulate again the poses that already have an example (else they are skipped)")
 
@@ -73,6 +76,7 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         layout.prop_search(self, "body", context.scene, "objects")
         layout.prop(self, "pins")
         layout.prop(self, "quality")
+        layout.prop(self, "from_nearest")
         layout.prop(self, "redo")
         layout.label(text="On a left-right symmetric garment, simulate one side and Mirror the other", icon="INFO")
 
@@ -92,7 +96,8 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         try:
             garment, body, pins, plan = self._plan(context)
             for name, rotation in plan:
-                simulate.simulate_example(garment, self.joint, rotation, body, pins, self.quality, name)
+                simulate.simulate_example(garment, self.joint, rotation, body, pins, self.quality, name,
+                                          from_nearest=self.from_nearest)
         except capture.ExampleFailure as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -132,7 +137,11 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
 
     def _start_next(self):
         name, rotation = self._plan_left[0]
-        self._steps = simulate.simulation(self._garment, self.joint, rotation, self._body, self._pins, self.quality, name)
+        start = simulate.nearest_example(self._garment, self.joint, rotation) if self.from_nearest else None
+        if start is not None and start[0] == name:
+            start = None
+        self._steps = simulate.simulation(self._garment, self.joint, rotation, self._body, self._pins, self.quality, name,
+                                          start)
 
     def _finish(self, context, cancelled=False):
         if self._steps is not None:

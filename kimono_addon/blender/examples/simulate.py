@@ -40,24 +40,50 @@ def check_inputs(garment, joint_name, body, pins):
     return joint
 
 
-def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", name=None):
+def nearest_example(garment, joint_name, rotation):
+    """The joint's example nearest ``rotation`` by the bone's own turn between them, if it is
+    nearer than the rest pose: (name, rotation), or None."""
+    best, best_angle = None, qn.angle(qn.as_unit(rotation))
+    key = garment.data.shape_keys
+    for target in garment.kimono.targets:
+        if target.joint != joint_name or key is None or target.name not in key.key_blocks:
+            continue
+        turn = qn.angle(qn.multiply(qn.conjugate(qn.as_unit(tuple(target.rotation))), qn.as_unit(rotation)))
+        if turn < best_angle - 1e-9:
+            best, best_angle = (target.name, tuple(target.rotation)), turn
+    return best
+
+
+def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, start=None):
     """Step by step (yields ``(frame, frames)``), simulate ``garment`` into ``rotation`` of
     ``joint_name``'s bone and return, as the generator's value, the example's rest-space
-    positions (V, 3). Raises ``ExampleFailure`` naming the example when the cloth explodes."""
+    positions (V, 3). Raises ``ExampleFailure`` naming the example when the cloth explodes.
+
+    ``start``: (name, rotation) of an example of the joint to start from instead of the rest
+    drape (``nearest_example``): the cloth begins in that example's settled shape at its pose, so
+    it travels less and the bone's move takes frames in proportion to the turn left."""
     joint = check_inputs(garment, joint_name, body, pins)
     preset = cloth.QUALITY[quality]
     rotation = tuple(qn.as_unit(rotation))
     name = name or joint_name
     armature = garment.kimono.armature
-    frames = 1 + preset.move_frames + preset.hold_frames
+    origin = np.array([1.0, 0.0, 0.0, 0.0]) if start is None else np.array(qn.as_unit(start[1]))
+    full_turn = max(qn.angle(np.array(rotation)), 1e-9)
+    turn = qn.angle(qn.multiply(qn.conjugate(origin), np.array(rotation)))
+    move = preset.move_frames if start is None else max(2, int(math.ceil(preset.move_frames * min(1.0, turn / full_turn))))
+    frames = 1 + move + preset.hold_frames
     with _simulating(garment, armature, body, pins, quality, frames) as scene:
         bone = armature.pose.bones[joint.bone]
-        rest = np.array([1.0, 0.0, 0.0, 0.0])
+        start_key = garment.data.shape_keys.key_blocks[start[0]] if start is not None else None
         size = float(np.ptp(_positions(garment, scene), axis=0).max())
         previous, calm = None, 0
         for frame in range(1, frames + 1):
-            t = min(1.0, (frame - 1) / preset.move_frames)
-            bone.rotation_quaternion = _slerp(rest, np.array(rotation), _ease(t))
+            t = min(1.0, (frame - 1) / move)
+            bone.rotation_quaternion = _slerp(origin, np.array(rotation), _ease(t))
+            if start_key is not None:
+                # The cloth takes its first state from frame 1's mesh: the example's shape there,
+                # the plain skinned garment after (what the pins follow).
+                start_key.value = 1.0 if frame == 1 else 0.0
             scene.frame_set(frame)
             positions = _positions(garment, scene)
             step = 0.0 if previous is None else float(np.sqrt(((positions - previous) ** 2).sum(1)).max())
@@ -75,11 +101,16 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
     return capture.to_rest(garment, {joint.bone: rotation}, posed, name)
 
 
-def simulate_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, progress=None):
-    """Run ``simulation`` to the end and add the example; its name."""
+def simulate_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, progress=None,
+                     from_nearest=False):
+    """Run ``simulation`` to the end and add the example; its name. ``from_nearest``: start from
+    the nearest example of the joint (``nearest_example``), when one is nearer than rest."""
     name = name or capture.proposed_name(garment, joint_name, rotation)
     capture.check_name(name)
-    steps = simulation(garment, joint_name, rotation, body, pins, quality, name)
+    start = nearest_example(garment, joint_name, rotation) if from_nearest else None
+    if start is not None and start[0] == name:
+        start = None  # redoing this example: start from rest, not from itself
+    steps = simulation(garment, joint_name, rotation, body, pins, quality, name, start)
     while True:
         try:
             frame, frames = next(steps)
@@ -145,6 +176,8 @@ def _simulating(garment, armature, body, pins, quality, frames):
             pin = PIN_GROUP
         made_collision = cloth.ensure_collision(body)
         modifier = cloth.add_cloth(garment, pin, quality, frame_end=frames, name="KimonoSimulateCloth")
+        if key is not None:
+            modifier.settings.rest_shape_key = key.reference_key  # the cloth's own lengths, whatever it starts from
         scene.frame_start, scene.frame_end = 1, frames
         yield scene
     finally:

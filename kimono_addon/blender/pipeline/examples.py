@@ -23,7 +23,8 @@ def garment_with_joints(name=None):
     return found[0]
 
 
-def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality="draft", redo=False, out=None):
+def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality="draft", redo=False, out=None,
+                      from_nearest=False):
     """Simulate the examples ``pose_request`` (keyword arguments of ``poses.requested``) asks
     for; after each, save the file to ``out``. The names made. Ctrl-C stops after putting the
     scene back, keeping (and having saved) the examples made so far."""
@@ -46,7 +47,7 @@ def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality=
                   f"ETA {elapsed / share * (1 - share):6.1f} s", file=sys.stderr, flush=True)
         one = time.perf_counter()
         try:
-            simulate.simulate_example(garment, joint, rotation, body, list(pins), quality, name, progress)
+            simulate.simulate_example(garment, joint, rotation, body, list(pins), quality, name, progress, from_nearest)
         except capture.ExampleFailure as error:
             raise PipelineError(str(error)) from None
         made.append(name)
