@@ -14,6 +14,7 @@ Commands:
     render    PNG frames (and an MP4) with Cycles (CPU), Workbench or EEVEE
     bake      keyframe the ratios so the .blend plays without the add-on
     simulate  make a joint's examples with Blender's cloth at the poses asked for (-> a .blend)
+    export-database  a garment's joints and examples as manifest.json and one .obj.gz each
 """
 import argparse
 import os
@@ -137,6 +138,20 @@ def cmd_simulate(args):
     print(f"wrote {args.out}: {len(made)} examples simulated for {args.joint} of {garment.name!r}")
 
 
+def cmd_export_database(args):
+    from .examples import capture, export
+
+    scene_step.open_blend(args.blend)
+    garment = scene_step.driven_garments(args.garment)
+    if len(garment) != 1:
+        raise PipelineError("choose the garment with --garment (the scene has several with examples)")
+    try:
+        path = export.export_database(garment[0], args.out, args.space, args.overwrite)
+    except capture.ExampleFailure as error:
+        raise PipelineError(str(error)) from None
+    print(f"wrote {path}: {len(garment[0].kimono.targets)} examples of {garment[0].name!r} ({args.space})")
+
+
 def _resolution(text):
     try:
         width, height = (int(v) for v in text.lower().split("x"))
@@ -230,6 +245,15 @@ def parser(prog="kimono"):
     simulate.add_argument("--out", required=True, help="the .blend to write (saved after every example)")
     simulate.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     simulate.set_defaults(handler=cmd_simulate)
+
+    export_db = commands.add_parser("export-database", help="write a garment's examples as a delivery (manifest + OBJ)")
+    export_db.add_argument("blend", help="the scene (.blend)")
+    export_db.add_argument("--garment", help="the garment (default: the scene's only driven garment)")
+    export_db.add_argument("--out", required=True, help="a new or empty folder for manifest.json and targets/")
+    export_db.add_argument("--space", choices=["posed", "rest"], default="posed",
+                           help="shapes as the garment hangs at each pose (default) or in rest space")
+    export_db.add_argument("--overwrite", action="store_true", help="replace what the folder holds")
+    export_db.set_defaults(handler=cmd_export_database)
 
     bake = commands.add_parser("bake", help="keyframe the ratios so the file plays without the add-on")
     _scene_arguments(bake)

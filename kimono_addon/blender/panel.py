@@ -42,6 +42,7 @@ class KIMONO_PT_garment(bpy.types.Panel):
             row = layout.row(align=True)
             row.operator("kimono.simulate_examples", text="Simulate Examples", icon="MOD_CLOTH")
             row.operator("kimono.add_example", text="Add Example", icon="ADD")
+            layout.operator("kimono.export_database", text="Export Database", icon="EXPORT")
         row = layout.row(align=True)
         row.operator("kimono.bake", text="Bake", icon="REC")
         row.operator("kimono.clear_bake", text="Clear Bake", icon="X")

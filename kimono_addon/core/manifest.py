@@ -12,6 +12,7 @@ import numpy as np
 
 from . import quaternion
 from .joints import DEFAULT_THRESHOLD, KINECT_JOINTS
+from .obj_io import ObjError, read_bytes
 from .ratios import FALLBACKS, MODES
 
 FORMAT_VERSION = 1
@@ -29,6 +30,7 @@ class JointSpec:
     threshold: float
     region: str  # "" when the region is to be generated from skin weights
     power: float = 2.0  # mode "fitted"
+    region_weights: str = ""  # absolute path of the region's weights (one per vertex), or ""
 
 
 @dataclass(frozen=True)
@@ -167,8 +169,34 @@ def _parse_joints(raw, path):
             threshold=_positive(spec, "threshold", DEFAULT_THRESHOLD, where),
             region=_string(spec.get("region", ""), f"{where}: region", allow_empty=True),
             power=_positive(spec, "power", 2.0, where),
+            region_weights=_relative_file(spec.get("region_weights", ""), path, f"{where}: region_weights"),
         )
     return joints
+
+
+def _relative_file(value, path, where):
+    """A file named relative to the manifest, as an absolute path ("" when not given)."""
+    value = _string(value, where, allow_empty=True)
+    return os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(path)), value)) if value else ""
+
+
+def read_weights(path, vertex_count):
+    """A region's weights: a text file (gzipped or not) of one number in [0, 1] per vertex."""
+    try:
+        data = read_bytes(path)
+    except FileNotFoundError:
+        raise ManifestError(f"{path}: file not found") from None
+    except (OSError, ObjError) as error:
+        raise ManifestError(f"{path}: cannot be read ({error})") from None
+    try:
+        weights = np.array(data.split(), dtype=float)
+    except ValueError:
+        raise ManifestError(f"{path}: region weights must be numbers, one per vertex") from None
+    if len(weights) != vertex_count:
+        raise ManifestError(f"{path}: {len(weights)} region weights, the garment has {vertex_count} vertices")
+    if not np.all(np.isfinite(weights)) or weights.min(initial=0.0) < 0.0 or weights.max(initial=0.0) > 1.0:
+        raise ManifestError(f"{path}: region weights must be finite numbers from 0 to 1")
+    return weights
 
 
 def _parse_targets(raw, joints, path):

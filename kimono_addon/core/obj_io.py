@@ -4,6 +4,7 @@ Marvelous Designer, CLO and Blender write one ``v x y z`` line per vertex; the p
 done on the file's bytes by numpy in C, never a Python loop over lines.
 """
 import gzip
+import io
 import zlib
 from dataclasses import dataclass
 
@@ -164,3 +165,27 @@ def to_blender_axes(positions, up="Y", scale=1.0):
     if up == "Y":
         return np.stack([positions[:, 0], -positions[:, 2], positions[:, 1]], axis=1)
     raise ObjError(f"obj_up must be 'Y' or 'Z', not {up!r}")
+
+
+def format_obj(positions, face_sizes=None, face_vertices=None, decimals=6):
+    """OBJ text (bytes) of ``positions`` (V, 3), ``decimals`` places (6: a micrometre in metres),
+    and faces (0-based corners) when given: what ``parse_obj`` reads back. Formatted by numpy,
+    no Python loop over vertices."""
+    positions = np.asarray(positions, dtype=float)
+    if positions.ndim != 2 or positions.shape[1] != 3 or not np.all(np.isfinite(positions)):
+        raise ObjError("positions must be finite (V, 3) numbers")
+    buffer = io.StringIO()
+    np.savetxt(buffer, positions, fmt=f"v %.{decimals}f %.{decimals}f %.{decimals}f")
+    text = buffer.getvalue()
+    if face_sizes is not None and len(face_sizes):
+        sizes = np.asarray(face_sizes, dtype=np.int64)
+        corners = (np.asarray(face_vertices, dtype=np.int64) + 1).astype(str)
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        # One "f a b c" line per face: the corners joined, split where each face ends.
+        words = np.char.add(corners, " ")
+        ends = starts + sizes - 1
+        words[ends] = np.char.add(corners[ends], "\n")
+        heads = np.full(len(corners), "", dtype=object)
+        heads[starts] = "f "
+        text += "".join(np.char.add(heads.astype(str), words).tolist())
+    return text.encode("ascii")

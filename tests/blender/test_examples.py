@@ -179,3 +179,52 @@ def test_starting_from_the_nearest_example_moves_less_and_leaves_the_scene_as_it
     assert cold >= warm  # both settle early; the warm start has a quarter of the move's 12 frames to go
     assert np.all(np.isfinite(shape))
     assert _scene_state(garment) == state
+
+
+def _keys_and_values(garment, frames):
+    keys = garment.data.shape_keys.key_blocks
+    shapes = {t.name: scene_data.key_positions(keys[t.name]) for t in garment.kimono.targets}
+    values = []
+    for frame in frames:
+        bpy.context.scene.frame_set(frame)
+        values.append({t.name: keys[t.name].value for t in garment.kimono.targets})
+    return shapes, values
+
+
+@pytest.mark.parametrize("space", ["posed", "rest"])
+def test_export_database_round_trips_through_the_importer(example, tmp_path, space):
+    from kimono_addon.blender.examples import export
+    from kimono_lab import example_garment
+
+    assert example.import_targets() == {"FINISHED"}
+    animate_t_to_a(example.rig)
+    frames = range(1, 49, 3)
+    shapes, values = _keys_and_values(example.garment, frames)
+    size = float(np.ptp(scene_data.vertex_positions(example.garment.data), axis=0).max())
+    folder = tmp_path / "export"
+    bpy.context.view_layer.objects.active = example.garment
+    assert bpy.ops.kimono.export_database(directory=str(folder), space=space) == {"FINISHED"}
+    with pytest.raises(capture.ExampleFailure, match="is not an empty folder"):
+        export.export_database(example.garment, str(folder), space)  # never over a delivery unasked
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    rig, garment = example_garment.build_example_scene()
+    bpy.context.view_layer.objects.active = garment
+    assert bpy.ops.kimono.import_targets(filepath=str(folder / "manifest.json")) == {"FINISHED"}
+    animate_t_to_a(rig)
+    again, again_values = _keys_and_values(garment, frames)
+    assert set(again) == set(shapes)
+    assert max(np.abs(again[n] - shapes[n]).max() for n in shapes) <= 1e-5 * size
+    assert max(abs(a[n] - b[n]) for a, b in zip(again_values, values) for n in a) <= 1e-6
+
+
+def test_cli_export_database(garment, tmp_path):
+    scene = tmp_path / "scene.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene))
+    out = tmp_path / "exported"
+    done = subprocess.run([sys.executable, CLI, "export-database", str(scene), "--out", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert (out / "manifest.json").is_file() and len(list((out / "targets").glob("*.obj.gz"))) == 14
+    refused = subprocess.run([sys.executable, CLI, "export-database", str(scene), "--out", str(out)],
+                             capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2 and "is not an empty folder" in refused.stderr

@@ -1,5 +1,6 @@
 """The target-shape manifest (JSON, format 1): parsing and complete checking."""
 import copy
+import gzip
 import json
 import math
 import os
@@ -314,3 +315,23 @@ def test_mode_fitted_and_a_joints_power(write):
     data["joints"]["ElbowRight"]["power"] = 0.5
     loaded = mf.load(write(data))
     assert loaded.mode == "fitted" and loaded.joints["ElbowRight"].power == 0.5
+
+
+def test_region_weights_are_a_file_beside_the_manifest(write, tmp_path):
+    data = copy.deepcopy(EXAMPLE)
+    data["joints"]["ShoulderRight"]["region_weights"] = "regions/ShoulderRight.txt.gz"
+    manifest = mf.parse(data, str(tmp_path / "m.json"))
+    path = manifest.joints["ShoulderRight"].region_weights
+    assert path == os.path.join(str(tmp_path), "regions", "ShoulderRight.txt.gz")
+    os.makedirs(os.path.dirname(path))
+    with gzip.open(path, "wb") as handle:
+        handle.write(b"0\n0.5\n1\n")
+    assert mf.read_weights(path, 3).tolist() == [0.0, 0.5, 1.0]
+    with pytest.raises(ManifestError, match="3 region weights, the garment has 4 vertices"):
+        mf.read_weights(path, 4)
+    with gzip.open(path, "wb") as handle:
+        handle.write(b"0\n1.5\nnan\n")
+    with pytest.raises(ManifestError, match="finite numbers from 0 to 1"):
+        mf.read_weights(path, 3)
+    with pytest.raises(ManifestError, match="file not found"):
+        mf.read_weights(path + ".missing", 3)

@@ -6,7 +6,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from .. import scene_data
-from . import capture, cloth, poses, simulate
+from . import capture, cloth, export, poses, simulate
 
 
 def _joints(self, context):
@@ -249,4 +249,41 @@ class KIMONO_OT_add_example(bpy.types.Operator):
         return capture.to_rest(garment, pose, posed, name)
 
 
-classes = (KIMONO_OT_simulate_examples, KIMONO_OT_add_example)
+class KIMONO_OT_export_database(bpy.types.Operator):
+    """Write the garment's joints and examples as a delivery the importer reads: manifest.json and one .obj.gz
+    per example"""
+
+    bl_idname = "kimono.export_database"
+    bl_label = "Export Database"
+    bl_options = {"REGISTER"}
+
+    directory: StringProperty(name="Folder", subtype="DIR_PATH", description="A new or empty folder for the delivery")
+    space: EnumProperty(name="Shapes", default="posed", items=[
+        ("posed", "Posed", "Each shape as the garment hangs at its example's pose (as Marvelous Designer and CLO "
+                           "deliver them)"),
+        ("rest", "Rest", "Each shape in the rest pose's space, as the shape keys hold it"),
+    ])
+    overwrite: BoolProperty(name="Replace", default=False, description="Replace what the folder holds")
+
+    @classmethod
+    def poll(cls, context):
+        return scene_data.garment_with_targets(context) is not None
+
+    def invoke(self, context, event):
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        if not self.directory:
+            self.report({"ERROR"}, "choose the folder to export to")
+            return {"CANCELLED"}
+        try:
+            path = export.export_database(context.object, self.directory, self.space, self.overwrite)
+        except capture.ExampleFailure as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"wrote {len(context.object.kimono.targets)} examples and {path}")
+        return {"FINISHED"}
+
+
+classes = (KIMONO_OT_simulate_examples, KIMONO_OT_add_example, KIMONO_OT_export_database)

@@ -147,6 +147,21 @@ def _first_differing_face(sizes, corners, other_sizes, other_corners):
 
 def skinning_inverter(garment, modifier):
     """A function (pose, posed positions) -> rest positions for the garment's Armature modifier."""
+    matrices = skinning_matrices(garment, modifier)
+
+    def posed_to_rest(pose, positions):
+        with np.errstate(all="ignore"):
+            try:
+                return skinning.unskin(positions, matrices(pose))
+            except np.linalg.LinAlgError:
+                return np.full_like(positions, np.nan)
+
+    return posed_to_rest
+
+
+def skinning_matrices(garment, modifier):
+    """A function pose (bone -> w, x, y, z; other bones at rest) -> the per-vertex matrices
+    (V, 4, 4) of the garment's Armature modifier at that pose, as Blender blends them."""
     rig = modifier.object
     names, parents, rest, deform = scene_data.bone_hierarchy(rig)
     if modifier.use_deform_preserve_volume:
@@ -158,25 +173,27 @@ def skinning_inverter(garment, modifier):
     to_armature = scene_data.matrix(rig.matrix_world.inverted() @ garment.matrix_world)
     index = {n: i for i, n in enumerate(names)}
 
-    def posed_to_rest(pose, positions):
+    def at_pose(pose):
         local = np.repeat(np.eye(4)[None], len(names), axis=0)
         for bone, rotation in pose.items():
             if bone in index:
                 local[index[bone]] = skinning.rotation_matrix4(rotation)
         deformers = skinning.deform_matrices(rest, skinning.forward_kinematics(rest, parents, local), to_armature)
-        with np.errstate(all="ignore"):
-            try:
-                return skinning.unskin(positions, skinning.blend_matrices(weights, deformers))
-            except np.linalg.LinAlgError:
-                return np.full_like(positions, np.nan)
+        return skinning.blend_matrices(weights, deformers)
 
-    return posed_to_rest
+    return at_pose
 
 
 def _plan_regions(garment, manifest, armature):
-    names, generate = {}, {}
+    names, generate, given = {}, {}, {}
     for joint in manifest.joints.values():
-        if joint.region:
+        if joint.region_weights:  # the delivery brings its region: written as the named group
+            names[joint.name] = joint.region or joint.name
+            try:
+                given[names[joint.name]] = manifest_io.read_weights(joint.region_weights, len(garment.data.vertices))
+            except manifest_io.ManifestError as error:
+                raise ImportFailure(f"joint {joint.name}: {error}") from None
+        elif joint.region:
             if joint.region not in garment.vertex_groups:
                 raise ImportFailure(f"{manifest.path}: joint {joint.name}: region {joint.region!r} is not a vertex group "
                                     f"of {garment.name!r}; name an existing group or leave 'region' out to generate one")
@@ -198,7 +215,7 @@ def _plan_regions(garment, manifest, armature):
         all_bones = {j.name: j.bone for j in manifest.joints.values()}
         shares = regions.generate_regions(weights, bone_names, all_bones, parents)
         generated = {names[joint]: shares[joint] for joint in generate}
-    return names, generated
+    return names, {**generated, **given}
 
 
 def _proximity_weights(garment, armature):

@@ -1,0 +1,94 @@
+"""Export Database: a garment's examples as a delivery the importer reads back: ``manifest.json``
+(format 1) and one ``.obj.gz`` per example, in rest space or posed as the garment hangs at the
+example's pose. Written to a temporary folder beside the destination and moved into place
+whole, so an interrupted export leaves no half-written delivery."""
+import gzip
+import json
+import os
+import re
+import shutil
+import tempfile
+
+import numpy as np
+
+from ...core import manifest as manifest_io
+from ...core import obj_io, skinning
+from .. import scene_data
+from ..targets.importing import skinning_matrices
+from . import capture
+
+
+def _file_name(name, taken, folder="targets", suffix=".obj.gz"):
+    """A file name for ``name`` safe on every file system, distinct (case-insensitively) from ``taken``."""
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("._") or "example"
+    candidate, n = stem, 1
+    while candidate.lower() in taken:
+        n += 1
+        candidate = f"{stem}_{n}"
+    taken.add(candidate.lower())
+    return f"{folder}/{candidate}{suffix}"
+
+
+def export_database(garment, folder, space="posed", overwrite=False):
+    """Write ``garment``'s joints and examples to ``folder``; the manifest's path."""
+    if space not in ("posed", "rest"):
+        raise capture.ExampleFailure(f"space must be 'posed' or 'rest', got {space!r}")
+    settings = garment.kimono
+    key = garment.data.shape_keys
+    if not settings.targets or key is None:
+        raise capture.ExampleFailure(f"garment {garment.name!r} has no examples to export")
+    missing = [t.name for t in settings.targets if t.name not in key.key_blocks]
+    if missing:
+        raise capture.ExampleFailure(f"shape keys missing for targets: {', '.join(missing)}")
+    folder = os.path.abspath(folder)
+    if os.path.exists(folder) and (not os.path.isdir(folder) or (os.listdir(folder) and not overwrite)):
+        raise capture.ExampleFailure(f"{folder} exists and is not an empty folder: pass overwrite to replace it")
+    parent = os.path.dirname(folder)
+    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
+        raise capture.ExampleFailure(f"{parent}: not a folder that can be written")
+    modifier = scene_data.armature_modifier(garment)
+    at_pose = skinning_matrices(garment, modifier) if (space == "posed" and modifier is not None) else None
+    sizes, corners = scene_data.face_topology(garment.data)
+    joint_bones = {j.name: j.bone for j in settings.joints}
+    manifest = {"format": manifest_io.FORMAT_VERSION, "obj_up": "Z", "obj_scale": 1.0,
+                "mode": settings.mode, "fallback": settings.fallback,
+                "joints": {}, "targets": []}
+    staging = tempfile.mkdtemp(prefix=f".{os.path.basename(folder)}.", dir=parent)
+    try:
+        os.makedirs(os.path.join(staging, "targets"))
+        os.makedirs(os.path.join(staging, "regions"))
+        regions, region_files = {}, set()
+        for joint in settings.joints:
+            entry = manifest["joints"][joint.name] = {"bone": joint.bone, "threshold": joint.threshold, "power": joint.power}
+            if joint.region and joint.region in garment.vertex_groups:
+                # The region travels with the delivery: its weights, one per vertex.
+                relative = regions.get(joint.region)
+                if relative is None:
+                    relative = regions[joint.region] = _file_name(joint.region, region_files, "regions", ".txt.gz")
+                    weights = scene_data.group_weights(garment, [joint.region])[:, 0]
+                    with gzip.open(os.path.join(staging, relative), "wb", compresslevel=6) as handle:
+                        np.savetxt(handle, weights, fmt="%.6g")
+                entry["region"], entry["region_weights"] = joint.region, relative
+        taken = set()
+        for target in settings.targets:
+            positions = scene_data.key_positions(key.key_blocks[target.name])
+            target_space = "rest"
+            if at_pose is not None:
+                positions = skinning.skin(positions, at_pose({joint_bones[target.joint]: tuple(target.rotation)}))
+                target_space = "posed"
+            relative = _file_name(target.name, taken)
+            with gzip.open(os.path.join(staging, relative), "wb", compresslevel=6) as handle:
+                handle.write(obj_io.format_obj(positions, sizes, corners))
+            manifest["targets"].append({"name": target.name, "joint": target.joint,
+                                        "rotation": {"quaternion": [float(v) for v in np.round(tuple(target.rotation), 9)]},
+                                        "shape": relative, "space": target_space})
+        with open(os.path.join(staging, "manifest.json"), "w") as handle:
+            json.dump(manifest, handle, indent=1)
+            handle.write("\n")
+        if os.path.exists(folder):
+            shutil.rmtree(folder)
+        os.replace(staging, folder)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return os.path.join(folder, "manifest.json")
