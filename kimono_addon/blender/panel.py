@@ -65,6 +65,15 @@ class KIMONO_PT_garment(bpy.types.Panel):
             row.prop_search(ui, "target", settings, "targets", text="")
             op = row.operator("kimono.go_to_target_pose", text="Go to Pose", icon="ARMATURE_DATA")
             op.target = ui.target
+            if ui.target in settings.targets:
+                target = settings.targets[ui.target]
+                row = layout.row(align=True)
+                row.operator("kimono.rename_example", text="Rename").target = ui.target
+                row.operator("kimono.set_example_rotation", text="Set Rotation").target = ui.target
+                row = layout.row(align=True)
+                op = row.operator("kimono.add_example", text="Re-capture")
+                op.joint, op.name = target.joint, target.name
+                row.operator("kimono.simulate_examples", text="Re-simulate").example = ui.target
 
     def _draw_joints(self, layout, garment, settings):
         key = garment.data.shape_keys
@@ -87,7 +96,10 @@ class KIMONO_PT_garment(bpy.types.Panel):
                 if block is None:
                     box.label(text=f"{target.name}: shape key missing", icon="ERROR")
                     continue
-                box.progress(factor=max(0.0, min(1.0, block.value)), type="BAR", text=f"{target.name}  {block.value:.3f}")
+                row = box.row(align=True)
+                row.progress(factor=max(0.0, min(1.0, block.value)), type="BAR", text=f"{target.name}  {block.value:.3f}")
+                row.operator("kimono.go_to_target_pose", text="", icon="ARMATURE_DATA").target = target.name
+                row.operator("kimono.remove_example", text="", icon="X").target = target.name
 
 
 classes = (KimonoUIState, KIMONO_PT_garment)

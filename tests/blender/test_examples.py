@@ -13,6 +13,7 @@ from helpers import scene_fingerprint
 from kimono_addon.blender import scene_data
 from kimono_addon.blender.examples import capture, simulate
 from kimono_addon.core import example_poses
+from kimono_addon.core import quaternion as qn
 from kimono_lab.example_garment import animate_t_to_a
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -117,7 +118,7 @@ def test_add_example_at_the_current_pose_from_the_garment_and_from_a_shape_key(g
     posed = scene_data.vertex_positions(garment.evaluated_get(depsgraph).data)
     assert bpy.ops.kimono.add_example(joint="ShoulderRight", source="EVALUATED", name="Posed45") == {"FINISHED"}
     target = garment.kimono.targets["Posed45"]
-    assert np.allclose(tuple(target.rotation), rotation, atol=1e-6)
+    assert np.allclose(tuple(target.rotation), qn.as_unit(rotation), atol=1e-6)
     # The key is the evaluated shape brought to rest space: skinned again, it is that shape.
     rest = scene_data.key_positions(garment.data.shape_keys.key_blocks["Posed45"])
     expected = capture.to_rest(garment, {b.name: tuple(b.matrix_basis.to_quaternion()) for b in rig.pose.bones}, posed, "x")
@@ -228,3 +229,64 @@ def test_cli_export_database(garment, tmp_path):
     refused = subprocess.run([sys.executable, CLI, "export-database", str(scene), "--out", str(out)],
                              capture_output=True, text=True, timeout=300)
     assert refused.returncode == 2 and "is not an empty folder" in refused.stderr
+
+
+def _plays_on_both_backends_and_bakes(garment):
+    """The handler drives every example's key, the drivers backend compiles, Bake works."""
+    keys = garment.data.shape_keys.key_blocks
+    seen = []
+    for frame in (1, 24, 48):
+        bpy.context.scene.frame_set(frame)
+        seen.append([keys[t.name].value for t in garment.kimono.targets])
+    assert runtime_status(garment) == [] and seen[0] != seen[-1]
+    garment.kimono.backend = "drivers"
+    bpy.context.scene.frame_set(30)
+    from kimono_addon.blender.drive import native_backend
+
+    assert native_backend.is_compiled(garment), runtime_status(garment)
+    garment.kimono.backend = "handler"
+    bpy.context.view_layer.objects.active = garment
+    assert bpy.ops.kimono.bake(frame_start=1, frame_end=6) == {"FINISHED"}
+    assert bpy.ops.kimono.clear_bake() == {"FINISHED"}
+
+
+def runtime_status(garment):
+    from kimono_addon.blender.drive import runtime
+
+    return runtime.status(garment)
+
+
+def test_examples_can_be_removed_renamed_and_repointed_and_everything_keeps_working(example):
+    assert example.import_targets() == {"FINISHED"}
+    animate_t_to_a(example.rig)
+    garment = example.garment
+    names = [t.name for t in garment.kimono.targets]
+    right = [n for n in names if n.startswith("ShoulderRight")]
+    assert bpy.ops.kimono.remove_example(target=right[0]) == {"FINISHED"}
+    assert right[0] not in garment.kimono.targets and right[0] not in garment.data.shape_keys.key_blocks
+    _plays_on_both_backends_and_bakes(garment)
+    assert bpy.ops.kimono.rename_example(target=right[1], new_name="ShoulderRight_Renamed") == {"FINISHED"}
+    assert "ShoulderRight_Renamed" in garment.data.shape_keys.key_blocks and right[1] not in garment.kimono.targets
+    with pytest.raises(RuntimeError, match="already"):
+        bpy.ops.kimono.rename_example(target="ShoulderRight_Renamed", new_name=right[2])
+    _plays_on_both_backends_and_bakes(garment)
+    assert bpy.ops.kimono.mirror_targets() == {"FINISHED"}  # mirrors the renamed one too
+    assert "ShoulderLeft_Renamed" in garment.kimono.targets
+    bpy.context.scene.frame_set(20)
+    assert bpy.ops.kimono.set_example_rotation(target="ShoulderRight_Renamed") == {"FINISHED"}
+    rotation = capture.current_rotation(garment, garment.kimono.joints["ShoulderRight"], bpy.context.evaluated_depsgraph_get())
+    assert np.allclose(tuple(garment.kimono.targets["ShoulderRight_Renamed"].rotation), qn.as_unit(rotation), atol=1e-6)
+    _plays_on_both_backends_and_bakes(garment)
+    with pytest.raises(RuntimeError, match="no example named"):
+        bpy.ops.kimono.remove_example(target="Nope")
+
+
+def test_resimulate_makes_one_example_again_at_its_own_pose(garment):
+    name = [t.name for t in garment.kimono.targets if t.joint == "ShoulderRight"][1]
+    rotation = tuple(garment.kimono.targets[name].rotation)
+    before = scene_data.key_positions(garment.data.shape_keys.key_blocks[name])
+    count = len(garment.kimono.targets)
+    assert bpy.ops.kimono.simulate_examples(example=name, body="Body", pins="Spine", quality="draft") == {"FINISHED"}
+    assert len(garment.kimono.targets) == count and tuple(garment.kimono.targets[name].rotation) == rotation
+    after = scene_data.key_positions(garment.data.shape_keys.key_blocks[name])
+    assert garment.kimono.targets[name].source == "simulated:draft" and np.abs(after - before).max() > 1e-4

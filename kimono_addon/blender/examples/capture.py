@@ -4,6 +4,7 @@ region, and the joint's rotation is stored with it, as an import would store it.
 import numpy as np
 
 from ...core import example_poses
+from ...core import quaternion as qn
 from .. import scene_data
 from ..drive import native_backend, pose_reading, runtime
 from ..targets.importing import skinning_inverter
@@ -83,7 +84,8 @@ def add_example(garment, joint_name, rotation, rest_positions, name, source=""):
     block.value = 0.0
     mesh.update()
     target = garment.kimono.targets.get(name) or garment.kimono.targets.add()
-    target.name, target.joint, target.rotation, target.space = name, joint.name, tuple(rotation), "posed"
+    target.name, target.joint, target.space = name, joint.name, "posed"
+    target.rotation = tuple(qn.as_unit(rotation))
     target.source = source
     runtime.invalidate()
     native_backend.mark_stale(garment)

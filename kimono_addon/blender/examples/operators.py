@@ -6,7 +6,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from .. import scene_data
-from . import capture, cloth, export, poses, simulate
+from . import capture, cloth, editing, export, poses, simulate
 
 
 def _joints(self, context):
@@ -47,6 +47,8 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
     from_nearest: BoolProperty(name="Start From Nearest Example", default=False,
                                description="Start each simulation from the settled shape of the joint's nearest "
                                            "example instead of the rest drape: the cloth travels and settles less")
+    example: StringProperty(name="Example", description="Simulate this example again at its own pose (the "
+                                                       "other pose settings are not used)")
     redo: BoolProperty(name="Redo Existing", default=False,
                        description="Simulate again the poses that already have an example (else they are skipped)")
 
@@ -82,6 +84,13 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
 
     def _plan(self, context):
         garment = context.object
+        if self.example:  # Re-simulate: the one example, at its own rotation, made again
+            target = editing.example(garment, self.example)
+            self.joint = target.joint
+            pins = [p.strip() for p in self.pins.split(",") if p.strip()]
+            body = bpy.data.objects.get(self.body)
+            simulate.check_inputs(garment, target.joint, body, pins)
+            return garment, body, pins, [(target.name, tuple(target.rotation))]
         rotations = poses.requested(garment, self.joint, self.poses, self.axis, self.angles, self.grid_step,
                                     self.max_swing, self.twists, (self.frame_start, self.frame_end, self.frame_step))
         pins = [p.strip() for p in self.pins.split(",") if p.strip()]
@@ -249,6 +258,65 @@ class KIMONO_OT_add_example(bpy.types.Operator):
         return capture.to_rest(garment, pose, posed, name)
 
 
+class _EditExample:
+    bl_options = {"REGISTER", "UNDO"}
+    target: StringProperty(name="Example", description="The example (shape key) to edit")
+
+    @classmethod
+    def poll(cls, context):
+        return scene_data.garment_with_targets(context) is not None
+
+    def execute(self, context):
+        try:
+            message = self.edit(context.object)
+        except capture.ExampleFailure as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, message)
+        return {"FINISHED"}
+
+
+class KIMONO_OT_remove_example(_EditExample, bpy.types.Operator):
+    """Remove the example: its shape key and its entry in the database"""
+
+    bl_idname = "kimono.remove_example"
+    bl_label = "Remove Example"
+
+    def edit(self, garment):
+        editing.remove_example(garment, self.target)
+        return f"example {self.target!r} removed"
+
+
+class KIMONO_OT_rename_example(_EditExample, bpy.types.Operator):
+    """Rename the example and its shape key"""
+
+    bl_idname = "kimono.rename_example"
+    bl_label = "Rename Example"
+    new_name: StringProperty(name="New Name")
+
+    def invoke(self, context, event):
+        self.new_name = self.new_name or self.target
+        return context.window_manager.invoke_props_dialog(self)
+
+    def edit(self, garment):
+        editing.rename_example(garment, self.target, self.new_name)
+        return f"example {self.target!r} is {self.new_name!r} now"
+
+
+class KIMONO_OT_set_example_rotation(_EditExample, bpy.types.Operator):
+    """The example stands for its joint's current pose from now on (its shape is kept)"""
+
+    bl_idname = "kimono.set_example_rotation"
+    bl_label = "Set Rotation to Current Pose"
+
+    def edit(self, garment):
+        target = editing.example(garment, self.target)
+        joint = capture.joint_of(garment, target.joint)
+        rotation = capture.current_rotation(garment, joint, bpy.context.evaluated_depsgraph_get())
+        editing.set_rotation(garment, self.target, rotation)
+        return f"example {self.target!r} stands for {joint.name}'s current pose"
+
+
 class KIMONO_OT_export_database(bpy.types.Operator):
     """Write the garment's joints and examples as a delivery the importer reads: manifest.json and one .obj.gz
     per example"""
@@ -286,4 +354,5 @@ class KIMONO_OT_export_database(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (KIMONO_OT_simulate_examples, KIMONO_OT_add_example, KIMONO_OT_export_database)
+classes = (KIMONO_OT_simulate_examples, KIMONO_OT_add_example, KIMONO_OT_remove_example, KIMONO_OT_rename_example,
+           KIMONO_OT_set_example_rotation, KIMONO_OT_export_database)
