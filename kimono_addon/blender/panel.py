@@ -38,6 +38,8 @@ class KIMONO_PT_garment(bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("kimono.import_targets", text="Import", icon="IMPORT")
         row.operator("kimono.mirror_targets", text="Mirror", icon="MOD_MIRROR")
+        if settings.armature is not None:
+            layout.operator("kimono.add_joint", text="Add Joint", icon="BONE_DATA")
         if settings.joints:
             row = layout.row(align=True)
             row.operator("kimono.simulate_examples", text="Simulate Examples", icon="MOD_CLOTH")

@@ -290,3 +290,28 @@ def test_resimulate_makes_one_example_again_at_its_own_pose(garment):
     assert len(garment.kimono.targets) == count and tuple(garment.kimono.targets[name].rotation) == rotation
     after = scene_data.key_positions(garment.data.shape_keys.key_blocks[name])
     assert garment.kimono.targets[name].source == "simulated:draft" and np.abs(after - before).max() > 1e-4
+
+
+def test_from_a_garment_without_examples_to_a_driven_garment_all_in_blender(blank):
+    from kimono_lab import example_garment
+
+    rig, garment = example_garment.build_example_scene()
+    body_v, body_t = box(centre=(0.0, 0.0, 1.0), size=(0.2, 0.15, 0.5))
+    mesh = bpy.data.meshes.new("Body")
+    mesh.from_pydata(body_v.tolist(), [], body_t.tolist())
+    bpy.context.scene.collection.objects.link(bpy.data.objects.new("Body", mesh))
+    bpy.context.view_layer.objects.active = garment
+    garment.kimono.armature = rig
+    with pytest.raises(RuntimeError, match="is not in armature"):
+        bpy.ops.kimono.add_joint(name="ShoulderRight", bone="NoBone")
+    assert bpy.ops.kimono.add_joint(name="ShoulderRight", bone="RightArm", threshold=0.2) == {"FINISHED"}
+    region = scene_data.group_weights(garment, ["ShoulderRight"])[:, 0]
+    assert 0 < np.count_nonzero(region) < len(region)  # the right sleeve, from the skin weights
+    assert _simulate(angles="20, 50", pins="Spine") == {"FINISHED"}
+    garment.kimono.enabled = True
+    bone = rig.pose.bones["RightArm"]
+    bone.rotation_mode = "QUATERNION"
+    bone.rotation_quaternion = example_poses.about_axis("Z", [35])[0]  # between the two examples
+    bpy.context.view_layer.update()
+    values = [garment.data.shape_keys.key_blocks[t.name].value for t in garment.kimono.targets]
+    assert len(values) == 2 and all(0.0 < v < 1.0 for v in values) and sum(values) == pytest.approx(1.0, abs=1e-5)

@@ -5,8 +5,9 @@ import time
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
+from ...core.joints import DEFAULT_THRESHOLD
 from .. import scene_data
-from . import capture, cloth, editing, export, poses, simulate
+from . import capture, cloth, editing, export, joints, poses, simulate
 
 
 def _joints(self, context):
@@ -258,6 +259,41 @@ class KIMONO_OT_add_example(bpy.types.Operator):
         return capture.to_rest(garment, pose, posed, name)
 
 
+class KIMONO_OT_add_joint(bpy.types.Operator):
+    """Add a joint that drives the garment's examples: its bone, and a region generated from the skin weights
+    (or the vertex group of the joint's name, if there is one)"""
+
+    bl_idname = "kimono.add_joint"
+    bl_label = "Add Joint"
+    bl_options = {"REGISTER", "UNDO"}
+
+    name: StringProperty(name="Name", default="ShoulderLeft", description="The joint's name, e.g. ShoulderLeft")
+    bone: StringProperty(name="Bone", description="The bone whose rotation drives the joint's examples")
+    threshold: FloatProperty(name="Threshold", default=DEFAULT_THRESHOLD, min=1e-4, max=1.0)
+
+    @classmethod
+    def poll(cls, context):
+        garment = context.object
+        return garment is not None and garment.type == "MESH" and garment.kimono.armature is not None
+
+    def invoke(self, context, event):
+        return context.window_manager.invoke_props_dialog(self)
+
+    def draw(self, context):
+        self.layout.prop(self, "name")
+        self.layout.prop_search(self, "bone", context.object.kimono.armature.data, "bones")
+        self.layout.prop(self, "threshold")
+
+    def execute(self, context):
+        try:
+            joints.add_joint(context.object, self.name, self.bone, self.threshold)
+        except capture.ExampleFailure as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"joint {self.name} driven by {self.bone!r}; its region is the group {self.name!r}")
+        return {"FINISHED"}
+
+
 class _EditExample:
     bl_options = {"REGISTER", "UNDO"}
     target: StringProperty(name="Example", description="The example (shape key) to edit")
@@ -354,5 +390,5 @@ class KIMONO_OT_export_database(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (KIMONO_OT_simulate_examples, KIMONO_OT_add_example, KIMONO_OT_remove_example, KIMONO_OT_rename_example,
-           KIMONO_OT_set_example_rotation, KIMONO_OT_export_database)
+classes = (KIMONO_OT_add_joint, KIMONO_OT_simulate_examples, KIMONO_OT_add_example, KIMONO_OT_remove_example,
+           KIMONO_OT_rename_example, KIMONO_OT_set_example_rotation, KIMONO_OT_export_database)
