@@ -1,15 +1,24 @@
 """The "Kimono" tab of the 3D View sidebar."""
 import bpy
-from bpy.props import PointerProperty, StringProperty
+from bpy.props import CollectionProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
 from .drive import runtime
 from .guard import body_guard
+
+
+class KimonoSuggestion(bpy.types.PropertyGroup):
+    """A pose Suggest Next Pose found: a joint's pose at a frame, far from its examples."""
+
+    joint: StringProperty()
+    frame: IntProperty()
+    degrees: FloatProperty()
 
 
 class KimonoUIState(bpy.types.PropertyGroup):
     """Panel-only state: not part of any garment, so it lives on the window manager."""
 
     target: StringProperty(name="Target", description="Target whose pose Go to Target Pose applies")
+    suggestions: CollectionProperty(type=KimonoSuggestion)
 
 
 class KIMONO_PT_garment(bpy.types.Panel):
@@ -44,7 +53,16 @@ class KIMONO_PT_garment(bpy.types.Panel):
             row = layout.row(align=True)
             row.operator("kimono.simulate_examples", text="Simulate Examples", icon="MOD_CLOTH")
             row.operator("kimono.add_example", text="Add Example", icon="ADD")
-            layout.operator("kimono.export_database", text="Export Database", icon="EXPORT")
+            row = layout.row(align=True)
+            row.operator("kimono.suggest_next_pose", text="Suggest Next Pose", icon="LIGHT")
+            row.operator("kimono.export_database", text="Export Database", icon="EXPORT")
+            for item in context.window_manager.kimono_ui.suggestions:
+                if item.joint not in settings.joints:
+                    continue
+                row = layout.row(align=True)
+                row.label(text=f"{item.joint} at frame {item.frame}: {item.degrees:.0f}° from the nearest example")
+                op = row.operator("kimono.simulate_examples", text="Simulate", icon="MOD_CLOTH")
+                op.joint, op.poses, op.frame_start, op.frame_end, op.frame_step = item.joint, "FRAMES", item.frame, item.frame, 1
         row = layout.row(align=True)
         row.operator("kimono.bake", text="Bake", icon="REC")
         row.operator("kimono.clear_bake", text="Clear Bake", icon="X")
@@ -104,7 +122,7 @@ class KIMONO_PT_garment(bpy.types.Panel):
                 row.operator("kimono.remove_example", text="", icon="X").target = target.name
 
 
-classes = (KimonoUIState, KIMONO_PT_garment)
+classes = (KimonoSuggestion, KimonoUIState, KIMONO_PT_garment)
 
 
 def register_extra():

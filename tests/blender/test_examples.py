@@ -315,3 +315,27 @@ def test_from_a_garment_without_examples_to_a_driven_garment_all_in_blender(blan
     bpy.context.view_layer.update()
     values = [garment.data.shape_keys.key_blocks[t.name].value for t in garment.kimono.targets]
     assert len(values) == 2 and all(0.0 < v < 1.0 for v in values) and sum(values) == pytest.approx(1.0, abs=1e-5)
+
+
+def test_suggest_next_pose_lists_the_weakest_frames_and_the_tab_offers_to_simulate_them(example):
+    from test_panel import draw
+
+    from kimono_addon.blender.examples import suggest
+    from kimono_addon.core import coverage
+
+    assert example.import_targets() == {"FINISHED"}
+    animate_t_to_a(example.rig, degrees=80.0)  # beyond the examples' range
+    garment = example.garment
+    assert bpy.ops.kimono.suggest_next_pose(joint="ShoulderRight", count=2, separation=2.0) == {"FINISHED"}
+    items = list(bpy.context.window_manager.kimono_ui.suggestions)
+    assert len(items) == 2 and items[0].degrees >= items[1].degrees >= 2.0
+    frames = range(bpy.context.scene.frame_start, bpy.context.scene.frame_end + 1)
+    joint = garment.kimono.joints["ShoulderRight"]
+    rotations = suggest.joint_rotations(garment, joint, frames)
+    examples = [tuple(t.rotation) for t in garment.kimono.targets if t.joint == "ShoulderRight"]
+    distances, _ = coverage.nearest(rotations, examples)
+    assert items[0].degrees == pytest.approx(distances.max(), abs=1e-4)
+    log = draw(bpy.context)
+    simulate_buttons = [kwargs for name, args, kwargs in log
+                        if name == "operator" and args[0] == "kimono.simulate_examples" and kwargs.get("text") == "Simulate"]
+    assert len(simulate_buttons) == 2

@@ -7,7 +7,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, St
 
 from ...core.joints import DEFAULT_THRESHOLD
 from .. import scene_data
-from . import capture, cloth, editing, export, joints, poses, simulate
+from . import capture, cloth, editing, export, joints, poses, simulate, suggest
 
 
 def _joints(self, context):
@@ -353,6 +353,48 @@ class KIMONO_OT_set_example_rotation(_EditExample, bpy.types.Operator):
         return f"example {self.target!r} stands for {joint.name}'s current pose"
 
 
+class KIMONO_OT_suggest_next_pose(bpy.types.Operator):
+    """List the frames of the armature's action where the joint is farthest from every example, distinct from
+    each other: where one more example helps most. Each can then be simulated with one click"""
+
+    bl_idname = "kimono.suggest_next_pose"
+    bl_label = "Suggest Next Pose"
+    bl_options = {"REGISTER"}
+
+    joint: EnumProperty(name="Joint", items=_joints)
+    count: IntProperty(name="Suggestions", default=3, min=1, max=20)
+    separation: FloatProperty(name="Apart", default=15.0, min=1.0, max=90.0,
+                              description="Degrees the suggestions keep from each other and from the examples")
+    frame_step: IntProperty(name="Every", default=1, min=1, description="Read every this many frames of the scene")
+
+    @classmethod
+    def poll(cls, context):
+        garment = context.object
+        return garment is not None and garment.type == "MESH" and len(garment.kimono.joints) > 0
+
+    def invoke(self, context, event):
+        return context.window_manager.invoke_props_dialog(self)
+
+    def execute(self, context):
+        scene = context.scene
+        try:
+            found = suggest.suggestions(context.object, self.joint, range(scene.frame_start, scene.frame_end + 1,
+                                                                          self.frame_step), self.count, self.separation)
+        except capture.ExampleFailure as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        ui = context.window_manager.kimono_ui
+        ui.suggestions.clear()
+        for frame, degrees, _ in found:
+            item = ui.suggestions.add()
+            item.joint, item.frame, item.degrees = self.joint, frame, degrees
+        if not found:
+            self.report({"INFO"}, f"every frame is within {self.separation:.0f} degrees of an example of {self.joint}")
+        else:
+            self.report({"INFO"}, f"{self.joint}: weakest at " + ", ".join(f"frame {f} ({d:.0f} degrees)" for f, d, _ in found))
+        return {"FINISHED"}
+
+
 class KIMONO_OT_export_database(bpy.types.Operator):
     """Write the garment's joints and examples as a delivery the importer reads: manifest.json and one .obj.gz
     per example"""
@@ -391,4 +433,5 @@ class KIMONO_OT_export_database(bpy.types.Operator):
 
 
 classes = (KIMONO_OT_add_joint, KIMONO_OT_simulate_examples, KIMONO_OT_add_example, KIMONO_OT_remove_example,
-           KIMONO_OT_rename_example, KIMONO_OT_set_example_rotation, KIMONO_OT_export_database)
+           KIMONO_OT_rename_example, KIMONO_OT_set_example_rotation, KIMONO_OT_suggest_next_pose,
+           KIMONO_OT_export_database)
