@@ -2,7 +2,8 @@
 import bpy
 from bpy.props import CollectionProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
-from .drive import runtime
+from ..core import coverage
+from .drive import pose_reading, runtime
 from .guard import body_guard
 
 
@@ -104,6 +105,11 @@ class KIMONO_PT_garment(bpy.types.Panel):
             header.label(text=joint.name, icon="BONE_DATA")
             if armature is not None:
                 header.prop_search(joint, "bone", armature.data, "bones", text="")
+            degrees = _degrees_from_examples(garment, joint)
+            if degrees is not None:
+                far = degrees > FAR_FROM_EXAMPLES
+                box.label(text=f"{degrees:.0f}° from the nearest example" + (": outside the database" if far else ""),
+                          icon="ERROR" if far else "NONE")
             box.prop(joint, "threshold")
             if settings.mode == "fitted":
                 box.prop(joint, "power")
@@ -120,6 +126,19 @@ class KIMONO_PT_garment(bpy.types.Panel):
                 row.progress(factor=max(0.0, min(1.0, block.value)), type="BAR", text=f"{target.name}  {block.value:.3f}")
                 row.operator("kimono.go_to_target_pose", text="", icon="ARMATURE_DATA").target = target.name
                 row.operator("kimono.remove_example", text="", icon="X").target = target.name
+
+
+FAR_FROM_EXAMPLES = 15.0  # degrees: a pose this far from every example shows one example's shape, not a blend
+
+
+def _degrees_from_examples(garment, joint):
+    """How far the joint's bone points from its nearest example now, in degrees (None: unknown)."""
+    armature = garment.kimono.armature
+    examples = [tuple(t.rotation) for t in garment.kimono.targets if t.joint == joint.name]
+    if armature is None or not examples or armature.pose is None or armature.pose.bones.get(joint.bone) is None:
+        return None
+    rotation = pose_reading.local_rotation(armature.evaluated_get(bpy.context.evaluated_depsgraph_get()), joint.bone)
+    return None if rotation is None else float(coverage.nearest([rotation], examples)[0][0])
 
 
 classes = (KimonoSuggestion, KimonoUIState, KIMONO_PT_garment)

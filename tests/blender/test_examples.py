@@ -339,3 +339,31 @@ def test_suggest_next_pose_lists_the_weakest_frames_and_the_tab_offers_to_simula
     simulate_buttons = [kwargs for name, args, kwargs in log
                         if name == "operator" and args[0] == "kimono.simulate_examples" and kwargs.get("text") == "Simulate"]
     assert len(simulate_buttons) == 2
+
+
+def test_coverage_is_in_evaluate_and_in_the_tab(example):
+    from test_panel import _labels, draw
+
+    from kimono_addon.blender.drive import runtime
+    from kimono_addon.blender.pipeline import evaluate
+
+    assert example.import_targets() == {"FINISHED"}
+    garment, rig = example.garment, example.rig
+    bone = rig.pose.bones[garment.kimono.joints["ShoulderRight"].bone]
+    bone.rotation_mode = "QUATERNION"
+    bone.rotation_quaternion = example_poses.from_swing_twist(90, 90, 0)  # the arm forward: no example there
+    bpy.context.view_layer.update()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    record = evaluate.frame_record(garment, runtime.database_of(garment), 1, depsgraph)
+    degrees = record["joints"]["ShoulderRight"]["nearest_example_deg"]
+    examples = [tuple(t.rotation) for t in garment.kimono.targets if t.joint == "ShoulderRight"]
+    rotation = record["joints"]["ShoulderRight"]["rotation_wxyz"]
+    assert degrees == pytest.approx(min(float(coverage_angle(rotation, e)) for e in examples), abs=1e-3) and degrees > 15
+    labels = _labels(draw(bpy.context))
+    assert f"{degrees:.0f}° from the nearest example: outside the database" in labels
+
+
+def coverage_angle(a, b):
+    from kimono_addon.core import coverage
+
+    return coverage.angles_to_examples(a, b)[0, 0]

@@ -79,6 +79,12 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         layout.prop_search(self, "body", context.scene, "objects")
         layout.prop(self, "pins")
         layout.prop(self, "quality")
+        preset = cloth.QUALITY[self.quality]
+        numbers = layout.box().column(align=True)
+        numbers.label(text=f"{preset.substeps} cloth and {preset.collision_substeps} collision substeps, "
+                           f"collision distance {preset.distance * 1000:.0f} mm")
+        numbers.label(text=f"pose reached in {preset.move_frames} frames, settled below {preset.settle_mm:g} mm a frame "
+                           f"(at most {preset.hold_frames} frames)")
         layout.prop(self, "from_nearest")
         layout.prop(self, "redo")
         layout.label(text="On a left-right symmetric garment, simulate one side and Mirror the other", icon="INFO")

@@ -3,6 +3,7 @@ import json
 
 import bpy
 
+from ...core import coverage
 from ..drive import pose_reading, runtime
 
 
@@ -17,13 +18,22 @@ def frame_record(garment, database, frame, depsgraph):
     return {
         "garment": garment.name,
         "frame": frame,
-        "joints": {j.name: {"bone": j.bone, "rotation_wxyz": list(rotations[j.name]) if rotations[j.name] else None}
+        "joints": {j.name: {"bone": j.bone, "rotation_wxyz": list(rotations[j.name]) if rotations[j.name] else None,
+                            "nearest_example_deg": _nearest(rotations[j.name], database, j.name)}
                    for j in database.joints},
         "targets": {t.name: {"joint": t.joint, "distance": float(d), "ratio": float(r)}
                     for t, d, r in zip(database.targets, evaluation.distances, evaluation.ratios)},
         "keys": {t.name: keys[t.name].value for t in database.targets},
         "warnings": runtime.status(garment),
     }
+
+
+def _nearest(rotation, database, joint):
+    """Degrees between where the joint's bone points and where it points in its nearest example."""
+    examples = [t.rotation for t in database.targets if t.joint == joint]
+    if rotation is None or not examples:
+        return None
+    return round(float(coverage.nearest([rotation], examples)[0][0]), 4)
 
 
 def evaluate(scene, garments, start, end, step, out):
