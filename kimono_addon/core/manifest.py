@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import quaternion
+from . import limits, quaternion
 from .joints import DEFAULT_THRESHOLD, KINECT_JOINTS
 from .obj_io import ObjError, read_bytes
 from .ratios import FALLBACKS, MODES
@@ -74,19 +74,45 @@ def parse_rotation(spec, where):
     raise ManifestError(f"{where}: rotation needs 'quaternion' [w, x, y, z] or 'euler_deg' [x, y, z], got keys {sorted(spec)}")
 
 
+def _finite(value):
+    """The number as a float when it is one a double holds (a huge JSON integer is not), else None."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return None
+    try:
+        value = float(value)
+    except OverflowError:
+        return None
+    return value if math.isfinite(value) else None
+
+
 def _numbers(values, count, where):
     if not isinstance(values, list) or len(values) != count or not all(
         isinstance(v, (int, float)) and not isinstance(v, bool) for v in values
     ):
-        raise ManifestError(f"{where} must be a list of {count} numbers, got {values!r}")
-    if not all(math.isfinite(v) for v in values):
-        raise ManifestError(f"{where} has a value that is not finite: {values!r}")
-    return values
+        raise ManifestError(f"{where} must be a list of {count} numbers, got {_short(values)}")
+    numbers = [_finite(v) for v in values]
+    if None in numbers or max(abs(v) for v in numbers) > 1e12:
+        raise ManifestError(f"{where} has a value that is not finite or is absurdly large: {_short(values)}")
+    return numbers
+
+
+def _short(value, size=80):
+    text = repr(value)
+    return text if len(text) <= size else text[:size] + "..."
 
 
 def _string(value, where, allow_empty=False):
     if not isinstance(value, str) or (not value and not allow_empty):
-        raise ManifestError(f"{where} must be a non-empty string, got {value!r}")
+        raise ManifestError(f"{where} must be a non-empty string, got {_short(value)}")
+    return value
+
+
+def _name(value, where):
+    """A string Blender keeps whole as a name (a shape key, a vertex group, a bone)."""
+    value = _string(value, where)
+    problem = limits.name_error(value, where)
+    if problem:
+        raise ManifestError(problem)
     return value
 
 
@@ -130,9 +156,11 @@ def parse(data, path):
     obj_up = data.get("obj_up", "Y")
     if obj_up not in ("Y", "Z"):
         raise ManifestError(f"{path}: 'obj_up' must be 'Y' or 'Z', got {obj_up!r}")
-    obj_scale = data.get("obj_scale", 1.0)
-    if not isinstance(obj_scale, (int, float)) or isinstance(obj_scale, bool) or not (obj_scale > 0 and math.isfinite(obj_scale)):
-        raise ManifestError(f"{path}: 'obj_scale' must be a positive number, got {obj_scale!r}")
+    obj_scale = _finite(data.get("obj_scale", 1.0))
+    low, high = limits.OBJ_SCALE_RANGE
+    if obj_scale is None or not low <= obj_scale <= high:
+        raise ManifestError(f"{path}: 'obj_scale' must be a positive number from {low:g} to {high:g}, "
+                            f"got {_short(data.get('obj_scale'))}")
     joints = _parse_joints(data.get("joints"), path)
     targets = _parse_targets(data.get("targets"), joints, path)
     return Manifest(
@@ -146,11 +174,13 @@ def parse(data, path):
     )
 
 
-def _positive(spec, key, default, where):
-    value = spec.get(key, default)
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not (value > 0 and math.isfinite(value)):
-        raise ManifestError(f"{where}: {key} must be a positive number, got {value!r}")
-    return float(value)
+def _positive(spec, key, default, where, low=0.0, high=limits.MAX_THRESHOLD):
+    """A positive number in (0, high], and at least ``low`` when one is given."""
+    value = _finite(spec.get(key, default))
+    if value is None or value <= 0.0 or value < low or value > high:
+        raise ManifestError(f"{where}: {key} must be a positive number from {low:g} to {high:g}, "
+                            f"got {_short(spec.get(key, default))}")
+    return value
 
 
 def _parse_joints(raw, path):
@@ -165,10 +195,10 @@ def _parse_joints(raw, path):
             raise ManifestError(f"{where} must be an object like {{'bone': 'RightArm'}}, got {spec!r}")
         joints[name] = JointSpec(
             name=name,
-            bone=_string(spec.get("bone"), f"{where}: bone"),
+            bone=_name(spec.get("bone"), f"{where}: bone"),
             threshold=_positive(spec, "threshold", DEFAULT_THRESHOLD, where),
-            region=_string(spec.get("region", ""), f"{where}: region", allow_empty=True),
-            power=_positive(spec, "power", 2.0, where),
+            region=_name(spec["region"], f"{where}: region") if spec.get("region", "") != "" else "",
+            power=_positive(spec, "power", 2.0, where, *limits.POWER_RANGE),
             region_weights=_relative_file(spec.get("region_weights", ""), path, f"{where}: region_weights"),
         )
     return joints
@@ -207,7 +237,7 @@ def _parse_targets(raw, joints, path):
     for index, spec in enumerate(raw):
         if not isinstance(spec, dict):
             raise ManifestError(f"{path}: target #{index + 1} must be an object, got {spec!r}")
-        name = _string(spec.get("name"), f"{path}: target #{index + 1} name")
+        name = _name(spec.get("name"), f"{path}: target #{index + 1} name")
         where = f"{path}: target {name!r}"
         if name in seen:
             raise ManifestError(f"{where} appears twice")

@@ -5,10 +5,14 @@ done on the file's bytes by numpy in C, never a Python loop over lines.
 """
 import gzip
 import io
+import os
+import stat
 import zlib
 from dataclasses import dataclass
 
 import numpy as np
+
+from . import limits
 
 # ASCII whitespace as ``bytes.split`` sees it.
 _WHITESPACE = np.zeros(256, dtype=bool)
@@ -29,14 +33,26 @@ class ObjMesh:
     face_vertices: np.ndarray  # (sum of face_sizes,) 0-based vertex index per corner
 
 
-def read_bytes(path):
+def read_bytes(path, limit=limits.MAX_FILE_BYTES):
+    """The file's bytes, gunzipped when it is gzip, at most ``limit`` of them: a file that is
+    larger, or expands to more (a decompression bomb), is refused before it fills the memory.
+    Only regular files are read (not a device like /dev/zero, not a FIFO that never ends)."""
+    if not stat.S_ISREG(os.stat(path).st_mode):
+        raise ObjError(f"{path}: not a regular file")
     with open(path, "rb") as handle:
-        data = handle.read()
-    if data[:2] == b"\x1f\x8b":  # gzip magic, whatever the file is called
-        try:
-            data = gzip.decompress(data)
-        except (OSError, EOFError, zlib.error) as error:
-            raise ObjError(f"{path}: not a readable gzip file ({error})") from None
+        packed = handle.read(2) == b"\x1f\x8b"  # gzip magic, whatever the file is called
+        handle.seek(0)
+        if not packed:
+            data = handle.read(limit + 1)
+        else:
+            try:
+                with gzip.GzipFile(fileobj=handle) as unpacked:
+                    data = unpacked.read(limit + 1)  # streamed: never more than the limit in memory
+            except (OSError, EOFError, zlib.error) as error:
+                raise ObjError(f"{path}: not a readable gzip file ({error})") from None
+    if len(data) > limit:
+        raise ObjError(f"{path}: larger than {limit // 2**20} MiB{' once unpacked' if packed else ''}: "
+                       "more than any garment needs")
     return data
 
 

@@ -3,13 +3,13 @@ brought to rest space through the garment's own skinning, is a shape key limited
 region, and the joint's rotation is stored with it, as an import would store it."""
 import numpy as np
 
-from ...core import example_poses
+from ...core import example_poses, limits
 from ...core import quaternion as qn
 from .. import scene_data
 from ..drive import native_backend, pose_reading, runtime
 from ..targets.importing import skinning_inverter
 
-MAX_NAME_BYTES = 63  # Blender keeps at most 63 bytes of a name
+MAX_NAME_BYTES = limits.MAX_NAME_BYTES
 
 
 class ExampleFailure(ValueError):
@@ -70,7 +70,7 @@ def add_example(garment, joint_name, rotation, rest_positions, name, source=""):
     if rest_positions.shape != (len(garment.data.vertices), 3):
         raise ExampleFailure(f"example {name!r}: {rest_positions.shape[0]} vertices, garment {garment.name!r} has "
                              f"{len(garment.data.vertices)}")
-    if not np.all(np.isfinite(rest_positions)) or np.abs(rest_positions).max() > 1e6:
+    if not np.all(np.isfinite(rest_positions)) or np.abs(rest_positions).max() > limits.MAX_COORDINATE:
         raise ExampleFailure(f"example {name!r}: the shape has vertices that are not finite or are absurdly far")
     mesh = garment.data
     if mesh.shape_keys is None:

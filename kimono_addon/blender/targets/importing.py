@@ -6,8 +6,8 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
+from ...core import limits, obj_io, regions, skinning
 from ...core import manifest as manifest_io
-from ...core import obj_io, regions, skinning
 from .. import scene_data
 from ..drive import runtime
 
@@ -108,6 +108,11 @@ def _read_shape(target, manifest, garment, vertex_count, faces):
             raise ImportFailure(f"target {target.name!r}: {error}") from None
         positions = obj_io.to_blender_axes(mesh.positions, manifest.obj_up, manifest.obj_scale)
         shape_faces = (mesh.face_sizes, mesh.face_vertices)
+        far = np.abs(positions).max(initial=0.0)
+        if far > limits.MAX_COORDINATE:
+            raise ImportFailure(f"{source}: target {target.name!r} has a vertex {far:.3g} m from the garment's origin "
+                                f"(with obj_scale {manifest.obj_scale:g}): more than {limits.MAX_COORDINATE:g} m, "
+                                "which single precision cannot hold to the millimetre")
     else:
         source = f"object {target.shape_object!r}"
         obj = bpy.data.objects.get(target.shape_object)

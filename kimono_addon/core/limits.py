@@ -1,0 +1,18 @@
+"""The limits input is checked against before anything large is read or allocated, so that a
+careless or hostile file is one clear error instead of a crash or a machine out of memory.
+Documented in the manual (docs/manifest.md, "Limits")."""
+
+MAX_NAME_BYTES = 63  # Blender keeps at most 63 bytes of a name; a longer one would be cut
+MAX_FILE_BYTES = 256 * 2**20  # an OBJ or weights file, after decompression: 256 MiB (about 4 million vertices)
+MAX_COORDINATE = 1e5  # metres from the object's origin, after obj_scale: beyond it single precision loses millimetres
+OBJ_SCALE_RANGE = (1e-6, 1e6)
+POWER_RANGE = (0.05, 100.0)  # mode fitted's Shepard power, as the garment's setting allows it
+MAX_THRESHOLD = 1e6
+
+
+def name_error(name, what):
+    """A message when ``name`` is not a name Blender keeps whole, else None."""
+    size = len(name.encode("utf-8"))
+    if size > MAX_NAME_BYTES:
+        return f"{what} {name[:40]!r}... is {size} bytes long: Blender keeps names of at most {MAX_NAME_BYTES} bytes"
+    return None
