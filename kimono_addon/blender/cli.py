@@ -35,7 +35,8 @@ COMMAND = "kimono"  # blender -c kimono ...
 
 
 def main(argv, prog="kimono"):
-    """Run one command; its exit status (0, or 2 after a one-line error on stderr)."""
+    """Run one command; its exit status (0, 2 after a one-line error on stderr, 130 when stopped
+    with Ctrl-C: what was finished is kept, nothing is left half-written)."""
     args = parser(prog).parse_args(argv)
     try:
         scene_step.ensure_registered()
@@ -43,6 +44,9 @@ def main(argv, prog="kimono"):
     except PipelineError as error:
         print(f"{prog}: error: {error}", file=sys.stderr)
         return 2
+    except (KeyboardInterrupt, render_step.Interrupted):
+        print(f"{prog}: stopped", file=sys.stderr)
+        return 130
 
 
 def own_arguments(argv):
@@ -81,7 +85,11 @@ def _open_driven_scene(args):
                           bvh_scale=args.bvh_scale, kinect_rest_frame=args.kinect_rest_frame, mode=args.retarget_mode)
     apply_motion(motion, garments, args.frames)
     scene = bpy.context.scene
-    return scene, garments, scene_step.frame_range(args.frames, scene)
+    frames = scene_step.frame_range(args.frames, scene)
+    if frames[0] < scene.frame_start or frames[1] > scene.frame_end:
+        print(f"warning: --frames {args.frames} goes beyond the scene's frames {scene.frame_start}-{scene.frame_end}: "
+              "the motion holds its first or last pose there", file=sys.stderr)
+    return scene, garments, frames
 
 
 def cmd_build(args):
@@ -92,16 +100,19 @@ def cmd_build(args):
 
 
 def cmd_evaluate(args):
+    if args.out:
+        scene_step.check_writable(args.out, args.overwrite)
     scene, garments, (start, end, step) = _open_driven_scene(args)
-    out = open(args.out, "w") if args.out else sys.stdout
-    try:
+    if not args.out:
+        evaluate_step.evaluate(scene, garments, start, end, step, sys.stdout)
+        return
+    with scene_step.written_whole(args.out) as temporary, open(temporary, "w") as out:
         evaluate_step.evaluate(scene, garments, start, end, step, out)
-    finally:
-        if out is not sys.stdout:
-            out.close()
 
 
 def cmd_render(args):
+    if args.mp4:
+        scene_step.check_writable(args.mp4, args.overwrite)
     scene, garments, frames = _open_driven_scene(args)
     if args.skinning_only:
         render_step.skinning_only(garments)
@@ -110,6 +121,8 @@ def cmd_render(args):
 
 
 def cmd_bake(args):
+    if args.out:
+        scene_step.check_writable(args.out, args.overwrite)
     _, garments, frames = _open_driven_scene(args)
     bake_step.bake_scene(garments, frames, args.out, args.overwrite)
 

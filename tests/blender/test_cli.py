@@ -1,8 +1,10 @@
 """scripts/kimono_cli.py as a user runs it: a new process per command, files in, files out."""
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 from test_lifecycle import run_blender_python
@@ -211,3 +213,41 @@ def test_the_world_colour_is_what_renders_in_every_blender(blank, tmp_path):
     bpy.ops.render.render(write_still=True)
     red, green, blue = np.array(bpy.data.images.load(scene.render.filepath).pixels[:]).reshape(-1, 4)[:, :3].mean(axis=0)
     assert red > 2 * green and red > 2 * blue
+
+
+def test_outputs_are_checked_before_any_work(scene, tmp_path):
+    existing = tmp_path / "kept.jsonl"
+    existing.write_text("mine\n")
+    done = cli("evaluate", scene, "--frames", "1:2", "--out", existing, expect=2)
+    assert "exists: pass --overwrite" in done.stderr and existing.read_text() == "mine\n"
+    (tmp_path / "a_file").write_text("x")
+    done = cli("evaluate", scene, "--out", tmp_path / "a_file" / "e.jsonl", expect=2)
+    assert "its folder cannot be made" in done.stderr
+    mp4 = tmp_path / "clip.mp4"
+    mp4.write_bytes(b"old")
+    frames = tmp_path / "frames"
+    done = cli("render", scene, "--frames", "1:2", "--engine", "WORKBENCH", "--resolution", "16x12", "--out-dir", frames,
+               "--mp4", mp4, expect=2)
+    assert "exists: pass --overwrite" in done.stderr and not frames.exists() and mp4.read_bytes() == b"old"
+    done = cli("evaluate", scene, "--frames", "1:1000000", expect=2)
+    assert "at most 100,000 in one run" in done.stderr
+    done = cli("evaluate", scene, "--frames", "99999999999999999999:1", expect=2)
+    assert "--frames" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_ctrl_c_stops_a_render_keeping_whole_frames_only(scene, tmp_path):
+    frames = tmp_path / "frames"
+    process = subprocess.Popen([sys.executable, CLI, "render", str(scene), "--engine", "CYCLES", "--samples", "64",
+                                "--resolution", "160x120", "--frames", "1:48", "--out-dir", str(frames)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not (frames / "frame_0001.png").exists() and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 130, stderr[-2000:]
+    written = sorted(p.name for p in frames.iterdir())
+    assert written and not [n for n in written if n.startswith(".")], written  # no partial file left behind
+    assert len(written) < 48
+    for name in written:
+        assert (frames / name).read_bytes()[-8:-4] == b"IEND"  # every kept frame is a whole PNG

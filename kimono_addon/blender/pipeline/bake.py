@@ -1,12 +1,11 @@
 """Keyframing the ratios so that a .blend plays without the add-on."""
-import os
 import sys
 
 import bpy
 
 from ..drive import baking
 from .errors import PipelineError, Progress
-from .scene import check_writable
+from .scene import check_writable, save_blend
 
 
 def bake_scene(garments, frames, out=None, overwrite=False):
@@ -20,6 +19,6 @@ def bake_scene(garments, frames, out=None, overwrite=False):
     for garment in garments:
         count = baking.bake(bpy.context, garment, start, end, step, progress=Progress(f"bake {garment.name}", end - start + 1))
         print(f"baked {count} frames of {garment.name!r}", file=sys.stderr)
-    bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(out))
+    save_blend(out)
     print(f"wrote {out}")
     return out

@@ -9,7 +9,7 @@ from ..fit import choose
 from ..guard import body_guard
 from .errors import PipelineError
 from .motion import import_bvh
-from .scene import check_writable, ensure_registered
+from .scene import check_writable, ensure_registered, save_blend
 
 
 def load_armature(path, armature_object=None, bvh_scale=1.0):
@@ -105,7 +105,7 @@ def build(garment, manifest, armature, out, armature_object=None, bvh_scale=1.0,
     if body_guard:
         add_body_guard(mesh, body_guard, body_guard_regions_only)
     frame_range_from_action(bpy.context.scene, rig)
-    bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(out))
+    save_blend(out)
     print(f"wrote {out}: garment {mesh.name!r} with {len(mesh.kimono.targets)} targets, "
           f"armature {rig.name!r}, frames {bpy.context.scene.frame_start}-{bpy.context.scene.frame_end}")
     return mesh

@@ -1,6 +1,5 @@
 """Simulate Examples headless: every requested pose of one joint simulated, the garment saved
 after each example, so a long run can be stopped (Ctrl-C) and run again to go on."""
-import os
 import sys
 import time
 
@@ -8,6 +7,7 @@ import bpy
 
 from ..examples import capture, poses, simulate
 from .errors import PipelineError
+from .scene import save_blend
 
 
 def garment_with_joints(name=None):
@@ -58,9 +58,5 @@ def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality=
 
 
 def save(path):
-    """Save the open file to ``path`` through a temporary name in the same folder, so that an
-    interrupted save never leaves a partial file under the final name."""
-    path = os.path.abspath(path)
-    temporary = os.path.join(os.path.dirname(path), f".{os.path.basename(path)}.partial.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=temporary, copy=True)
-    os.replace(temporary, path)
+    """Save the open file to ``path`` whole (``scene.save_blend``)."""
+    save_blend(path)

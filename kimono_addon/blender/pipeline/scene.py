@@ -1,6 +1,7 @@
 """Opening a scene and finding what the other steps work on: its driven garments, a frame range,
 and output paths that may be written."""
 import os
+from contextlib import contextmanager
 
 import bpy
 
@@ -53,10 +54,57 @@ def frame_range(text, scene):
         raise PipelineError(f"--frames must look like A:B or A:B:STEP (e.g. 1:48), got {text!r}") from None
     if end < start:
         raise PipelineError(f"--frames {text}: the end is before the start")
+    if abs(start) > 10**9 or abs(end) > 10**9:
+        raise PipelineError(f"--frames {text}: frame numbers must be within ±1,000,000,000")
+    if (end - start) // step + 1 > MAX_FRAMES:
+        raise PipelineError(f"--frames {text}: {(end - start) // step + 1:,} frames; at most {MAX_FRAMES:,} in one run")
     return start, end, step
 
 
+MAX_FRAMES = 100_000  # about an hour at 24 fps: a range longer than any clip is a typo
+
+
 def check_writable(path, overwrite):
+    """``path`` may be written: it is no folder, it exists only with ``overwrite``, and its folder
+    (made if missing) takes new files. Checked before any work, so nothing runs for an output
+    that would be refused at the end."""
+    path = os.path.abspath(path)
+    if os.path.isdir(path):
+        raise PipelineError(f"{path} is a folder: give a file name")
     if os.path.exists(path) and not overwrite:
         raise PipelineError(f"{path} exists: pass --overwrite to replace it")
-    os.makedirs(os.path.dirname(os.path.abspath(path)) or ".", exist_ok=True)
+    folder = os.path.dirname(path)
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as error:
+        raise PipelineError(f"{path}: its folder cannot be made ({error.strerror})") from None
+    if not os.access(folder, os.W_OK):
+        raise PipelineError(f"{path}: its folder {folder} cannot be written")
+
+
+def partial_name(path):
+    """Where ``path`` is written before it is complete: a hidden name in the same folder, renamed
+    to ``path`` at the end, so an interrupted run never leaves a partial file under the final name."""
+    folder, name = os.path.split(os.path.abspath(path))
+    return os.path.join(folder, f".{name}.partial")
+
+
+@contextmanager
+def written_whole(path):
+    """The temporary path to write ``path`` to; renamed to ``path`` when the block ends normally,
+    removed when it does not."""
+    temporary = partial_name(path)
+    try:
+        yield temporary
+        os.replace(temporary, os.path.abspath(path))
+    finally:
+        if os.path.exists(temporary):
+            os.remove(temporary)
+
+
+def save_blend(path):
+    """Save the open file to ``path`` whole (through ``written_whole``); Blender keeps the file it
+    has open as it was named."""
+    with written_whole(path) as temporary:
+        bpy.ops.wm.save_as_mainfile(filepath=temporary + ".blend", copy=True)
+        os.replace(temporary + ".blend", temporary)
