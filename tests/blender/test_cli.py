@@ -1,5 +1,6 @@
 """scripts/kimono_cli.py as a user runs it: a new process per command, files in, files out."""
 import json
+import math
 import os
 import signal
 import subprocess
@@ -251,3 +252,48 @@ def test_ctrl_c_stops_a_render_keeping_whole_frames_only(scene, tmp_path):
     assert len(written) < 48
     for name in written:
         assert (frames / name).read_bytes()[-8:-4] == b"IEND"  # every kept frame is a whole PNG
+
+
+CMU_01_01 = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
+
+
+def _damaged_clip(tmp_path, name, change):
+    text = open(CMU_01_01).read()
+    head, _, motion = text.partition("MOTION\n")
+    frames_line, time_line, *rows = motion.splitlines()
+    rows = rows[:60]  # a short clip keeps the test quick
+    path = tmp_path / name
+    path.write_bytes(change(head, f"Frames: {len(rows)}", time_line, rows))
+    return path
+
+
+def _with_nan(head, frames, time_line, rows):
+    for index in (10, 11, 30):
+        values = rows[index].split()
+        values[len(values) // 2] = "nan"
+        values[3] = "1e300"
+        rows[index] = " ".join(values)
+    return (head + "MOTION\n" + "\n".join([frames, time_line] + rows) + "\n").encode()
+
+
+@pytest.mark.skipif(not os.path.isfile(CMU_01_01), reason="the CMU 01_01 clip is not in this checkout")
+def test_a_clip_with_broken_frames_is_held_and_a_broken_clip_is_one_error(scene, tmp_path):
+    held = _damaged_clip(tmp_path, "nan.bvh", _with_nan)
+    out = tmp_path / "held.jsonl"
+    done = cli("evaluate", scene, "--bvh", held, "--bvh-scale", "0.056", "--frames", "1:40", "--out", out)
+    assert "held at the last good value, in frames 11-12, 31" in done.stderr
+    rotations = [q for line in _read_jsonl(out)[1:] for j in line["joints"].values() for q in (j["rotation_wxyz"] or [])]
+    assert rotations and all(math.isfinite(v) for v in rotations)
+    broken = {
+        "truncated.bvh": lambda head, frames, time_line, rows: (head + "MOTION\n" + "\n".join(
+            [frames, time_line] + rows[:-5]) + "\n").encode(),
+        "empty.bvh": lambda *parts: b"",
+        "binary.bvh": lambda *parts: bytes(range(256)) * 4,
+        "no_frames.bvh": lambda head, frames, time_line, rows: (head + "MOTION\nFrames: 0\n" + time_line + "\n").encode(),
+    }
+    words = {"truncated.bvh": "values for 60 frames", "empty.bvh": "not a BVH file", "binary.bvh": "binary",
+             "no_frames.bvh": "no frames"}
+    for name, change in broken.items():
+        done = cli("evaluate", scene, "--bvh", _damaged_clip(tmp_path, name, change), "--frames", "1:4", expect=2)
+        assert words[name] in done.stderr and "Traceback" not in done.stderr
+        assert len(done.stderr.strip().splitlines()) == 1, done.stderr

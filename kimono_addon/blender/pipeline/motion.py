@@ -1,12 +1,14 @@
 """Motion onto the garments' armatures: a BVH clip, another armature in a .blend, or a Kinect v2
 table, retargeted through the bone map stored on the armature or found from the presets."""
+import math
 import os
 import sys
+import tempfile
 from dataclasses import dataclass
 
 import bpy
 
-from ...core import kinect_table, presets
+from ...core import bvh_motion, kinect_table, limits, presets
 from ..retarget import transfer
 from .errors import PipelineError, Progress
 from .scene import frame_range
@@ -28,22 +30,58 @@ class MotionSource:
 
 
 def import_bvh(path, scale):
-    """An armature with the clip's motion, by Blender's own BVH importer."""
+    """An armature with the clip's motion, by Blender's own BVH importer. The clip is checked
+    first (``core.bvh_motion``): one that cannot be played is one error, and values that are
+    not finite or absurdly large are held at their channel's last good value, with a warning."""
     import addon_utils
 
-    if not os.path.isfile(path):
-        raise PipelineError(f"{path}: no such BVH file")
+    text = _read_bvh(path)
+    if not (scale > 0 and math.isfinite(scale) and scale <= 1e4):
+        raise PipelineError(f"--bvh-scale must be a positive number up to 10000, got {scale}")
+    try:
+        cleaned, held = bvh_motion.check_and_hold(text, path)
+    except bvh_motion.BvhError as error:
+        raise PipelineError(str(error)) from None
     addon_utils.enable("io_anim_bvh", default_set=False)
     before = set(bpy.data.objects)
-    try:
-        bpy.ops.import_anim.bvh(filepath=os.path.abspath(path), global_scale=scale, use_fps_scale=True,
-                                update_scene_fps=False, update_scene_duration=True, rotate_mode="QUATERNION")
-    except RuntimeError as error:
-        raise PipelineError(f"{path}: Blender's BVH importer failed: {error}") from None
+    with tempfile.TemporaryDirectory() as folder:
+        source = path
+        if held:
+            print(f"warning: {held}", file=sys.stderr)
+            source = os.path.join(folder, os.path.basename(path))  # the held copy; the armature keeps the clip's name
+            with open(source, "w", encoding="utf-8") as handle:
+                handle.write(cleaned)
+        try:
+            bpy.ops.import_anim.bvh(filepath=os.path.abspath(source), global_scale=scale, use_fps_scale=True,
+                                    update_scene_fps=False, update_scene_duration=True, rotate_mode="QUATERNION")
+        except (RuntimeError, ValueError, IndexError, KeyError) as error:
+            # Blender's importer reports its own traceback: its last line says what went wrong.
+            last = [line for line in str(error).strip().splitlines() if line.strip()][-1:] or [type(error).__name__]
+            raise PipelineError(f"{path}: Blender's BVH importer could not read it ({last[0].strip()})") from None
     created = [o for o in bpy.data.objects if o not in before and o.type == "ARMATURE"]
     if not created:
         raise PipelineError(f"{path}: the BVH importer made no armature")
     return created[0]
+
+
+def _read_bvh(path):
+    """The clip's text: a regular file of at most the size limit, UTF-8 (or Latin-1) text that
+    starts with HIERARCHY."""
+    if not os.path.isfile(path):
+        raise PipelineError(f"{path}: no such BVH file")
+    if os.path.getsize(path) > limits.MAX_FILE_BYTES:
+        raise PipelineError(f"{path}: larger than {limits.MAX_FILE_BYTES // 2**20} MiB: more than any clip needs")
+    with open(path, "rb") as handle:
+        data = handle.read()
+    if b"\0" in data:
+        raise PipelineError(f"{path}: not a BVH file (it is binary)")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = data.decode("latin-1")
+    if not text.lstrip().upper().startswith("HIERARCHY"):
+        raise PipelineError(f"{path}: not a BVH file (it must start with HIERARCHY)")
+    return text
 
 
 def retarget_bvh(path, scale, garments, frames=None, mode="bake"):
