@@ -17,11 +17,14 @@ passed on as NaN. The held samples are then resampled at the scene's frame rate:
 linearly, orientations by normalised linear interpolation on the shorter arc.
 """
 import csv
+import io
+import os
 
 import numpy as np
 
 from . import quaternion
 from .joints import KINECT_JOINTS
+from .limits import MAX_FILE_BYTES
 from .retarget import swing_onto
 
 JOINT_TYPES = KINECT_JOINTS  # the 25 JointType names, in the SDK's order
@@ -44,12 +47,17 @@ class KinectTableError(ValueError):
     pass
 
 
+MAX_POSITION = 1e3  # metres from the sensor: a sample farther than this is broken tracking
+MAX_TIME = 1e7  # seconds: a time beyond this (four months) is not a recording's timestamp
+MAX_FRAMES = 100_000  # about an hour at 24 fps
+
+
 class Recording:
     """Samples of one recording: ``times`` (n,), ``positions`` joint -> (n, 3), ``orientations``
     joint -> (n, 4) ``wxyz`` where the table has them. Missing samples are NaN until ``held``."""
 
-    def __init__(self, times, positions, orientations):
-        self.times, self.positions, self.orientations = times, positions, orientations
+    def __init__(self, times, positions, orientations, source="table"):
+        self.times, self.positions, self.orientations, self.source = times, positions, orientations, source
 
     @property
     def joints(self):
@@ -57,8 +65,20 @@ class Recording:
 
 
 def read_csv(path):
-    with open(path, newline="") as handle:
-        rows = list(csv.reader(handle))
+    if os.path.getsize(path) > MAX_FILE_BYTES:
+        raise KinectTableError(f"{path}: larger than {MAX_FILE_BYTES // 2**20} MiB: more than any recording needs")
+    with open(path, "rb") as handle:
+        data = handle.read()
+    if b"\0" in data:
+        raise KinectTableError(f"{path}: not a text table (it is binary)")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise KinectTableError(f"{path}: not a UTF-8 text table") from None
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as error:
+        raise KinectTableError(f"{path}: not a readable CSV table ({error})") from None
     if not rows:
         raise KinectTableError(f"{path}: empty table")
     return parse_rows(rows[0], rows[1:], path)
@@ -80,6 +100,11 @@ def parse_rows(header, rows, source="table"):
                 except ValueError:
                     raise KinectTableError(f"{source}: row {r + 2}, column {header[c]!r}: not a number: {cell!r}") from None
     times = table[:, index["time"]]
+    far = np.abs(times) > MAX_TIME
+    if np.any(far):
+        row = int(np.flatnonzero(far)[0])
+        raise KinectTableError(f"{source}: row {row + 2}: time {times[row]:g} is not a time in seconds "
+                               f"(at most {MAX_TIME:g})")
     keep = np.isfinite(times)
     table, times = table[keep], times[keep]
     order = np.argsort(times, kind="stable")
@@ -90,8 +115,12 @@ def parse_rows(header, rows, source="table"):
         if not all(a in index for a in axes):
             continue
         values = table[:, [index[a] for a in axes]]
+        values[np.any(np.abs(values) > MAX_POSITION, axis=1)] = np.nan  # absurdly far: broken tracking
         quat_cols = [f"{joint}.q{a}" for a in "wxyz"]
         quat = table[:, [index[a] for a in quat_cols]] if all(a in index for a in quat_cols) else None
+        if quat is not None:
+            with np.errstate(invalid="ignore", over="ignore"):
+                quat[~(np.linalg.norm(quat, axis=1) > 1e-6)] = np.nan  # a zero (or NaN) orientation: missing
         if f"{joint}.state" in index:
             lost = table[:, index[f"{joint}.state"]] == 0
             values[lost] = np.nan
@@ -104,17 +133,18 @@ def parse_rows(header, rows, source="table"):
         raise KinectTableError(f"{source}: no joint columns: expected e.g. ShoulderRight.x, ShoulderRight.y, ShoulderRight.z")
     if len(times) < 1:
         raise KinectTableError(f"{source}: no row with a time")
-    return Recording(times, positions, orientations)
+    return Recording(times, positions, orientations, source)
 
 
-def hold(values):
+def hold(values, what="a joint"):
     """Missing rows (any NaN or inf) take the last good row; leading ones the first good row.
 
-    Returns (held values, mask of rows that were missing). All-missing columns raise."""
+    Returns (held values, mask of rows that were missing). All-missing columns raise, naming
+    ``what``."""
     values = np.array(values, dtype=float)
     bad = ~np.all(np.isfinite(values), axis=-1)
     if bad.all():
-        raise KinectTableError("a joint has no good sample at all")
+        raise KinectTableError(f"{what} has no good sample at all")
     idx = np.where(~bad, np.arange(len(values)), 0)
     np.maximum.accumulate(idx, out=idx)
     first = int(np.argmax(~bad))
@@ -126,16 +156,23 @@ def resample(recording, fps, start_time=None):
     """Frame times and joint samples at ``fps``: positions (frames, 3) and orientations
     (frames, 4), missing samples held first. Frame k is at ``start_time + k / fps``."""
     times = recording.times
+    source = getattr(recording, "source", "table")
     start = times[0] if start_time is None else start_time
-    count = int(np.floor((times[-1] - start) * fps + 1e-9)) + 1
+    span = times[-1] - start
+    if not (fps > 0 and np.isfinite(fps)):
+        raise KinectTableError(f"{source}: the frame rate must be positive, got {fps}")
+    if span * fps + 1 > MAX_FRAMES:
+        raise KinectTableError(f"{source}: the times span {span:g} s, {span * fps + 1:,.0f} frames at {fps:g} fps; at most "
+                               f"{MAX_FRAMES:,} (is a time mistyped?)")
+    count = int(np.floor(span * fps + 1e-9)) + 1
     frame_times = start + np.arange(max(count, 1)) / fps
     positions = {}
     for joint, values in recording.positions.items():
-        held, _ = hold(values)
+        held, _ = hold(values, f"{source}: joint {joint}")
         positions[joint] = np.stack([np.interp(frame_times, times, held[:, a]) for a in range(3)], axis=-1)
     orientations = {}
     for joint, values in recording.orientations.items():
-        held, _ = hold(values)
+        held, _ = hold(values, f"{source}: joint {joint}'s orientation")
         held = held / np.linalg.norm(held, axis=-1, keepdims=True)
         signs = np.concatenate([[1.0], np.cumprod(np.where(np.sum(held[1:] * held[:-1], -1) < 0, -1.0, 1.0))])
         held = held * signs[:, None]
@@ -156,7 +193,7 @@ def bone_directions(positions, to_blender=True):
             if np.any(length < 1e-9):
                 # Two joints on top of each other: hold the last usable direction.
                 d = np.where(length < 1e-9, np.nan, d)
-                d, _ = hold(d)
+                d, _ = hold(d, f"the bone from {head} to {tail} (the two joints are at the same place in every row)")
                 length = np.linalg.norm(d, axis=-1, keepdims=True)
             directions[head] = d / length
     return directions

@@ -101,3 +101,57 @@ def test_bone_frames_take_the_childs_orientation_along_the_joints_direction():
     np.testing.assert_allclose(m[..., :, 1], kt.bone_directions(positions)["ShoulderRight"], atol=1e-12)
     np.testing.assert_allclose(m @ np.swapaxes(m, -1, -2), np.broadcast_to(np.eye(3), m.shape), atol=1e-12)
     assert np.allclose(np.linalg.det(m), 1.0)
+
+
+def _arm_rows(count=41, change=None):
+    """ShoulderRight -> ElbowRight, the elbow with orientations, one row per 1/30 s."""
+    rows = []
+    for i in range(count):
+        row = [i / 30.0, 0.2, 1.4, 2.0, 0.2 + 0.25 * math.cos(i / 10), 1.4 - 0.25 * math.sin(i / 10), 2.0, 1, 0, 0, 0]
+        rows.append(change(i, row) if change else row)
+    return rows
+
+
+ARM = ["time", "ShoulderRight.x", "ShoulderRight.y", "ShoulderRight.z", "ElbowRight.x", "ElbowRight.y", "ElbowRight.z",
+       "ElbowRight.qw", "ElbowRight.qx", "ElbowRight.qy", "ElbowRight.qz"]
+
+
+def _read_and_resample(path):
+    recording = kt.read_csv(path)
+    frame_times, positions, orientations = kt.resample(recording, 24)
+    return frame_times, positions, orientations, kt.bone_directions(positions)
+
+
+def test_hostile_tables_are_held_or_one_error_naming_the_file_and_the_joint(tmp_path):
+    # A zero orientation in one row, and a position of 1e308: held, every number finite.
+    def broken(i, row):
+        if i == 5:
+            row[7:11] = [0, 0, 0, 0]
+        if i == 9:
+            row[4] = 1e308
+        return row
+    _, positions, orientations, directions = _read_and_resample(_write(tmp_path / "held.csv", ARM, _arm_rows(change=broken)))
+    assert all(np.all(np.isfinite(v)) for v in (*positions.values(), *orientations.values(), *directions.values()))
+    # The elbow on the shoulder in every row: no bone direction at all.
+    same = _write(tmp_path / "same.csv", ARM, _arm_rows(change=lambda i, row: row[:4] + row[1:4] + row[7:]))
+    with pytest.raises(kt.KinectTableError, match="ShoulderRight to ElbowRight .*same place in every row"):
+        _read_and_resample(same)
+    # One mistyped time: a 41-row table asking for millions of frames.
+    typo = _write(tmp_path / "typo.csv", ARM, _arm_rows(change=lambda i, row: [100000.0] + row[1:] if i == 20 else row))
+    with pytest.raises(kt.KinectTableError, match="typo.csv: the times span .* at most 100,000 .*mistyped"):
+        _read_and_resample(typo)
+    early = _write(tmp_path / "early.csv", ARM, _arm_rows(change=lambda i, row: [-1e9] + row[1:] if i == 0 else row))
+    with pytest.raises(kt.KinectTableError, match="early.csv: row 2: time -1e\\+09 is not a time in seconds"):
+        _read_and_resample(early)
+    # A column that is all NaN names the joint and the file.
+    lost = _write(tmp_path / "lost.csv", ARM, _arm_rows(change=lambda i, row: row[:4] + ["nan"] * 3 + row[7:]))
+    with pytest.raises(kt.KinectTableError, match="lost.csv: joint ElbowRight has no good sample"):
+        _read_and_resample(lost)
+    binary = tmp_path / "binary.csv"
+    binary.write_bytes(bytes(range(256)))
+    with pytest.raises(kt.KinectTableError, match="binary.csv: not a text table"):
+        kt.read_csv(binary)
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes("time,é\n\xff\n".encode("latin-1"))
+    with pytest.raises(kt.KinectTableError, match="latin.csv: not a UTF-8 text table"):
+        kt.read_csv(latin)
