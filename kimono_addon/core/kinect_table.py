@@ -167,12 +167,18 @@ def resample(recording, fps, start_time=None):
     count = int(np.floor(span * fps + 1e-9)) + 1
     frame_times = start + np.arange(max(count, 1)) / fps
     positions = {}
+    recording.held = {}  # joint -> the table's rows (1-based, after the header) that were held
     for joint, values in recording.positions.items():
-        held, _ = hold(values, f"{source}: joint {joint}")
+        held, missing = hold(values, f"{source}: joint {joint}")
+        if missing.any():
+            recording.held[joint] = (np.flatnonzero(missing) + 2).tolist()
         positions[joint] = np.stack([np.interp(frame_times, times, held[:, a]) for a in range(3)], axis=-1)
     orientations = {}
     for joint, values in recording.orientations.items():
-        held, _ = hold(values, f"{source}: joint {joint}'s orientation")
+        held, missing = hold(values, f"{source}: joint {joint}'s orientation")
+        if missing.any():
+            recording.held.setdefault(joint, [])
+            recording.held[joint] = sorted(set(recording.held[joint]) | set((np.flatnonzero(missing) + 2).tolist()))
         held = held / np.linalg.norm(held, axis=-1, keepdims=True)
         signs = np.concatenate([[1.0], np.cumprod(np.where(np.sum(held[1:] * held[:-1], -1) < 0, -1.0, 1.0))])
         held = held * signs[:, None]

@@ -118,7 +118,7 @@ def _kinect_csv(path, frames=40, hz=30.0):
     return times
 
 
-def test_kinect_table_drives_the_armature_with_broken_tracking_held(example, tmp_path):
+def test_kinect_table_drives_the_armature_with_broken_tracking_held(example, tmp_path, capsys):
     from kimono_addon.blender.pipeline import motion
 
     assert example.import_targets() == {"FINISHED"}
@@ -126,6 +126,7 @@ def test_kinect_table_drives_the_armature_with_broken_tracking_held(example, tmp
     scene.render.fps, scene.render.fps_base = 24, 1.0
     times = _kinect_csv(tmp_path / "kinect.csv")
     motion.retarget_kinect(str(tmp_path / "kinect.csv"), [example.garment], "1:1")
+    assert "broken tracking held at the last good sample:" in capsys.readouterr().err  # and which rows
     expected_frames = int(math.floor(times[-1] * 24 + 1e-9)) + 1
     assert (scene.frame_start, scene.frame_end) == (1, expected_frames)
     lowest = 0.0

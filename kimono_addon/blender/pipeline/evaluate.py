@@ -23,7 +23,8 @@ def frame_record(garment, database, frame, depsgraph):
                    for j in database.joints},
         "targets": {t.name: {"joint": t.joint, "distance": float(d), "ratio": float(r)}
                     for t, d, r in zip(database.targets, evaluation.distances, evaluation.ratios)},
-        "keys": {t.name: keys[t.name].value for t in database.targets},
+        # A key that is gone (deleted by hand, or cut by an old name limit) has no value: None.
+        "keys": {t.name: (keys[t.name].value if t.name in keys else None) for t in database.targets},
         "warnings": runtime.status(garment),
     }
 

@@ -129,6 +129,9 @@ def retarget_kinect(path, garments, frames=None, rest_frame=0):
         _, positions, orientations = kinect_table.resample(recording, scene.render.fps / scene.render.fps_base)
     except kinect_table.KinectTableError as error:
         raise PipelineError(str(error)) from None
+    if recording.held:
+        print(f"warning: {path}: broken tracking held at the last good sample: "
+              + "; ".join(f"{joint} in rows {_rows(rows)}" for joint, rows in recording.held.items()), file=sys.stderr)
     directions = kinect_table.bone_directions(positions)
     oriented = kinect_table.bone_frames(positions, orientations)
     count = len(next(iter(positions.values())))
@@ -147,6 +150,16 @@ def retarget_kinect(path, garments, frames=None, rest_frame=0):
         scene.frame_start, scene.frame_end = start, start + count - 1
         print(f"drove {len(by_bone)} bones of {target.name!r} from {path} ({count} frames, "
               f"{len(with_twist)} with twist from orientations)", file=sys.stderr)
+
+
+def _rows(rows):
+    """``[3, 4, 5, 9]`` -> ``3-5, 9``."""
+    out, start = [], rows[0]
+    for previous, current in zip(rows, rows[1:] + [None]):
+        if current != previous + 1:
+            out.append(f"{start}" if start == previous else f"{start}-{previous}")
+            start = current
+    return ", ".join(out[:8]) + (" ..." if len(out) > 8 else "")
 
 
 def source_armature(text):
