@@ -4,6 +4,7 @@ Documented in the manual (docs/manifest.md, "Limits")."""
 
 MAX_NAME_BYTES = 63  # Blender keeps at most 63 bytes of a name; a longer one would be cut
 MAX_FILE_BYTES = 256 * 2**20  # an OBJ or weights file, after decompression: 256 MiB (about 4 million vertices)
+MAX_VERTICES = 4_000_000  # vertices of one garment or shape: far beyond any garment, within memory
 MAX_COORDINATE = 1e5  # metres from the object's origin, after obj_scale: beyond it single precision loses millimetres
 OBJ_SCALE_RANGE = (1e-6, 1e6)
 POWER_RANGE = (0.05, 100.0)  # mode fitted's Shepard power, as the garment's setting allows it

@@ -88,6 +88,8 @@ def parse_obj(data, source="<obj>"):
     vertex_count = int(np.count_nonzero(is_vertex))
     if not vertex_count:
         raise ObjError(f"{source}: no vertex ('v x y z') lines")
+    if vertex_count > limits.MAX_VERTICES:
+        raise ObjError(f"{source}: {vertex_count:,} vertices; at most {limits.MAX_VERTICES:,}")
     selected, line_starts = _select(buf, starts, lengths, is_vertex)
     selected[line_starts] = 32  # the 'v' keyword
     per_line = _tokens_per_line(selected, vertex_count)
