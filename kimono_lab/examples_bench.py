@@ -35,12 +35,7 @@ def measure(probe, quality):
     region = scene_data.group_weights(garment, [garment.kimono.joints[joint].region])[:, 0] > 0
     body = bpy.data.objects["Body"]
     row = {"probe": probe, "joint": joint, "quality": quality}
-    # The probe's own example out of the search: rename it while the other is found.
-    keys[probe].name = target.name = f"__held_out_{probe}"
-    try:
-        start = simulate.nearest_example(garment, joint, rotation)
-    finally:
-        keys[f"__held_out_{probe}"].name = target.name = probe
+    start = simulate.nearest_example(garment, joint, rotation, exclude={probe})  # not the probe's own example
     shapes = {}
     for way, begin in (("from_rest", None), ("from_nearest", start)):
         started = time.perf_counter()

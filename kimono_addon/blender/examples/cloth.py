@@ -21,19 +21,25 @@ BODY_COLLISION = dict(thickness_outer=0.006, thickness_inner=0.02, damping=0.5, 
 
 class Quality:
     """What a preset sets: cloth and collision substeps, the collision distance, how many frames
-    the bone takes to reach the pose, and how the settling ends (a residual test: the largest
-    vertex step a frame under ``settle_mm`` for ``settle_frames`` frames in a row, or at most
-    ``hold_frames`` frames)."""
+    the bone takes to reach the pose, and how the settling ends (a residual test over the joint's
+    region: after at least ``min_hold_frames``, 95% of its vertices move less than
+    ``settle_mm`` a frame for ``settle_frames`` frames in a row; at most ``hold_frames``). The
+    95th percentile, not the largest step: a few vertices of a hem brushing the body keep
+    twitching by a millimetre or two long after the garment hangs; the region, not the whole
+    garment: the pinned body of a kimono is still long before its sleeves are."""
 
-    def __init__(self, substeps, collision_substeps, distance, move_frames, hold_frames, settle_mm, settle_frames=3):
+    def __init__(self, substeps, collision_substeps, distance, move_frames, hold_frames, settle_mm, min_hold_frames,
+                 settle_frames=3):
         self.substeps, self.collision_substeps, self.distance = substeps, collision_substeps, distance
-        self.move_frames, self.hold_frames = move_frames, hold_frames
+        self.move_frames, self.hold_frames, self.min_hold_frames = move_frames, hold_frames, min_hold_frames
         self.settle_mm, self.settle_frames = settle_mm, settle_frames
 
 
 QUALITY = {
-    "final": Quality(substeps=10, collision_substeps=3, distance=0.006, move_frames=24, hold_frames=72, settle_mm=0.5),
-    "draft": Quality(substeps=5, collision_substeps=2, distance=0.006, move_frames=12, hold_frames=24, settle_mm=2.0),
+    "final": Quality(substeps=10, collision_substeps=3, distance=0.006, move_frames=24, hold_frames=72, settle_mm=0.3,
+                     min_hold_frames=12),
+    "draft": Quality(substeps=5, collision_substeps=2, distance=0.006, move_frames=12, hold_frames=24, settle_mm=1.0,
+                     min_hold_frames=6),
 }
 
 

@@ -153,9 +153,7 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
 
     def _start_next(self):
         name, rotation = self._plan_left[0]
-        start = simulate.nearest_example(self._garment, self.joint, rotation) if self.from_nearest else None
-        if start is not None and start[0] == name:
-            start = None
+        start = simulate.nearest_example(self._garment, self.joint, rotation, exclude={name}) if self.from_nearest else None
         self._steps = simulate.simulation(self._garment, self.joint, rotation, self._body, self._pins, self.quality, name,
                                           start)
 

@@ -40,13 +40,14 @@ def check_inputs(garment, joint_name, body, pins):
     return joint
 
 
-def nearest_example(garment, joint_name, rotation):
+def nearest_example(garment, joint_name, rotation, exclude=()):
     """The joint's example nearest ``rotation`` by the bone's own turn between them, if it is
-    nearer than the rest pose: (name, rotation), or None."""
+    nearer than the rest pose: (name, rotation), or None. Examples named in ``exclude`` are
+    not considered (the one being made again, say)."""
     best, best_angle = None, qn.angle(qn.as_unit(rotation))
     key = garment.data.shape_keys
     for target in garment.kimono.targets:
-        if target.joint != joint_name or key is None or target.name not in key.key_blocks:
+        if target.joint != joint_name or key is None or target.name not in key.key_blocks or target.name in exclude:
             continue
         turn = qn.angle(qn.multiply(qn.conjugate(qn.as_unit(tuple(target.rotation))), qn.as_unit(rotation)))
         if turn < best_angle - 1e-9:
@@ -76,6 +77,7 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
         bone = armature.pose.bones[joint.bone]
         start_key = garment.data.shape_keys.key_blocks[start[0]] if start is not None else None
         size = float(np.ptp(_positions(garment, scene), axis=0).max())
+        region = _region(garment, joint)
         previous, calm = None, 0
         for frame in range(1, frames + 1):
             t = min(1.0, (frame - 1) / move)
@@ -86,16 +88,17 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
                 start_key.value = 1.0 if frame == 1 else 0.0
             scene.frame_set(frame)
             positions = _positions(garment, scene)
-            step = 0.0 if previous is None else float(np.sqrt(((positions - previous) ** 2).sum(1)).max())
+            steps = np.zeros(1) if previous is None else np.sqrt(((positions - previous) ** 2).sum(1))
+            step, typical = float(steps.max()), float(np.percentile(steps[region] if steps.size > 1 else steps, 95))
             if not np.all(np.isfinite(positions)) or step > MAX_STEP or np.ptp(positions, axis=0).max() > 3.0 * size:
                 raise capture.ExampleFailure(f"example {name!r}: the cloth exploded at frame {frame} (a vertex moved "
                                              f"{step * 1000:.0f} mm in one frame); try quality 'final' or a pose "
                                              "closer to rest")
             previous = positions
             yield frame, frames
-            if t >= 1.0:  # the pose is reached: settle until the cloth stops moving
-                calm = calm + 1 if step * 1000.0 < preset.settle_mm else 0
-                if calm >= preset.settle_frames:
+            if t >= 1.0:  # the pose is reached: settle until the joint's region stops moving
+                calm = calm + 1 if typical * 1000.0 < preset.settle_mm else 0
+                if calm >= preset.settle_frames and frame - 1 - move >= preset.min_hold_frames:
                     break
         posed = previous
     return capture.to_rest(garment, {joint.bone: rotation}, posed, name)
@@ -107,9 +110,8 @@ def simulate_example(garment, joint_name, rotation, body, pins=(), quality="draf
     the nearest example of the joint (``nearest_example``), when one is nearer than rest."""
     name = name or capture.proposed_name(garment, joint_name, rotation)
     capture.check_name(name)
-    start = nearest_example(garment, joint_name, rotation) if from_nearest else None
-    if start is not None and start[0] == name:
-        start = None  # redoing this example: start from rest, not from itself
+    # Redoing an example: start from another one, never from itself.
+    start = nearest_example(garment, joint_name, rotation, exclude={name}) if from_nearest else None
     steps = simulation(garment, joint_name, rotation, body, pins, quality, name, start)
     while True:
         try:
@@ -121,6 +123,15 @@ def simulate_example(garment, joint_name, rotation, body, pins=(), quality="draf
             progress(frame, frames)
     capture.add_example(garment, joint_name, rotation, rest_positions, name, source=f"simulated:{quality}")
     return name
+
+
+def _region(garment, joint):
+    """The vertices whose settling ends a simulation: the joint's region (all when it has none)."""
+    if joint.region and joint.region in garment.vertex_groups:
+        inside = scene_data.group_weights(garment, [joint.region])[:, 0] > 0
+        if inside.any():
+            return inside
+    return np.ones(len(garment.data.vertices), dtype=bool)
 
 
 def _positions(garment, scene):
