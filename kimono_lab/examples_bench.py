@@ -21,7 +21,7 @@ KIMONO = os.path.join(ROOT, "assets", "kimono")
 PROBES = ("ShoulderLeft_39", "ElbowLeft_60")
 
 
-def measure(probe, quality):
+def measure(probe, quality, ways=("from_rest", "from_nearest")):
     import bpy
 
     from kimono_addon.blender import scene_data
@@ -38,6 +38,8 @@ def measure(probe, quality):
     start = simulate.nearest_example(garment, joint, rotation, exclude={probe})  # not the probe's own example
     shapes = {}
     for way, begin in (("from_rest", None), ("from_nearest", start)):
+        if way not in ways:
+            continue
         started = time.perf_counter()
         steps = simulate.simulation(garment, joint, rotation, body, ["Pin"], quality, probe, begin)
         frames = 0
@@ -55,8 +57,9 @@ def measure(probe, quality):
                                  "max": round(float(error.max()), 2)}}
         print(f"{probe} {way}: {seconds:.1f} s, {frames} frames, vs the committed example {error.mean():.2f} mm mean, "
               f"{error.max():.1f} mm max", file=sys.stderr, flush=True)
-    between = np.sqrt(((shapes["from_rest"] - shapes["from_nearest"]) ** 2).sum(1))[region] * 1000.0
-    row["from_nearest_vs_from_rest_mm"] = {"mean": round(float(between.mean()), 2), "max": round(float(between.max()), 2)}
+    if len(shapes) == 2:
+        between = np.sqrt(((shapes["from_rest"] - shapes["from_nearest"]) ** 2).sum(1))[region] * 1000.0
+        row["from_nearest_vs_from_rest_mm"] = {"mean": round(float(between.mean()), 2), "max": round(float(between.max()), 2)}
     return row
 
 
@@ -65,6 +68,7 @@ def main():
     parser.add_argument("--quality", choices=["draft", "final"], default="final")
     parser.add_argument("--probe", action="append", help=f"committed examples to simulate again (default {', '.join(PROBES)})")
     parser.add_argument("--out", default=os.path.join(ROOT, "bench", "examples.json"))
+    parser.add_argument("--ways", default="from_rest,from_nearest", help="which ways to run, separated by commas")
     args = parser.parse_args()
     import bpy
 
@@ -75,8 +79,8 @@ def main():
     with tempfile.TemporaryDirectory() as directory:
         blend = os.path.join(directory, "kimono.blend")
         build.build("Kimono", os.path.join(KIMONO, "manifest.json"), os.path.join(KIMONO, "base.blend"), blend, overwrite=True)
-        rows = [measure(probe, args.quality) for probe in (args.probe or PROBES)]
-    results = {"command": "python scripts/examples_bench.py" + (f" --quality {args.quality}" if args.quality != "final" else ""),
+        rows = [measure(probe, args.quality, args.ways.split(",")) for probe in (args.probe or PROBES)]
+    results = {"command": "python scripts/examples_bench.py " + " ".join(a for a in sys.argv[1:] if not a.startswith("--out")),
                "blender": bpy.app.version_string, "cpus": os.cpu_count(), "probes": rows,
                "seconds": round(time.perf_counter() - started, 1)}
     with open(args.out + ".tmp", "w") as handle:

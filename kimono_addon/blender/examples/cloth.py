@@ -36,9 +36,9 @@ class Quality:
 
 
 QUALITY = {
-    "final": Quality(substeps=10, collision_substeps=3, distance=0.006, move_frames=24, hold_frames=72, settle_mm=0.3,
+    "final": Quality(substeps=10, collision_substeps=3, distance=0.006, move_frames=24, hold_frames=72, settle_mm=1.0,
                      min_hold_frames=12),
-    "draft": Quality(substeps=5, collision_substeps=2, distance=0.006, move_frames=12, hold_frames=24, settle_mm=1.0,
+    "draft": Quality(substeps=5, collision_substeps=2, distance=0.006, move_frames=12, hold_frames=24, settle_mm=2.0,
                      min_hold_frames=6),
 }
 

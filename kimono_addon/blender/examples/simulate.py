@@ -75,17 +75,17 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
     frames = 1 + move + preset.hold_frames
     with _simulating(garment, armature, body, pins, quality, frames) as scene:
         bone = armature.pose.bones[joint.bone]
-        start_key = garment.data.shape_keys.key_blocks[start[0]] if start is not None else None
+        if start is not None:
+            # The cloth starts in the example's settled shape: its key stays at 1 throughout
+            # (changing a key during the simulation would throw the cloth's cache away), and
+            # the cloth's own lengths come from the Basis.
+            garment.data.shape_keys.key_blocks[start[0]].value = 1.0
         size = float(np.ptp(_positions(garment, scene), axis=0).max())
         region = _region(garment, joint)
         previous, calm = None, 0
         for frame in range(1, frames + 1):
             t = min(1.0, (frame - 1) / move)
             bone.rotation_quaternion = _slerp(origin, np.array(rotation), _ease(t))
-            if start_key is not None:
-                # The cloth takes its first state from frame 1's mesh: the example's shape there,
-                # the plain skinned garment after (what the pins follow).
-                start_key.value = 1.0 if frame == 1 else 0.0
             scene.frame_set(frame)
             positions = _positions(garment, scene)
             steps = np.zeros(1) if previous is None else np.sqrt(((positions - previous) ** 2).sum(1))
