@@ -8,13 +8,14 @@ Reports, per clip, the share of joint-frames within 15 degrees of an example and
 angle; the sample's CMU 01_01 clip by default.
 """
 import argparse
-import json
 import os
 import sys
 import tempfile
 import time
 
 import numpy as np
+
+from . import results as results_io
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 KIMONO = os.path.join(ROOT, "assets", "kimono")
@@ -70,10 +71,7 @@ def main():
                   f"of an example, median {rows[-1]['median_deg']:.1f} degrees", file=sys.stderr)
     results = {"command": "python scripts/coverage_report.py", "blender": bpy.app.version_string, "clips": rows,
                "examples": len(bpy.data.objects["Kimono"].kimono.targets), "seconds": round(time.perf_counter() - started, 1)}
-    with open(args.out + ".tmp", "w") as handle:
-        json.dump(results, handle, indent=1)
-        handle.write("\n")
-    os.replace(args.out + ".tmp", args.out)
+    results_io.write_json(args.out, results)
     print(f"wrote {args.out}", file=sys.stderr)
     return 0
 

@@ -8,13 +8,14 @@ example of its joint (``--from-nearest``; the probe's own example is hidden from
 Error: per-vertex distance between the shape keys, in mm, over the joint's region.
 """
 import argparse
-import json
 import os
 import sys
 import tempfile
 import time
 
 import numpy as np
+
+from . import results as results_io
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 KIMONO = os.path.join(ROOT, "assets", "kimono")
@@ -83,10 +84,7 @@ def main():
     results = {"command": "python scripts/examples_bench.py " + " ".join(a for a in sys.argv[1:] if not a.startswith("--out")),
                "blender": bpy.app.version_string, "cpus": os.cpu_count(), "probes": rows,
                "seconds": round(time.perf_counter() - started, 1)}
-    with open(args.out + ".tmp", "w") as handle:
-        json.dump(results, handle, indent=1)
-        handle.write("\n")
-    os.replace(args.out + ".tmp", args.out)
+    results_io.write_json(args.out, results)
     print(f"wrote {args.out} in {results['seconds']:.0f} s", file=sys.stderr)
     return 0
 

@@ -107,6 +107,12 @@ def active_garment(context):
     return obj if obj is not None and obj.type == "MESH" else None
 
 
+def garment_with_joints(context):
+    """The active object when it is a garment with kimono joints (examples or not), else None."""
+    garment = active_garment(context)
+    return garment if garment is not None and len(garment.kimono.joints) > 0 else None
+
+
 def garment_with_targets(context):
     """The active object when it is a garment holding kimono targets, else None (operator polls)."""
     garment = active_garment(context)

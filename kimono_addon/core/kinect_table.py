@@ -18,13 +18,12 @@ linearly, orientations by normalised linear interpolation on the shorter arc.
 """
 import csv
 import io
-import os
 
 import numpy as np
 
 from . import quaternion
 from .joints import KINECT_JOINTS
-from .limits import MAX_FILE_BYTES
+from .limits import read_text
 from .retarget import swing_onto
 
 JOINT_TYPES = KINECT_JOINTS  # the 25 JointType names, in the SDK's order
@@ -65,16 +64,7 @@ class Recording:
 
 
 def read_csv(path):
-    if os.path.getsize(path) > MAX_FILE_BYTES:
-        raise KinectTableError(f"{path}: larger than {MAX_FILE_BYTES // 2**20} MiB: more than any recording needs")
-    with open(path, "rb") as handle:
-        data = handle.read()
-    if b"\0" in data:
-        raise KinectTableError(f"{path}: not a text table (it is binary)")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise KinectTableError(f"{path}: not a UTF-8 text table") from None
+    text = read_text(path, KinectTableError, "text table")
     try:
         rows = list(csv.reader(io.StringIO(text, newline="")))
     except csv.Error as error:

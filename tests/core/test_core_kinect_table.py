@@ -153,5 +153,5 @@ def test_hostile_tables_are_held_or_one_error_naming_the_file_and_the_joint(tmp_
         kt.read_csv(binary)
     latin = tmp_path / "latin.csv"
     latin.write_bytes("time,é\n\xff\n".encode("latin-1"))
-    with pytest.raises(kt.KinectTableError, match="latin.csv: not a UTF-8 text table"):
+    with pytest.raises(kt.KinectTableError, match="latin.csv: not a text table in UTF-8"):
         kt.read_csv(latin)

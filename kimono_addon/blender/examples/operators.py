@@ -57,8 +57,7 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        garment = context.object
-        return garment is not None and garment.type == "MESH" and len(garment.kimono.joints) > 0
+        return scene_data.garment_with_joints(context) is not None
 
     def draw(self, context):
         layout = self.layout
@@ -205,8 +204,7 @@ class KIMONO_OT_add_example(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        garment = context.object
-        return garment is not None and garment.type == "MESH" and len(garment.kimono.joints) > 0
+        return scene_data.garment_with_joints(context) is not None
 
     def invoke(self, context, event):
         return context.window_manager.invoke_props_dialog(self)
@@ -373,8 +371,7 @@ class KIMONO_OT_suggest_next_pose(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        garment = context.object
-        return garment is not None and garment.type == "MESH" and len(garment.kimono.joints) > 0
+        return scene_data.garment_with_joints(context) is not None
 
     def invoke(self, context, event):
         return context.window_manager.invoke_props_dialog(self)

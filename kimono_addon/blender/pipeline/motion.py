@@ -65,20 +65,10 @@ def import_bvh(path, scale):
 
 
 def _read_bvh(path):
-    """The clip's text: a regular file of at most the size limit, UTF-8 (or Latin-1) text that
-    starts with HIERARCHY."""
+    """The clip's text: a regular UTF-8 text file within the size limit that starts with HIERARCHY."""
     if not os.path.isfile(path):
         raise PipelineError(f"{path}: no such BVH file")
-    if os.path.getsize(path) > limits.MAX_FILE_BYTES:
-        raise PipelineError(f"{path}: larger than {limits.MAX_FILE_BYTES // 2**20} MiB: more than any clip needs")
-    with open(path, "rb") as handle:
-        data = handle.read()
-    if b"\0" in data:
-        raise PipelineError(f"{path}: not a BVH file (it is binary)")
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        text = data.decode("latin-1")
+    text = limits.read_text(path, PipelineError, "BVH file")
     if not text.lstrip().upper().startswith("HIERARCHY"):
         raise PipelineError(f"{path}: not a BVH file (it must start with HIERARCHY)")
     return text
