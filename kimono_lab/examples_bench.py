@@ -42,14 +42,10 @@ def measure(probe, quality, ways=("from_rest", "from_nearest")):
         if way not in ways:
             continue
         started = time.perf_counter()
-        steps = simulate.simulation(garment, joint, rotation, body, ["Pin"], quality, probe, begin)
-        frames = 0
-        while True:
-            try:
-                frames = next(steps)[0]
-            except StopIteration as done:
-                shape = done.value
-                break
+        seen = [0]
+        shape = simulate.run(simulate.simulation(garment, joint, rotation, body, ["Pin"], quality, probe, begin),
+                             lambda frame, frames: seen.__setitem__(0, frame))
+        frames = seen[0]
         seconds = time.perf_counter() - started
         shapes[way] = shape
         error = np.sqrt(((shape - truth) ** 2).sum(1))[region] * 1000.0

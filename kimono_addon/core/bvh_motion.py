@@ -1,9 +1,12 @@
 """The MOTION section of a BVH clip, checked before Blender's importer sees it: the frame count
 matches the values, and values that are not finite or absurdly large (a broken capture frame)
-are held at the channel's last good value, as the Kinect reader holds them. Pure numpy."""
+are held at the channel's last good value, as the Kinect reader holds them (with its ``hold``).
+Pure numpy."""
 import re
 
 import numpy as np
+
+from .kinect_table import KinectTableError, hold, ranges_text
 
 ABSURD = 1e5  # degrees or length units per channel value: no joint turns or moves this far
 
@@ -45,26 +48,14 @@ def check_and_hold(text, source="<bvh>"):
     bad = ~np.isfinite(values) | (np.abs(values) > ABSURD)
     if not bad.any():
         return text, ""
-    held = values.copy()
+    held = np.where(bad, np.nan, values)
     for column in np.flatnonzero(bad.any(axis=0)):
-        good = np.flatnonzero(~bad[:, column])
-        if not good.size:
+        try:
+            held[:, column] = hold(held[:, column:column + 1])[0][:, 0]
+        except KinectTableError:  # no good value in the whole channel: its rest value
             held[:, column] = 0.0
-            continue
-        last_good = np.maximum.accumulate(np.where(bad[:, column], -1, np.arange(frames)))
-        held[:, column] = values[np.where(last_good < 0, good[0], last_good), column]
     bad_frames = np.flatnonzero(bad.any(axis=1)) + 1
     lines = "\n".join(" ".join(f"{v:.6g}" for v in row) for row in held)
     cleaned = f"{head}MOTION\nFrames: {frames}\nFrame Time: {match.group(2)}\n{lines}\n"
     return cleaned, (f"{source}: {int(bad.sum())} values that are not finite or absurdly large held at the last good "
-                     f"value, in frames {_ranges(bad_frames)}")
-
-
-def _ranges(frames):
-    out, start = [], int(frames[0])
-    for previous, current in zip(frames, list(frames[1:]) + [None]):
-        if current is None or current != previous + 1:
-            out.append(f"{start}" if start == previous else f"{start}-{int(previous)}")
-            if current is not None:
-                start = int(current)
-    return ", ".join(out[:8]) + (" ..." if len(out) > 8 else "")
+                     f"value, in frames {ranges_text(bad_frames)}")

@@ -9,7 +9,7 @@ import numpy as np
 
 from . import quaternion as qn
 
-BONE_AXIS = np.array([0.0, 1.0, 0.0])
+BONE_AXIS = np.array([0.0, 1.0, 0.0])  # a bone points along its local +Y
 
 
 def bone_directions(rotations):

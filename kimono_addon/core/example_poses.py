@@ -11,8 +11,8 @@ import math
 import numpy as np
 
 from . import quaternion as qn
+from .coverage import BONE_AXIS, bone_directions
 
-BONE_AXIS = np.array([0.0, 1.0, 0.0])  # a bone points along its local +Y
 MAX_POSES = 2000  # more examples than any garment needs; a typo in a grid step would ask for millions
 
 
@@ -78,8 +78,7 @@ def swing_twist(q):
         twist = (twist + 180.0) % 360.0 - 180.0
         if twist == -180.0:
             twist = 180.0
-    direction = qn.to_matrix(q) @ BONE_AXIS
-    swing = math.degrees(math.acos(max(-1.0, min(1.0, float(direction[1])))))
+    swing = math.degrees(math.acos(max(-1.0, min(1.0, float(bone_directions(q)[0, 1])))))
     return swing, twist
 
 
@@ -88,8 +87,7 @@ def example_name(joint, rotation, taken=()):
     towards azimuth 90°), ``_t30`` when twisted; ``_2``, ``_3``... when taken. At most 63 bytes,
     the longest name Blender keeps."""
     swing, twist = swing_twist(rotation)
-    q = qn.as_unit(rotation)
-    direction = qn.to_matrix(q) @ BONE_AXIS
+    direction = bone_directions(rotation)[0]
     azimuth = round(math.degrees(math.atan2(direction[2], direction[0]))) % 360 if swing > 0.5 else 0
     parts = ([f"s{swing:.0f}"] + ([f"d{azimuth}"] if swing > 0.5 else [])
              + ([f"t{twist:.0f}"] if abs(twist) >= 0.5 else []))

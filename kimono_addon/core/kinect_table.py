@@ -142,6 +142,17 @@ def hold(values, what="a joint"):
     return values[idx], bad
 
 
+def ranges_text(numbers, most=8):
+    """Sorted whole numbers as ranges, for a warning: ``[3, 4, 5, 9]`` -> ``"3-5, 9"``."""
+    numbers = sorted({int(n) for n in numbers})
+    out, start = [], numbers[0]
+    for previous, current in zip(numbers, numbers[1:] + [None]):
+        if current != previous + 1:
+            out.append(f"{start}" if start == previous else f"{start}-{previous}")
+            start = current
+    return ", ".join(out[:most]) + (" ..." if len(out) > most else "")
+
+
 def resample(recording, fps, start_time=None):
     """Frame times and joint samples at ``fps``: positions (frames, 3) and orientations
     (frames, 4), missing samples held first. Frame k is at ``start_time + k / fps``."""

@@ -155,12 +155,9 @@ def test_cli_simulate_writes_the_examples_and_refuses_bad_input(garment, tmp_pat
 
 def _run(steps):
     """Step a simulation to its end: (the frames it planned, the shape)."""
-    planned = None
-    while True:
-        try:
-            planned = next(steps)[1] if planned is None else (next(steps), planned)[1]
-        except StopIteration as done:
-            return planned, done.value
+    planned = []
+    shape = simulate.run(steps, lambda frame, frames: planned.append(frames))
+    return planned[0], shape
 
 
 def test_starting_from_the_nearest_example_moves_less_and_leaves_the_scene_as_it_was(garment):

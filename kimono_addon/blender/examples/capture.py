@@ -9,8 +9,6 @@ from .. import scene_data
 from ..drive import native_backend, pose_reading, runtime
 from ..targets.importing import skinning_inverter
 
-MAX_NAME_BYTES = limits.MAX_NAME_BYTES
-
 
 class ExampleFailure(ValueError):
     """An example that cannot be made: one line naming the example and the reason."""
@@ -57,8 +55,9 @@ def to_rest(garment, pose, posed_positions, name):
 
 
 def check_name(name):
-    if not name or len(name.encode("utf-8")) > MAX_NAME_BYTES:
-        raise ExampleFailure(f"example name {name!r}: give 1 to {MAX_NAME_BYTES} bytes (Blender cuts longer names)")
+    problem = "example name is empty" if not name else limits.name_error(name, "example name")
+    if problem:
+        raise ExampleFailure(problem)
 
 
 def add_example(garment, joint_name, rotation, rest_positions, name, source=""):

@@ -93,15 +93,13 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         if self.example:  # Re-simulate: the one example, at its own rotation, made again
             target = editing.example(garment, self.example)
             self.joint = target.joint
-            pins = [p.strip() for p in self.pins.split(",") if p.strip()]
-            body = bpy.data.objects.get(self.body)
-            simulate.check_inputs(garment, target.joint, body, pins)
-            return garment, body, pins, [(target.name, tuple(target.rotation))]
-        rotations = poses.requested(garment, self.joint, self.poses, self.axis, self.angles, self.grid_step,
-                                    self.max_swing, self.twists, (self.frame_start, self.frame_end, self.frame_step))
         pins = [p.strip() for p in self.pins.split(",") if p.strip()]
         body = bpy.data.objects.get(self.body)
         simulate.check_inputs(garment, self.joint, body, pins)
+        if self.example:
+            return garment, body, pins, [(target.name, tuple(target.rotation))]
+        rotations = poses.requested(garment, self.joint, self.poses, self.axis, self.angles, self.grid_step,
+                                    self.max_swing, self.twists, (self.frame_start, self.frame_end, self.frame_step))
         return garment, body, pins, poses.planned(garment, self.joint, rotations, self.redo)
 
     def execute(self, context):
@@ -132,9 +130,8 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
             return {"RUNNING_MODAL"}
         try:
             frame, frames = next(self._steps)
-        except StopIteration as done:
-            name, rotation = self._plan_left.pop(0)
-            capture.add_example(self._garment, self.joint, rotation, done.value, name, source=f"simulated:{self.quality}")
+        except StopIteration:  # the example is made and added
+            self._plan_left.pop(0)
             self._done += 1
             if not self._plan_left:
                 return self._finish(context)
@@ -152,9 +149,8 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
 
     def _start_next(self):
         name, rotation = self._plan_left[0]
-        start = simulate.nearest_example(self._garment, self.joint, rotation, exclude={name}) if self.from_nearest else None
-        self._steps = simulate.simulation(self._garment, self.joint, rotation, self._body, self._pins, self.quality, name,
-                                          start)
+        self._steps = simulate.making_example(self._garment, self.joint, rotation, self._body, self._pins, self.quality,
+                                              name, self.from_nearest)
 
     def _finish(self, context, cancelled=False):
         if self._steps is not None:

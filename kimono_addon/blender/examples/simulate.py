@@ -14,6 +14,7 @@ from contextlib import contextmanager
 import bpy
 import numpy as np
 
+from ...core import coverage
 from ...core import quaternion as qn
 from .. import compat, scene_data
 from . import capture, cloth
@@ -44,15 +45,14 @@ def nearest_example(garment, joint_name, rotation, exclude=()):
     """The joint's example nearest ``rotation`` by the bone's own turn between them, if it is
     nearer than the rest pose: (name, rotation), or None. Examples named in ``exclude`` are
     not considered (the one being made again, say)."""
-    best, best_angle = None, qn.angle(qn.as_unit(rotation))
     key = garment.data.shape_keys
-    for target in garment.kimono.targets:
-        if target.joint != joint_name or key is None or target.name not in key.key_blocks or target.name in exclude:
-            continue
-        turn = qn.angle(qn.multiply(qn.conjugate(qn.as_unit(tuple(target.rotation))), qn.as_unit(rotation)))
-        if turn < best_angle - 1e-9:
-            best, best_angle = (target.name, tuple(target.rotation)), turn
-    return best
+    candidates = [(t.name, tuple(t.rotation)) for t in garment.kimono.targets
+                  if t.joint == joint_name and key is not None and t.name in key.key_blocks and t.name not in exclude]
+    if not candidates:
+        return None
+    degrees, index = coverage.nearest([rotation], [r for _, r in candidates], full=True)
+    rest_degrees = coverage.angles_to_examples(rotation, qn.IDENTITY, full=True)[0, 0]
+    return candidates[int(index[0])] if degrees[0] < rest_degrees - 1e-7 else None
 
 
 def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, start=None):
@@ -104,25 +104,33 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
     return capture.to_rest(garment, {joint.bone: rotation}, posed, name)
 
 
-def simulate_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, progress=None,
-                     from_nearest=False):
-    """Run ``simulation`` to the end and add the example; its name. ``from_nearest``: start from
-    the nearest example of the joint (``nearest_example``), when one is nearer than rest."""
+def making_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, from_nearest=False):
+    """``simulation`` that adds the example when it ends: yields ``(frame, frames)``, returns the
+    name. ``from_nearest``: start from the joint's nearest example, when one is nearer than rest."""
     name = name or capture.proposed_name(garment, joint_name, rotation)
     capture.check_name(name)
     # Redoing an example: start from another one, never from itself.
     start = nearest_example(garment, joint_name, rotation, exclude={name}) if from_nearest else None
-    steps = simulation(garment, joint_name, rotation, body, pins, quality, name, start)
+    rest_positions = yield from simulation(garment, joint_name, rotation, body, pins, quality, name, start)
+    capture.add_example(garment, joint_name, rotation, rest_positions, name, source=f"simulated:{quality}")
+    return name
+
+
+def run(steps, progress=None):
+    """Step a simulation generator to its end, telling ``progress(frame, frames)``; its value."""
     while True:
         try:
             frame, frames = next(steps)
         except StopIteration as done:
-            rest_positions = done.value
-            break
+            return done.value
         if progress is not None:
             progress(frame, frames)
-    capture.add_example(garment, joint_name, rotation, rest_positions, name, source=f"simulated:{quality}")
-    return name
+
+
+def simulate_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, progress=None,
+                     from_nearest=False):
+    """Simulate and add the example (``making_example``) in one go; its name."""
+    return run(making_example(garment, joint_name, rotation, body, pins, quality, name, from_nearest), progress)
 
 
 def _region(garment, joint):

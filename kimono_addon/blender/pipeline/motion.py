@@ -121,7 +121,8 @@ def retarget_kinect(path, garments, frames=None, rest_frame=0):
         raise PipelineError(str(error)) from None
     if recording.held:
         print(f"warning: {path}: broken tracking held at the last good sample: "
-              + "; ".join(f"{joint} in rows {_rows(rows)}" for joint, rows in recording.held.items()), file=sys.stderr)
+              + "; ".join(f"{joint} in rows {kinect_table.ranges_text(rows)}" for joint, rows in recording.held.items()),
+              file=sys.stderr)
     directions = kinect_table.bone_directions(positions)
     oriented = kinect_table.bone_frames(positions, orientations)
     count = len(next(iter(positions.values())))
@@ -140,16 +141,6 @@ def retarget_kinect(path, garments, frames=None, rest_frame=0):
         scene.frame_start, scene.frame_end = start, start + count - 1
         print(f"drove {len(by_bone)} bones of {target.name!r} from {path} ({count} frames, "
               f"{len(with_twist)} with twist from orientations)", file=sys.stderr)
-
-
-def _rows(rows):
-    """``[3, 4, 5, 9]`` -> ``3-5, 9``."""
-    out, start = [], rows[0]
-    for previous, current in zip(rows, rows[1:] + [None]):
-        if current != previous + 1:
-            out.append(f"{start}" if start == previous else f"{start}-{previous}")
-            start = current
-    return ", ".join(out[:8]) + (" ..." if len(out) > 8 else "")
 
 
 def source_armature(text):

@@ -82,18 +82,19 @@ def check_writable(path, overwrite):
         raise PipelineError(f"{path}: its folder {folder} cannot be written")
 
 
-def partial_name(path):
-    """Where ``path`` is written before it is complete: a hidden name in the same folder, renamed
-    to ``path`` at the end, so an interrupted run never leaves a partial file under the final name."""
+def partial_name(path, suffix=""):
+    """Where ``path`` is written before it is complete: a hidden name in the same folder (ending
+    in ``suffix``), renamed to ``path`` at the end, so an interrupted run never leaves a partial
+    file under the final name."""
     folder, name = os.path.split(os.path.abspath(path))
-    return os.path.join(folder, f".{name}.partial")
+    return os.path.join(folder, f".{name}.partial{suffix}")
 
 
 @contextmanager
-def written_whole(path):
+def written_whole(path, suffix=""):
     """The temporary path to write ``path`` to; renamed to ``path`` when the block ends normally,
     removed when it does not."""
-    temporary = partial_name(path)
+    temporary = partial_name(path, suffix)
     try:
         yield temporary
         os.replace(temporary, os.path.abspath(path))
@@ -105,6 +106,5 @@ def written_whole(path):
 def save_blend(path):
     """Save the open file to ``path`` whole (through ``written_whole``); Blender keeps the file it
     has open as it was named."""
-    with written_whole(path) as temporary:
-        bpy.ops.wm.save_as_mainfile(filepath=temporary + ".blend", copy=True)
-        os.replace(temporary + ".blend", temporary)
+    with written_whole(path, ".blend") as temporary:  # Blender saves a .blend under a .blend name
+        bpy.ops.wm.save_as_mainfile(filepath=temporary, copy=True)
