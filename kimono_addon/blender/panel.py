@@ -113,6 +113,10 @@ class KIMONO_PT_garment(bpy.types.Panel):
             box.prop(joint, "threshold")
             if settings.mode == "fitted":
                 box.prop(joint, "power")
+            row = box.row(align=True)
+            row.prop(joint, "distance", text="")
+            if joint.distance == "swing_twist":
+                row.prop(joint, "twist_weight")
             if joint.region and joint.region not in garment.vertex_groups:
                 box.label(text=f"Region {joint.region!r} is not a vertex group", icon="ERROR")
             for target in settings.targets:

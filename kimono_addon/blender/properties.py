@@ -10,6 +10,7 @@ from bpy.props import (
     StringProperty,
 )
 
+from ..core.database import DEFAULT_TWIST_WEIGHT
 from ..core.joints import DEFAULT_THRESHOLD
 from .drive import key_relay, native_backend, runtime
 from .guard import body_guard
@@ -64,6 +65,19 @@ class KimonoJoint(bpy.types.PropertyGroup):
         name="Power", description="Shepard power of the Shape-Aware mode (2 is Smooth's); Auto Powers picks "
         "the one with the least leave-one-out error",
         default=2.0, min=0.05, soft_max=8.0, precision=2, update=_changed,
+    )
+    distance: EnumProperty(
+        name="Distance", description="How the joint's pose is compared with its examples'",
+        items=[("rotation", "Whole Rotation", "The paper's D: the whole turn between the pose and an example, its "
+                "twist about the bone counted as much as where the bone points"),
+               ("swing_twist", "Swing and Twist", "Where the bone points counts fully, its twist about itself by the "
+                "Twist Weight: capture twists arms a lot that a sleeve barely shows")],
+        default="rotation", update=_changed,
+    )
+    twist_weight: FloatProperty(
+        name="Twist Weight", description="With Swing and Twist: how much the turn about the bone counts against "
+        "where it points (1: about as in Whole Rotation, 0: not at all)",
+        default=DEFAULT_TWIST_WEIGHT, min=0.0, max=100.0, soft_max=1.0, precision=3, update=_changed,
     )
 
 

@@ -2,6 +2,10 @@
 except where Blender offers no bulk access: vertex-group weights, read once at import)."""
 import numpy as np
 
+# A joint's settings that tune how it blends (besides its name, bone and region): what the
+# importer takes from a manifest, Mirror copies to the other side and Export writes.
+JOINT_TUNING = ("threshold", "power", "distance", "twist_weight")
+
 
 def vertex_positions(mesh):
     co = np.empty(len(mesh.vertices) * 3, dtype=np.float64)

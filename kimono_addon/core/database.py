@@ -10,6 +10,13 @@ import numpy as np
 
 from . import quaternion, ratios
 
+# How a joint measures the difference between its pose and an example's: ``rotation`` is the
+# paper's D over the whole rotation; ``swing_twist`` weighs the turn about the bone apart
+# (``quaternion.swing_twist_distance``), since capture twists the arm a lot that the garment
+# barely shows.
+DISTANCES = ("rotation", "swing_twist")
+DEFAULT_TWIST_WEIGHT = 0.25
+
 
 @dataclass(frozen=True)
 class Joint:
@@ -18,6 +25,8 @@ class Joint:
     threshold: float
     region: str = ""
     power: float = 2.0  # the Shepard power of mode ``fitted``
+    distance: str = "rotation"  # DISTANCES: the paper's D, or swing and twist weighed apart
+    twist_weight: float = DEFAULT_TWIST_WEIGHT  # of distance ``swing_twist``
 
 
 @dataclass(frozen=True)
@@ -62,6 +71,12 @@ class Database:
         bad = [j.name for j in self.joints if not (j.power > 0 and np.isfinite(j.power))]
         if bad:
             raise ValueError(f"joints {', '.join(bad)} need a positive power")
+        bad = [j.name for j in self.joints if j.distance not in DISTANCES]
+        if bad:
+            raise ValueError(f"joints {', '.join(bad)}: the distance must be one of {', '.join(DISTANCES)}")
+        bad = [j.name for j in self.joints if not (j.twist_weight >= 0 and np.isfinite(j.twist_weight))]
+        if bad:
+            raise ValueError(f"joints {', '.join(bad)} need a twist weight of 0 or more")
         self.examples = quaternion.as_unit(np.array([t.rotation for t in self.targets], dtype=float).reshape(-1, 4))
         target_joint = np.array([joint_index[t.joint] for t in self.targets], dtype=int)
         # Sorted copy: ``_order[k]`` is the database index of the k-th sorted target.
@@ -70,6 +85,10 @@ class Database:
         self._sorted_examples = self.examples[self._order]
         self._thresholds = np.array([self.joints[j].threshold for j in self._segment], dtype=float)
         self._powers = np.array([self.joints[j].power for j in self._segment], dtype=float)
+        # Sorted targets whose joint weighs swing and twist apart, and those joints' weights.
+        swing_twist = np.array([self.joints[j].distance == "swing_twist" for j in self._segment], dtype=bool)
+        self._swing_twist = swing_twist if swing_twist.any() else None
+        self._twist_weights = np.array([self.joints[j].twist_weight for j in self._segment], dtype=float)[swing_twist]
         used = np.unique(self._segment)
         self._used_joints = used
         self._starts = np.searchsorted(self._segment, used)
@@ -81,9 +100,30 @@ class Database:
         self._plain = [
             (self.joints[j].name, float(self.joints[j].threshold), _dot_bound(self.joints[j].threshold),
              [(int(k), *(float(v) for v in self.examples[k])) for k in self._order[self._segment == j]],
-             float(self.joints[j].power))
+             float(self.joints[j].power),
+             float(self.joints[j].twist_weight) if self.joints[j].distance == "swing_twist" else None)
             for j in used.tolist()
         ]
+
+    def _distances(self, inputs):
+        """Every sorted target's D from its joint's input (sorted order), each by its joint's distance."""
+        current = inputs[self._segment]
+        d = quaternion.unit_pose_distance(current, self._sorted_examples)
+        if self._swing_twist is not None:
+            mask = self._swing_twist
+            d[mask] = quaternion.unit_swing_twist_distance(current[mask], self._sorted_examples[mask], self._twist_weights)
+        return d
+
+    def _rest_distances(self, inputs):
+        """Each used joint's D from the rest pose (mode ``fitted``'s extra example)."""
+        current = inputs[self._used_joints]
+        rest = np.tile(quaternion.IDENTITY, (self._used_count, 1))
+        d = quaternion.unit_pose_distance(current, rest)
+        for i, j in enumerate(self._used_joints.tolist()):
+            joint = self.joints[j]
+            if joint.distance == "swing_twist":
+                d[i] = quaternion.unit_swing_twist_distance(current[i:i + 1], rest[i:i + 1], joint.twist_weight)[0]
+        return d
 
     def evaluate(self, rotations):
         """``rotations`` maps joint name to its current quaternion ``wxyz`` (any length but 0)."""
@@ -92,9 +132,9 @@ class Database:
             return Evaluation(np.zeros(0), np.zeros(0))
         inputs = quaternion.as_unit(np.array(
             [rotations[j.name] if i in self._used else quaternion.IDENTITY for i, j in enumerate(self.joints)], dtype=float))
-        d_sorted = quaternion.unit_pose_distance(inputs[self._segment], self._sorted_examples)
+        d_sorted = self._distances(inputs)
         if self.mode == "fitted":
-            rest = quaternion.unit_pose_distance(inputs[self._used_joints], np.tile(quaternion.IDENTITY, (self._used_count, 1)))
+            rest = self._rest_distances(inputs)
             r_sorted = _segment_shepard(d_sorted, self._thresholds, self._powers, self._segment_of_used,
                                         self._starts, self._used_count, rest)  # ratios.fitted_ratios
         else:
@@ -116,12 +156,23 @@ class Database:
         product rules out the others: ``D <= c`` needs ``|q.e| >= cos(sqrt(c))``.
         """
         result = [0.0] * len(self.targets)
-        for name, c, bound, examples, power in self._plain:
+        for name, c, bound, examples, power, twist_weight in self._plain:
             aw, ax, ay, az = (float(v) for v in rotations[name])
             norm = math.sqrt(aw * aw + ax * ax + ay * ay + az * az)
             if not (1e-12 <= norm < math.inf):
                 self.evaluate(rotations)  # raises the QuaternionError
             aw, ax, ay, az = aw / norm, ax / norm, ay / norm, az / norm
+            if twist_weight is not None:
+                # Swing and twist apart: the dot bound below holds for the whole rotation's D
+                # only, so every example gets its distance.
+                d = [_swing_twist(aw, ax, ay, az, bw, bx, by, bz, twist_weight) for _, bw, bx, by, bz in examples]
+                if self.mode == "fitted":
+                    r = _plain_shepard(d, c, power, _swing_twist(aw, ax, ay, az, 1.0, 0.0, 0.0, 0.0, twist_weight))
+                else:
+                    r = _plain_ratios(d, c, self.mode, self.fallback)
+                for example, ratio in zip(examples, r):
+                    result[example[0]] = ratio
+                continue
             dots = [abs(aw * bw + ax * bx + ay * by + az * bz) for _, bw, bx, by, bz in examples]
             if self.mode != "paper":  # all within reach: D <= max(c, 2 D_min)
                 nearest_half = math.acos(min(max(dots), 1.0))
@@ -151,12 +202,25 @@ class Database:
         return {
             "mode": self.mode,
             "fallback": self.fallback,
-            "joints": {j.name: {"bone": j.bone, "threshold": j.threshold, "region": j.region} for j in self.joints},
+            "joints": {j.name: {"bone": j.bone, "threshold": j.threshold, "region": j.region, "distance": j.distance,
+                                **({"twist_weight": j.twist_weight} if j.distance == "swing_twist" else {})}
+                       for j in self.joints},
             "targets": [
                 {"name": t.name, "joint": t.joint, "rotation_wxyz": [float(v) for v in self.examples[i]]}
                 for i, t in enumerate(self.targets)
             ],
         }
+
+
+def _swing_twist(aw, ax, ay, az, bw, bx, by, bz, twist_weight):
+    """``quaternion.unit_swing_twist_distance``, operation for operation, for two unit quaternions."""
+    w = aw * bw + ax * bx + ay * by + az * bz
+    vx = aw * bx - bw * ax - (ay * bz - az * by)
+    vy = aw * by - bw * ay - (az * bx - ax * bz)
+    vz = aw * bz - bw * az - (ax * by - ay * bx)
+    twist_half = math.atan2(abs(vy), abs(w))
+    swing_half = math.atan2(math.sqrt(vx * vx + vz * vz), math.sqrt(w * w + vy * vy))
+    return swing_half * swing_half + twist_weight * twist_half * twist_half
 
 
 def _half_angle(aw, ax, ay, az, bw, bx, by, bz):

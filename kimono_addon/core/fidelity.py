@@ -99,13 +99,18 @@ def joint_loo_errors(database, joint, deltas, weights, without=None):
 def example_differences(database, joint):
     """The pose differences between every two of ``joint``'s examples (each pair twice; empty
     below two examples): the spacing a joint's candidate thresholds or kernel widths follow."""
-    from .quaternion import pose_distance
+    from . import quaternion
 
-    q = np.array([t.rotation for t in database.targets if t.joint == joint], dtype=float).reshape(-1, 4)
+    q = quaternion.as_unit(np.array([t.rotation for t in database.targets if t.joint == joint], dtype=float).reshape(-1, 4))
     if len(q) < 2:
         return np.zeros(0)
-    d = pose_distance(q[:, None, :], q[None, :, :])
-    return d[~np.eye(len(q), dtype=bool)]
+    settings = next(j for j in database.joints if j.name == joint)
+    a, b = np.repeat(q, len(q), axis=0), np.tile(q, (len(q), 1))  # every ordered pair, as rows
+    if settings.distance == "swing_twist":  # the joint's own measure
+        d = quaternion.unit_swing_twist_distance(a, b, settings.twist_weight)
+    else:
+        d = quaternion.unit_pose_distance(a, b)
+    return d.reshape(len(q), len(q))[~np.eye(len(q), dtype=bool)]
 
 
 def candidate_thresholds(database, joint, count=48):

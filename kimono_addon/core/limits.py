@@ -9,6 +9,7 @@ MAX_FILE_BYTES = 256 * 2**20  # an OBJ or weights file, after decompression: 256
 MAX_VERTICES = 4_000_000  # vertices of one garment or shape: far beyond any garment, within memory
 MAX_COORDINATE = 1e5  # metres from the object's origin, after obj_scale: beyond it single precision loses millimetres
 OBJ_SCALE_RANGE = (1e-6, 1e6)
+TWIST_WEIGHT_RANGE = (0.0, 100.0)  # distance swing_twist's weight of the twist
 POWER_RANGE = (0.05, 100.0)  # mode fitted's Shepard power, as the garment's setting allows it
 MAX_THRESHOLD = 1e6
 

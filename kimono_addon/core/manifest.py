@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import limits, quaternion
+from .database import DEFAULT_TWIST_WEIGHT, DISTANCES
 from .joints import DEFAULT_THRESHOLD, KINECT_JOINTS
 from .obj_io import ObjError, read_bytes
 from .ratios import FALLBACKS, MODES
@@ -31,6 +32,8 @@ class JointSpec:
     region: str  # "" when the region is to be generated from skin weights
     power: float = 2.0  # mode "fitted"
     region_weights: str = ""  # absolute path of the region's weights (one per vertex), or ""
+    distance: str = "rotation"  # database.DISTANCES
+    twist_weight: float = DEFAULT_TWIST_WEIGHT  # of distance "swing_twist"
 
 
 @dataclass(frozen=True)
@@ -183,6 +186,15 @@ def _positive(spec, key, default, where, low=0.0, high=limits.MAX_THRESHOLD):
     return value
 
 
+def _twist_weight(spec, where):
+    low, high = limits.TWIST_WEIGHT_RANGE
+    value = _finite(spec.get("twist_weight", DEFAULT_TWIST_WEIGHT))
+    if value is None or not low <= value <= high:
+        raise ManifestError(f"{where}: twist_weight must be a number from {low:g} to {high:g}, "
+                            f"got {_short(spec.get('twist_weight'))}")
+    return value
+
+
 def _parse_joints(raw, path):
     if not isinstance(raw, dict) or not raw:
         raise ManifestError(f"{path}: 'joints' must be an object mapping joint names to {{'bone': ...}}")
@@ -200,6 +212,8 @@ def _parse_joints(raw, path):
             region=_name(spec["region"], f"{where}: region") if spec.get("region", "") != "" else "",
             power=_positive(spec, "power", 2.0, where, *limits.POWER_RANGE),
             region_weights=_relative_file(spec.get("region_weights", ""), path, f"{where}: region_weights"),
+            distance=_choice(spec, "distance", DISTANCES, where) or "rotation",
+            twist_weight=_twist_weight(spec, where),
         )
     return joints
 

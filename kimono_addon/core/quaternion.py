@@ -2,6 +2,8 @@
 
 Every function accepts a single quaternion of shape (4,) or a stack of shape (..., 4).
 """
+import math
+
 import numpy as np
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
@@ -154,6 +156,38 @@ def unit_pose_distance(a, b):
     vz = aw * bz - bw * az - (ax * by - ay * bx)
     half_angle = np.arctan2(np.sqrt(vx * vx + vy * vy + vz * vz), np.abs(w))
     return half_angle * half_angle
+
+
+def swing_twist_distance(qa, qb, twist_weight):
+    """A pose difference that weighs the turn about the bone apart from where it points: the
+    relative rotation ``r = qa^-1 qb`` split as ``r = swing * twist`` with the twist about the
+    bone's own axis (+Y in a Blender bone's space), and
+    ``D = (swing / 2)^2 + twist_weight * (twist / 2)^2``. The swing is the angle between where the
+    bone points at ``qa`` and at ``qb``. At ``twist_weight`` 1 it is close to ``pose_distance``
+    (equal for a pure swing or a pure twist); at 0 the twist does not count.
+
+    The readable form: the twist's half angle from ``r``'s ``w`` and ``y`` (the twist quaternion
+    is their normalisation), the swing's from the rest (``swing = r * twist^-1``)."""
+    r = multiply(conjugate(as_unit(qa)), as_unit(qb))
+    twist_half = math.atan2(abs(r[2]), abs(r[0]))  # of the two covers, the shorter turn
+    swing_w = math.hypot(r[0], r[2])  # the swing's w: |(r w, r y)|
+    swing_half = math.acos(min(1.0, swing_w))
+    return swing_half * swing_half + float(twist_weight) * twist_half * twist_half
+
+
+def unit_swing_twist_distance(a, b, twist_weight):
+    """``swing_twist_distance`` row by row for unit stacks (N, 4), ``twist_weight`` one or per
+    row: the relative rotation written out as in ``unit_pose_distance``; both half angles by
+    atan2, exact near 0 (the swing's vector part is ``(v_x, v_z)`` of ``r``)."""
+    aw, ax, ay, az = a.T
+    bw, bx, by, bz = b.T
+    w = aw * bw + ax * bx + ay * by + az * bz
+    vx = aw * bx - bw * ax - (ay * bz - az * by)
+    vy = aw * by - bw * ay - (az * bx - ax * bz)
+    vz = aw * bz - bw * az - (ax * by - ay * bx)
+    twist_half = np.arctan2(np.abs(vy), np.abs(w))
+    swing_half = np.arctan2(np.sqrt(vx * vx + vz * vz), np.sqrt(w * w + vy * vy))
+    return swing_half * swing_half + twist_weight * twist_half * twist_half
 
 
 def mirror_local_rotation(q, rest_source, rest_mirror):

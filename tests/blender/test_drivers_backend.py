@@ -10,6 +10,7 @@ import pytest
 from helpers import animate, key_writes
 
 from kimono_addon.blender.drive import key_relay, native_backend, runtime
+from kimono_addon.core import quaternion as qn
 from kimono_lab.example_garment import world_rotation_to_local
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -76,6 +77,23 @@ def test_drivers_equal_the_handler_on_every_frame(animated, mode, fallback):
     garment.kimono.mode = mode
     garment.kimono.fallback = fallback
     _assert_backends_agree(garment, range(1, 31))
+
+
+@pytest.mark.parametrize("mode", ["paper", "smooth"])
+def test_drivers_equal_the_handler_with_swing_and_twist(animated, mode):
+    garment, rig = animated.garment, animated.rig
+    garment.kimono.mode = mode
+    # The right arm twists about itself as it swings: the two distances part.
+    twisted = qn.multiply(world_rotation_to_local(rig, "RightArm", (0, 1, 0), -75), qn.from_axis_angle((0, 1, 0), 1.1))
+    animate(rig, "RightArm", [(1, world_rotation_to_local(rig, "RightArm", (0, 1, 0), 10)), (30, tuple(twisted))])
+    whole = _values_over(garment, range(1, 31))
+    for joint in garment.kimono.joints:
+        joint.distance, joint.twist_weight = "swing_twist", 0.3
+    _assert_backends_agree(garment, range(1, 31))
+    for fcurve in _our_drivers(garment):
+        assert fcurve.driver.is_simple_expression and len(fcurve.driver.expression) <= 255, fcurve.driver.expression
+    apart = _values_over(garment, range(1, 31))
+    assert max(abs(a[n] - b[n]) for a, b in zip(whole, apart) for n in a) > 1e-3, "the distance setting changed nothing"
 
 
 def test_every_expression_is_simple_and_short(animated):

@@ -278,9 +278,11 @@ def test_mirror_targets_match_the_other_sides_authored_ones(example):
     garment = example.garment
     authored = {t.name: (tuple(t.rotation), scene_data.key_positions(garment.data.shape_keys.key_blocks[t.name]))
                 for t in garment.kimono.targets if "Left" in t.joint}
-    garment.kimono.joints["ShoulderRight"].power = 0.5
+    right = garment.kimono.joints["ShoulderRight"]
+    right.power, right.distance, right.twist_weight = 0.5, "swing_twist", 0.125
     assert bpy.ops.kimono.mirror_targets(source="Right") == {"FINISHED"}
-    assert garment.kimono.joints["ShoulderLeft"].power == 0.5  # the joint's settings come along
+    left = garment.kimono.joints["ShoulderLeft"]  # the joint's settings come along
+    assert (left.power, left.distance, left.twist_weight) == (0.5, "swing_twist", 0.125)
     for name, (rotation, positions) in authored.items():
         target = garment.kimono.targets[name]
         assert target.source == f"mirror:{name.replace('Left', 'Right')}"

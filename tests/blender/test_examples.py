@@ -195,6 +195,8 @@ def test_export_database_round_trips_through_the_importer(example, tmp_path, spa
     from kimono_lab import example_garment
 
     assert example.import_targets() == {"FINISHED"}
+    elbow = example.garment.kimono.joints["ElbowRight"]
+    elbow.distance, elbow.twist_weight = "swing_twist", 0.5
     animate_t_to_a(example.rig)
     frames = range(1, 49, 3)
     shapes, values = _keys_and_values(example.garment, frames)
@@ -208,6 +210,8 @@ def test_export_database_round_trips_through_the_importer(example, tmp_path, spa
     rig, garment = example_garment.build_example_scene()
     bpy.context.view_layer.objects.active = garment
     assert bpy.ops.kimono.import_targets(filepath=str(folder / "manifest.json")) == {"FINISHED"}
+    elbow = garment.kimono.joints["ElbowRight"]
+    assert (elbow.distance, elbow.twist_weight) == ("swing_twist", 0.5)  # the joint's distance travels too
     animate_t_to_a(rig)
     again, again_values = _keys_and_values(garment, frames)
     assert set(again) == set(shapes)

@@ -99,7 +99,8 @@ def test_describe():
     assert described["mode"] == "smooth"
     assert described["fallback"] == "rest"
     assert list(described["joints"]) == ["ShoulderRight", "ElbowRight", "HandLeft"]
-    assert described["joints"]["ShoulderRight"] == {"bone": "RightArm", "threshold": 0.05, "region": "ShoulderRight"}
+    assert described["joints"]["ShoulderRight"] == {"bone": "RightArm", "threshold": 0.05, "region": "ShoulderRight",
+                                                    "distance": "rotation"}
     assert described["joints"]["ElbowRight"]["region"] == ""
     assert [t["name"] for t in described["targets"]] == [t.name for t in TARGETS]
     assert [t["joint"] for t in described["targets"]] == [t.joint for t in TARGETS]

@@ -200,6 +200,11 @@ BAD_JOINTS = [
     (with_joint(threshold=True), ["ShoulderRight", "threshold", "True"]),
     (with_joint(power=0), ["ShoulderRight", "power", "0"]),
     (with_joint(power="0.5"), ["ShoulderRight", "power", "'0.5'"]),
+    (with_joint(distance="swing"), ["ShoulderRight", "distance", "'swing'", "swing_twist"]),
+    (with_joint(distance=["swing_twist"]), ["ShoulderRight", "distance"]),
+    (with_joint(twist_weight=-1), ["ShoulderRight", "twist_weight", "-1"]),
+    (with_joint(twist_weight="0.5"), ["ShoulderRight", "twist_weight", "'0.5'"]),
+    (with_joint(twist_weight=float("inf")), ["ShoulderRight", "twist_weight", "inf"]),
     (with_joint(bone=""), ["ShoulderRight", "bone", "''"]),
     (with_joint(bone=None), ["ShoulderRight", "bone", "None"]),
     (with_joint(region=3), ["ShoulderRight", "region", "3"]),
@@ -315,6 +320,14 @@ def test_mode_fitted_and_a_joints_power(write):
     data["joints"]["ElbowRight"]["power"] = 0.5
     loaded = mf.load(write(data))
     assert loaded.mode == "fitted" and loaded.joints["ElbowRight"].power == 0.5
+
+
+def test_a_joints_distance(write):
+    data = full_example()
+    data["joints"]["ElbowRight"].update(distance="swing_twist", twist_weight=0.1)
+    loaded = mf.load(write(data))
+    assert loaded.joints["ElbowRight"].distance == "swing_twist" and loaded.joints["ElbowRight"].twist_weight == 0.1
+    assert loaded.joints["ShoulderRight"].distance == "rotation"  # the paper's D unless asked
 
 
 def test_region_weights_are_a_file_beside_the_manifest(write, tmp_path):

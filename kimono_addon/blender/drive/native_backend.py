@@ -150,11 +150,30 @@ def _channel_variables(armature, bone):
     return variables
 
 
+def _linear(coefficients):
+    """``w*a+x*b+y*c+z*d`` of the bone's channels, the zero terms left out."""
+    terms = [f"{n}*{_number(c)}" for n, c in zip("wxyz", coefficients) if c != 0.0]
+    return "+".join(terms).replace("+-", "-") or "0"
+
+
 def _distance_expression(example):
     """``D = ||log(q^-1 e)||^2 = acos(|q.e| / |q|)^2`` for a unit example ``e``."""
-    terms = [f"{n}*{_number(c)}" for n, c in zip("wxyz", example) if c != 0.0]
-    dot = "+".join(terms).replace("+-", "-") or "0"
-    return f"pow(acos(min(abs({dot})/sqrt(w*w+x*x+y*y+z*z),1)),2)"
+    return f"pow(acos(min(abs({_linear(example)})/sqrt(w*w+x*x+y*y+z*z),1)),2)"
+
+
+def _swing_twist_distance(build, k, example, twist_weight, channels):
+    """``quaternion.swing_twist_distance`` of example ``k`` as drivers. A driver's value is kept
+    in single precision, and the swing is the acos of a number near 1 at small angles: from the
+    relative rotation's components, rounded to floats, it would be off by a third of a degree.
+    So each driver hands on an angle's square or an angle: the paper's D ``h`` (the whole turn's
+    half angle, squared; one expression), the twist's ``t = atan2(|r_y|, |r_w|)`` (a ratio: no need to normalise ``q``),
+    and, since ``cos sqrt(h) = cos(swing / 2) cos t``, ``D = acos(cos sqrt(h) / cos t)^2 + weight * t^2``."""
+    ew, ex, ey, ez = (float(v) for v in example)
+    whole = build.computed(f"h_{k}", _distance_expression(example), channels)
+    relative_w, relative_y = _linear((ew, ex, ey, ez)), _linear((-ey, -ez, ew, ex))
+    twist = build.computed(f"t_{k}", f"atan2(abs({relative_y}),abs({relative_w}))", channels)
+    return build.computed(f"d_{k}", f"pow(acos(min(cos(sqrt(h))/cos(t),1)),2)+{_number(twist_weight)}*t*t",
+                          [("h", whole), ("t", twist)])
 
 
 def compile_drivers(garment):
@@ -186,7 +205,10 @@ def compile_drivers(garment):
                 raise ValueError(f"bone {joint.bone!r} of joint {joint.name} is not in armature {armature.name!r}")
             threshold = build.value(f"c_{j}", joint.threshold)
             channels = _channel_variables(armature, joint.bone)
-            d = {k: build.computed(f"d_{k}", _distance_expression(examples[k]), channels) for k in members}
+            if joint.distance == "swing_twist":
+                d = {k: _swing_twist_distance(build, k, examples[k], joint.twist_weight, channels) for k in members}
+            else:
+                d = {k: build.computed(f"d_{k}", _distance_expression(examples[k]), channels) for k in members}
             c = ("c", threshold)
             similar = {}
             if database.mode == "paper":

@@ -117,7 +117,7 @@ def is_driven(obj):
 def database_of(garment):
     """Build the garment's ``Database`` from its saved settings (raises ValueError when they are inconsistent)."""
     settings = garment.kimono
-    joints = [Joint(j.name, j.bone, j.threshold, j.region, j.power) for j in settings.joints]
+    joints = [Joint(j.name, j.bone, j.threshold, j.region, j.power, j.distance, j.twist_weight) for j in settings.joints]
     targets = [Target(t.name, t.joint, tuple(t.rotation)) for t in settings.targets]
     return Database(joints, targets, settings.mode, settings.fallback)
 

@@ -59,7 +59,8 @@ def export_database(garment, folder, space="posed", overwrite=False):
         os.makedirs(os.path.join(staging, "regions"))
         regions, region_files = {}, set()
         for joint in settings.joints:
-            entry = manifest["joints"][joint.name] = {"bone": joint.bone, "threshold": joint.threshold, "power": joint.power}
+            entry = manifest["joints"][joint.name] = {"bone": joint.bone, "threshold": joint.threshold, "power": joint.power,
+                                                      "distance": joint.distance, "twist_weight": joint.twist_weight}
             if joint.region and joint.region in garment.vertex_groups:
                 # The region travels with the delivery: its weights, one per vertex.
                 relative = regions.get(joint.region)

@@ -262,7 +262,9 @@ def _store_settings(garment, plan):
         settings.fallback = plan.manifest.fallback
     for spec in plan.manifest.joints.values():
         joint = settings.joints.get(spec.name) or settings.joints.add()
-        joint.name, joint.bone, joint.threshold, joint.power = spec.name, spec.bone, spec.threshold, spec.power
+        joint.name, joint.bone = spec.name, spec.bone
+        for setting in scene_data.JOINT_TUNING:
+            setattr(joint, setting, getattr(spec, setting))
         joint.region = plan.regions[spec.name]
     for spec, _ in plan.shapes:
         target = settings.targets.get(spec.name) or settings.targets.add()

@@ -65,7 +65,8 @@ def mirror_targets(garment, source_side="Right", tolerance=None):
             mirrored_regions.add(region)
         mirrored = settings.joints.get(other_joint) or settings.joints.add()
         mirrored.name, mirrored.bone, mirrored.threshold, mirrored.region = other_joint, other_bone, joint.threshold, region
-        mirrored.power = joint.power
+        for setting in scene_data.JOINT_TUNING:
+            setattr(mirrored, setting, getattr(joint, setting))
         name = mirror_name(target.name)
         if name == target.name:
             name = f"{target.name}_mirror"
