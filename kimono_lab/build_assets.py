@@ -13,7 +13,6 @@ shapes, manifest, base.blend) deterministically with headless Blender (bpy wheel
 import argparse
 import gzip
 import json
-import math
 import os
 import sys
 import tempfile
@@ -21,9 +20,9 @@ import time
 
 import bpy
 import numpy as np
-from mathutils import Quaternion
 
 from kimono_addon.blender import scene_data
+from kimono_addon.core import obj_io
 
 from .assets import body as bodylib
 from .assets import kimono as kimonolib
@@ -223,31 +222,69 @@ def export_obj(ob, gz_path):
 
 
 def simulate_pose(name, pose, quality, rel_path):
-    """Open base.blend, animate rest -> pose, simulate, export.  pose: {bone: Quaternion}."""
+    """Open base.blend, simulate the kimono from its rest drape into ``pose`` ({bone: wxyz})
+    with the add-on's own Simulate Examples (``simulate.settling``: its cloth, its settling
+    test) pinned by the ``Pin`` group, and write the settled, posed shape to ``rel_path``
+    (Y up like Blender's OBJ exporter, 0.1 mm: what a cloth simulation can promise, and it
+    compresses to about half of micrometres)."""
+    from kimono_addon.blender.examples import simulate
+
     bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
-    arm = bpy.data.objects["Armature"]
-    body = bpy.data.objects["Body"]
-    ob = bpy.data.objects["Kimono"]
-    big = max(math.degrees(q.angle) for q in pose.values()) > LARGE_ANGLE + 1e-6
-    move = MOVE_FRAMES_LARGE if big else MOVE_FRAMES
-    n = move + HOLD_FRAMES
-    for pb in arm.pose.bones:
-        pb.rotation_mode = "QUATERNION"
-    for bn, q in pose.items():
-        pb = arm.pose.bones[bn]
-        pb.rotation_quaternion = (1, 0, 0, 0)
-        pb.keyframe_insert("rotation_quaternion", frame=1)
-        pb.rotation_quaternion = q
-        pb.keyframe_insert("rotation_quaternion", frame=1 + move)
-    sim.ensure_collision(body)
-    sim.add_cloth(ob, quality=quality, frame_end=n)
+    arm, body, ob = bpy.data.objects["Armature"], bpy.data.objects["Body"], bpy.data.objects["Kimono"]
     t = time.time()
-    co, res, hist = sim.run(bpy, ob, n, log=None)
-    export_obj(ob, os.path.join(OUT, rel_path))
-    log(f"  {name:22s} {n} frames in {time.time() - t:5.1f} s, residual "
-        f"{res * 1000:5.2f} mm/frame max, {sim.run.last_p95 * 1000:4.2f} p95 "
-        f"(peak {max(hist) * 1000:5.1f})")
-    return res, sim.run.last_p95
+    steps = []
+    posed = simulate.run(simulate.settling(ob, arm, {b: tuple(q) for b, q in pose.items()}, body, ["Pin"], quality, name),
+                         lambda frame, frames: steps.append(frames))
+    sizes, corners = scene_data.face_topology(ob.data)
+    y_up = np.stack([posed[:, 0], posed[:, 2], -posed[:, 1]], axis=1)
+    gz_write(os.path.join(OUT, rel_path), obj_io.format_obj(y_up, sizes, corners, decimals=4))
+    log(f"  {name:22s} {len(steps)} frames in {time.time() - t:5.1f} s")
+    return len(steps), round(time.time() - t, 1)
+
+
+def real_rotations():
+    """Per frame, the local rotations of the four arm bones of base.blend's armature following
+    the sample clip, as ``evaluate`` reads them: (frame numbers, {bone: (N, 4)})."""
+    from kimono_addon.blender.drive import pose_reading
+    from kimono_addon.blender.pipeline import motion, scene
+
+    scene.ensure_registered()
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+    garment, arm = bpy.data.objects["Kimono"], bpy.data.objects["Armature"]
+    garment.kimono.armature = arm
+    motion.retarget_bvh(os.path.join(ROOT, "assets", "mocap", poselib.REAL_CLIP), 0.056, [garment])
+    sc = bpy.context.scene
+    frames = list(range(sc.frame_start, sc.frame_end + 1))
+    rotations = {b: [] for b in poselib.REAL_BONES}
+    for frame in frames:
+        sc.frame_set(frame)
+        evaluated = arm.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        for b in rotations:
+            rotations[b].append(pose_reading.local_rotation(evaluated, b))
+    return frames, {b: np.array(v) for b, v in rotations.items()}
+
+
+def build_real_validation(quality, redo=False):
+    """validation_real.json and its shapes: ``poselib.real_validation`` of the sample clip, each
+    simulated unless its file is there already (so a long build resumes where it stopped)."""
+    frames, rotations = real_rotations()
+    poses = poselib.real_validation(rotations, frames)
+    document = poselib.validation_json(poses)
+    document["note"] = (f"Poses of real capture ({poselib.REAL_CLIP}, frames picked by kimono_lab.assets.poses."
+                        "spread_frames) that are NOT in manifest.json; bones not listed are at rest. "
+                        "Quaternions: pose_bone.rotation_quaternion (w x y z).")
+    with open(os.path.join(OUT, "validation_real.json"), "w") as fh:
+        json.dump(document, fh, indent=1)
+        fh.write("\n")
+    report_path = os.path.join(OUT, "build_report.json")
+    report = json.load(open(report_path)) if os.path.exists(report_path) else {}
+    for pose in poses:
+        if not redo and os.path.exists(os.path.join(OUT, pose["shape"])):
+            log(f"  {pose['name']}: made already")
+            continue
+        frames_used, seconds = simulate_pose(pose["name"], pose["pose"], quality, pose["shape"])
+        report.setdefault("real_validation", {})[pose["name"]] = dict(quality=quality, frames=frames_used, seconds=seconds)
+        write_report(report_path, report)
 
 
 def q_list(q):
@@ -266,9 +303,16 @@ def main():
     ap.add_argument("--refresh-base", action="store_true",
                     help="only make the eri's colour edge and the bone weights again in the existing "
                          "base.blend (see refresh_base)")
+    ap.add_argument("--real-validation", action="store_true",
+                    help="only the validation poses from real capture (validation_real.json): pick them "
+                         "from the sample clip and simulate those whose shape is missing (resumable)")
+    ap.add_argument("--redo", action="store_true", help="with --real-validation: simulate every pose again")
     a = ap.parse_args()
     if a.refresh_base:
         refresh_base()
+        return
+    if a.real_validation:
+        build_real_validation(a.quality, a.redo)
         return
 
     if a.from_anny_wheel:
@@ -304,20 +348,16 @@ def main():
         with open(os.path.join(OUT, "validation.json"), "w") as fh:
             json.dump(vj, fh, indent=1)
             fh.write("\n")
-        res = report.setdefault("residual_mm", {})
         jobs = [(t["name"], t["pose"], t["shape"]) for t in targets] + \
                [(v["name"], v["pose"], v["shape"]) for v in valid]
         log(f"simulating {len(jobs)} shapes ({a.quality}, {MOVE_FRAMES}+{HOLD_FRAMES} frames)")
         for name, pose, shape in jobs:
             if a.only and name not in a.only:
                 continue
-            r, r95 = simulate_pose(name, {b: Quaternion(q) for b, q in pose.items()},
-                                   a.quality, shape)
-            res[name] = round(r * 1000, 3)
-            report.setdefault("residual_p95_mm", {})[name] = round(r95 * 1000, 3)
+            frames, seconds = simulate_pose(name, pose, a.quality, shape)
+            report.setdefault("frames_used", {})[name] = frames
+            report.setdefault("seconds", {})[name] = seconds
             write_report(report_path, report)
-        if res:
-            report["residual_mm_max"] = max(res.values())
         if not a.only and not a.skip_base:
             report["build_seconds_without_renders"] = round(time.time() - T0, 1)
         write_report(report_path, report)

@@ -122,7 +122,52 @@ def validation_json(valid):
         "rest_shape": "kimono_rest.obj.gz",
         "note": "Poses of the T->A motion that are NOT in manifest.json; bones not listed "
                 "are at rest.  Quaternions: pose_bone.rotation_quaternion (w x y z).",
-        "poses": [{"name": v["name"], "shape": v["shape"], "angles_deg": v["angles_deg"],
+        "poses": [{"name": v["name"], "shape": v["shape"],
+                   **{k: v[k] for k in ("angles_deg", "source") if k in v},
                    "pose": {b: {"quaternion": q} for b, q in v["pose"].items()}}
                   for v in valid],
     }
+
+
+# Validation poses from real capture: frames of the sample clip, retargeted onto the sample
+# armature the way ``evaluate`` reads them (the four arm bones; the others at rest).
+REAL_CLIP = "cmu_01_01.bvh"
+REAL_BONES = ("LeftArm", "RightArm", "LeftForeArm", "RightForeArm")
+REAL_COUNT = 14
+
+
+def spread_frames(rotations, count):
+    """``count`` frame indices of ``rotations`` (bone -> (N, 4) ``wxyz``) as unlike each other and
+    the rest pose as the clip allows: one at a time, the frame whose nearest pose among those
+    picked (and rest) is farthest, a pose's distance being its largest bone turn. Deterministic
+    (ties: the earliest frame)."""
+    import numpy as np
+
+    from kimono_addon.core import quaternion as qn
+
+    stack = np.stack([qn.as_unit(np.asarray(rotations[b], dtype=float)) for b in sorted(rotations)], axis=1)
+
+    def turns_to(q):  # (N,) largest bone turn from every frame to pose q (bones, 4), degrees
+        dots = np.abs(np.einsum("nbk,bk->nb", stack, q))
+        return np.degrees(2.0 * np.arccos(np.clip(dots, -1.0, 1.0))).max(axis=1)
+
+    nearest = turns_to(np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (stack.shape[1], 1)))
+    picked = []
+    for _ in range(min(int(count), len(stack))):
+        frame = int(np.argmax(nearest))
+        picked.append(frame)
+        nearest = np.minimum(nearest, turns_to(stack[frame]))
+    return sorted(picked)
+
+
+def real_validation(rotations, frame_numbers, count=REAL_COUNT):
+    """The real-capture validation poses: ``spread_frames`` of ``rotations`` (bone -> per-frame
+    ``wxyz``), named by their clip frame (``frame_numbers``)."""
+    out = []
+    for index in spread_frames(rotations, count):
+        frame = int(frame_numbers[index])
+        name = f"R{frame:04d}"
+        pose = {b: _ql(rotations[b][index]) for b in REAL_BONES}
+        out.append(dict(name=name, pose=pose, shape=f"validation/{name}.obj.gz",
+                        source=f"{REAL_CLIP} frame {frame} (retargeted at 24 fps)"))
+    return out

@@ -21,6 +21,7 @@ from . import capture, cloth
 
 PIN_GROUP = "KimonoSimulatePin"  # the named pin groups, combined, while a simulation runs
 MAX_STEP = 0.25  # metres a vertex may move in one frame before the cloth counts as exploded
+EASY_TURN = 70.0  # degrees a bone turns in the preset's move frames; larger turns take longer
 
 
 def check_inputs(garment, joint_name, body, pins):
@@ -55,37 +56,64 @@ def nearest_example(garment, joint_name, rotation, exclude=()):
     return candidates[int(index[0])] if degrees[0] < rest_degrees - 1e-7 else None
 
 
-def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, start=None):
+def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, start=None, pose=None):
     """Step by step (yields ``(frame, frames)``), simulate ``garment`` into ``rotation`` of
     ``joint_name``'s bone and return, as the generator's value, the example's rest-space
     positions (V, 3). Raises ``ExampleFailure`` naming the example when the cloth explodes.
 
     ``start``: (name, rotation) of an example of the joint to start from instead of the rest
     drape (``nearest_example``): the cloth begins in that example's settled shape at its pose, so
-    it travels less and the bone's move takes frames in proportion to the turn left."""
+    it travels less and the bone's move takes frames in proportion to the turn left.
+    ``pose``: other bones' rotations (bone -> ``wxyz``) held with the joint's, as the manifest's
+    ``pose`` of an example made with, say, the elbow bent."""
     joint = check_inputs(garment, joint_name, body, pins)
-    preset = cloth.QUALITY[quality]
     rotation = tuple(qn.as_unit(rotation))
     name = name or joint_name
-    armature = garment.kimono.armature
-    origin = np.array([1.0, 0.0, 0.0, 0.0]) if start is None else np.array(qn.as_unit(start[1]))
-    full_turn = max(qn.angle(np.array(rotation)), 1e-9)
-    turn = qn.angle(qn.multiply(qn.conjugate(origin), np.array(rotation)))
-    move = preset.move_frames if start is None else max(2, int(math.ceil(preset.move_frames * min(1.0, turn / full_turn))))
+    full = dict(pose or {})
+    full[joint.bone] = rotation
+    posed = yield from settling(garment, garment.kimono.armature, full, body, pins, quality, name,
+                                start=start and (start[0], {joint.bone: start[1]}), region=_region(garment, joint))
+    return capture.to_rest(garment, full, posed, name)
+
+
+def settling(garment, armature, pose, body, pins=(), quality="draft", name="shape", start=None, region=None):
+    """Step by step (yields ``(frame, frames)``), move ``armature``'s bones from rest into
+    ``pose`` (bone -> ``wxyz``) with ``garment`` as cloth on ``body``, let it settle, and return
+    its posed positions (V, 3), garment object space. What Simulate Examples and the sample's
+    asset build both simulate with; nothing of the scene is changed after.
+
+    ``start``: (shape key, {bone: rotation}): begin in that key's shape at those rotations.
+    ``region``: the vertices (bool mask) whose settling ends the run; all by default. The bones
+    take the preset's move frames for a turn of up to ``EASY_TURN`` degrees, and longer in
+    proportion beyond: a forearm swung far in a short time snags its sleeve on the hand."""
+    preset = cloth.QUALITY[quality]
+    pose = {bone: np.array(qn.as_unit(q)) for bone, q in pose.items()}
+    missing = [b for b in pose if armature.pose.bones.get(b) is None]
+    if missing:
+        raise capture.ExampleFailure(f"{name!r}: armature {armature.name!r} has no bone {missing[0]!r}")
+    origins = {bone: np.array(qn.as_unit((start[1] if start else {}).get(bone, qn.IDENTITY))) for bone in pose}
+    turn = max((qn.angle(qn.multiply(qn.conjugate(origins[b]), q)) for b, q in pose.items()), default=0.0)
+    full_turn = max((qn.angle(q) for q in pose.values()), default=0.0)
+    move = max(1.0, math.degrees(full_turn) / EASY_TURN) * preset.move_frames
+    if start is not None:
+        move *= min(1.0, turn / max(full_turn, 1e-9))
+    move = max(2, int(math.ceil(move)))
     frames = 1 + move + preset.hold_frames
     with _simulating(garment, armature, body, pins, quality, frames) as scene:
-        bone = armature.pose.bones[joint.bone]
+        bones = {b: armature.pose.bones[b] for b in pose}
         if start is not None:
             # The cloth starts in the example's settled shape: its key stays at 1 throughout
             # (changing a key during the simulation would throw the cloth's cache away), and
             # the cloth's own lengths come from the Basis.
             garment.data.shape_keys.key_blocks[start[0]].value = 1.0
         size = float(np.ptp(_positions(garment, scene), axis=0).max())
-        region = _region(garment, joint)
+        if region is None or not np.any(region):
+            region = np.ones(len(garment.data.vertices), dtype=bool)
         previous, calm = None, 0
         for frame in range(1, frames + 1):
             t = min(1.0, (frame - 1) / move)
-            bone.rotation_quaternion = _slerp(origin, np.array(rotation), _ease(t))
+            for b, bone in bones.items():
+                bone.rotation_quaternion = _slerp(origins[b], pose[b], _ease(t))
             scene.frame_set(frame)
             positions = _positions(garment, scene)
             steps = np.zeros(1) if previous is None else np.sqrt(((positions - previous) ** 2).sum(1))
@@ -96,12 +124,11 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
                                              "closer to rest")
             previous = positions
             yield frame, frames
-            if t >= 1.0:  # the pose is reached: settle until the joint's region stops moving
+            if t >= 1.0:  # the pose is reached: settle until the region stops moving
                 calm = calm + 1 if typical * 1000.0 < preset.settle_mm else 0
                 if calm >= preset.settle_frames and frame - 1 - move >= preset.min_hold_frames:
                     break
-        posed = previous
-    return capture.to_rest(garment, {joint.bone: rotation}, posed, name)
+    return previous
 
 
 def making_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, from_nearest=False):
