@@ -2,16 +2,21 @@
 
     python scripts/accuracy.py [--out bench/accuracy.json] [--heatmap docs/accuracy_heatmap.png]
 
-Two sets of ground truth, neither of which the prediction has seen:
+Three sets of ground truth, none of which the prediction has seen:
 
 * **validation**: the poses of ``assets/kimono/validation.json`` (both arms, elbows bent; not in
   the database), and apart from them the rest T-pose (``t_pose``), whose truth is the draped
   base mesh;
+* **real**: the poses of ``assets/kimono/validation_real.json``, frames of real capture (the
+  four arm bones as ``evaluate`` reads them), simulated the same way;
 * **leave-one-out**: each of the manifest's targets, predicted at its own pose by the database
   without it (its key held at 0).
 
 Ways: ``skinning`` (every key 0), ``nearest`` (each joint's nearest example alone), ``paper``,
-``smooth``, both with the thresholds ``kimono_addon.core.fidelity.auto_thresholds`` picks
+``smooth``, ``nearest_swing_twist``, ``paper_swing_twist`` and ``smooth_swing_twist`` (the same
+with every joint's distance ``swing_twist`` at ``SWING_TWIST_WEIGHT``; ``paper_swing_twist_cv``
+on the real poses: the weight of ``TWIST_WEIGHTS`` best on the other real poses), ``paper`` and
+``smooth`` with the thresholds ``kimono_addon.core.fidelity.auto_thresholds`` picks
 (``paper_auto``, ``smooth_auto``), and ``smooth_rest``: ``smooth`` with the rest pose added to
 every joint as a 0th example whose shape is the base mesh (a measured what-if, not a mode).
 ``fitted_cv``: mode ``fitted`` (shape-aware: the rest pose as an example), each joint's Shepard
@@ -56,7 +61,14 @@ import numpy as np
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 ASSETS = os.path.join(REPO, "assets", "kimono")
-WAYS = ("skinning", "nearest", "paper", "smooth", "paper_auto", "smooth_auto", "smooth_rest")
+WAYS = ("skinning", "nearest", "paper", "smooth", "paper_auto", "smooth_auto", "smooth_rest",
+        "nearest_swing_twist", "paper_swing_twist", "smooth_swing_twist")
+# Distance swing_twist on every joint: the ways above at SWING_TWIST_WEIGHT, and the paper's
+# ratios at each of TWIST_WEIGHTS (the sweep the sample's setting is read off), and
+# ``paper_swing_twist_cv``: per real pose, the weight best on the other real poses.
+TWIST_WEIGHTS = (0.0, 0.05, 0.1, 0.25, 0.5, 1.0)
+SWING_TWIST_WEIGHT = 0.1
+SETS = ("t_pose", "validation", "real", "leave_one_out")
 FITTED = ("fitted_cv", "fitted_one_cv", "fitted_auto")  # mode fitted: see the docstring
 WHAT_IFS = ("rbf_loo", "fitted_scales")  # kimono_lab.kernels: see the docstring
 # fidelity.auto_regions: the ratios' mode, and whether the fit keeps each vertex's total (see the docstring)
@@ -190,6 +202,11 @@ def main(argv=None):
         for mode in ("paper", "smooth"):
             databases[mode] = Database(base_db.joints, base_db.targets, mode, "nearest")
         databases["nearest"] = fits.nearest_only(databases["paper"])
+        for mode in ("paper", "smooth"):
+            databases[f"{mode}_swing_twist"] = fits.with_swing_twist(databases[mode], SWING_TWIST_WEIGHT)
+        databases["nearest_swing_twist"] = fits.nearest_only(databases["paper_swing_twist"])
+        sweep_dbs = {w: fits.with_swing_twist(databases["paper"], w) for w in TWIST_WEIGHTS}
+        sweep = {}  # (set, pose) -> {weight: per-vertex errors}
         chosen = {}
         for mode in ("paper", "smooth"):
             picked = fidelity.auto_thresholds(databases[mode], deltas, weights)
@@ -224,6 +241,14 @@ def main(argv=None):
                 continue
             bones = {b: tuple(r["quaternion"]) for b, r in pose["pose"].items()}
             cases.append(("validation", pose["name"], bones, read_truth(path), None))
+        real_path = os.path.join(ASSETS, "validation_real.json")
+        for pose in (json.load(open(real_path))["poses"] if os.path.isfile(real_path) else []):
+            path = os.path.join(ASSETS, pose["shape"])
+            if not os.path.isfile(path):
+                missing.append(pose["name"])
+                continue
+            bones = {b: tuple(r["quaternion"]) for b, r in pose["pose"].items()}
+            cases.append(("real", pose["name"], bones, read_truth(path), None))
         names = [t.name for t in base_db.targets]
         for entry in manifest["targets"]:
             bones = {b: tuple(r["quaternion"]) for b, r in entry.get("pose", {}).items()}
@@ -232,8 +257,8 @@ def main(argv=None):
             cases.append(("leave_one_out", entry["name"], bones, read_truth(os.path.join(ASSETS, entry["shape"])),
                           names.index(entry["name"])))
 
-        errors = {s: {w: [] for w in WAYS + FITTED + WHAT_IFS + tuple(REGION_WAYS) + ("own",)}
-                  for s in ("t_pose", "validation", "leave_one_out")}
+        errors = {s: {w: [] for w in WAYS + FITTED + WHAT_IFS + tuple(REGION_WAYS) + ("own", "paper_swing_twist_cv")}
+                  for s in SETS}
         fitted_dbs = {p: fits.with_power(databases["smooth"], p) for p in fidelity.POWERS}
         stored = {}  # (set, pose) -> (base, columns, truth, ratios by power): for the shape-aware fit
         per_pose = []
@@ -261,6 +286,9 @@ def main(argv=None):
                 if name == args.heatmap_pose:
                     heat = heat or {}
                     heat[way] = e
+            if held_out is None:
+                sweep[(set_name, name)] = {w: fidelity.vertex_errors(fidelity.blend(base, cols, db.evaluate(rotations).ratios),
+                                                                     truth) for w, db in sweep_dbs.items()}
             ratios_by_power = {power: (fidelity.ratios_without(fitted_dbs[power], held_out, rotations) if held_out is not None
                                        else fitted_dbs[power].evaluate(rotations).ratios) for power in fidelity.POWERS}
             stored[(set_name, name)] = (base, np.asarray(cols, dtype=np.float32), truth, ratios_by_power)
@@ -297,6 +325,16 @@ def main(argv=None):
             for c in cases:
                 if c[0] != "validation":
                     errors[c[0]][way].append(fitted_errors((c[0], c[1]), overall[way]))
+        # The twist weight per real pose, chosen on the others (cross-validation over poses).
+        names_r = [c[1] for c in cases if c[0] == "real"]
+        twist_cv = {}
+        for n in names_r:
+            others = [m for m in names_r if m != n] or names_r
+            twist_cv[n] = min(TWIST_WEIGHTS, key=lambda w: np.mean([np.mean(sweep[("real", m)][w][sleeves]) for m in others]))
+            errors["real"]["paper_swing_twist_cv"].append(sweep[("real", n)][twist_cv[n]])
+        twist_scores = {s: {str(w): float(np.mean([np.mean(sweep[(s, n)][w][sleeves]) for n in ns])) * 1000.0
+                            for w in TWIST_WEIGHTS}
+                        for s, ns in (("validation", names_v), ("real", names_r)) if ns}
         auto_powers = fidelity.auto_powers(databases["smooth"], deltas, weights)
         fitted_powers["fitted_auto"] = {j: c["power"] for j, c in auto_powers.items()}
         for c in cases:
@@ -319,8 +357,10 @@ def main(argv=None):
             "units": "mm, per-vertex distance on the evaluated garment",
             "missing_validation_shapes": missing,
             "validation_poses": [c[1] for c in cases if c[0] == "validation"],
+            "real_poses": names_r,
         "sets": {"t_pose": "the rest T-pose, truth the draped base mesh (kimono_rest.obj.gz)",
                  "validation": "validation.json poses present, not in the database",
+                 "real": "validation_real.json poses: frames of real capture, not in the database",
                  "leave_one_out": "each target predicted by the database without it, at its own pose "
                                   "(fitted_auto, rbf_loo, fitted_scales and the _regions ways fitted on all "
                                   "targets, it included)"},
@@ -339,6 +379,8 @@ def main(argv=None):
                                   "sweeps": kernels.SCALE_SWEEPS,
                                   "scales": {n: float(v) for n, v in zip(names, scales)}, "per_joint": scales_fit},
             },
+            "swing_twist": {"weights_tried": list(TWIST_WEIGHTS), "weight_of_the_ways": SWING_TWIST_WEIGHT,
+                            "paper_sleeve_mean_mm_by_weight": twist_scores, "weight_per_held_out_real_pose": twist_cv},
             "thresholds": {"manifest": {j.name: j.threshold for j in base_db.joints},
                            "auto": {m: chosen[m] for m in chosen}},
             "summary": summary,
@@ -389,11 +431,12 @@ def check_regions(scene, database, databases, cases, stored, fit, region_scales)
 
 def markdown_table(result):
     lines = ["| way | validation sleeves mean / p95 / max | validation garment mean / p95 / max "
+             "| real poses sleeves mean / p95 / max | real poses garment mean / p95 / max "
              "| leave-one-out sleeves mean / p95 / max | leave-one-out garment mean / p95 / max |",
-             "| --- | ---: | ---: | ---: | ---: |"]
-    for way in WAYS + FITTED + WHAT_IFS + tuple(REGION_WAYS) + ("own",):
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for way in WAYS + FITTED + WHAT_IFS + tuple(REGION_WAYS) + ("paper_swing_twist_cv", "own"):
         cells = []
-        for s in ("validation", "leave_one_out"):
+        for s in ("validation", "real", "leave_one_out"):
             for part in ("sleeves", "garment"):
                 st = result["summary"][s].get(way, {}).get(part)
                 cells.append(f"{st['mean']:.1f} / {st['p95']:.1f} / {st['max']:.1f}" if st else "–")

@@ -221,14 +221,16 @@ def export_obj(ob, gz_path):
     gz_write(gz_path, data)
 
 
-def simulate_pose(name, pose, quality, rel_path):
+def simulate_pose(name, pose, quality, rel_path, faces=True):
     """Open base.blend, simulate the kimono from its rest drape into ``pose`` ({bone: wxyz})
     with the add-on's own Simulate Examples (``simulate.settling``: its cloth, its settling
     test) pinned by the ``Pin`` group, and write the settled, posed shape to ``rel_path``
     (Y up like Blender's OBJ exporter, 0.1 mm: what a cloth simulation can promise, and it
     compresses to about half of micrometres)."""
     from kimono_addon.blender.examples import simulate
+    from kimono_addon.blender.pipeline import scene
 
+    scene.ensure_registered()
     bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
     arm, body, ob = bpy.data.objects["Armature"], bpy.data.objects["Body"], bpy.data.objects["Kimono"]
     t = time.time()
@@ -237,6 +239,8 @@ def simulate_pose(name, pose, quality, rel_path):
                          lambda frame, frames: steps.append(frames))
     sizes, corners = scene_data.face_topology(ob.data)
     y_up = np.stack([posed[:, 0], posed[:, 2], -posed[:, 1]], axis=1)
+    if not faces:  # points only: the importer then checks the vertex count alone
+        sizes = corners = None
     gz_write(os.path.join(OUT, rel_path), obj_io.format_obj(y_up, sizes, corners, decimals=4))
     log(f"  {name:22s} {len(steps)} frames in {time.time() - t:5.1f} s")
     return len(steps), round(time.time() - t, 1)
@@ -287,6 +291,60 @@ def build_real_validation(quality, redo=False):
         write_report(report_path, report)
 
 
+REACH = os.path.join(OUT, "reach")
+
+
+def reach_order(plan):
+    """The order the reach database is simulated in, so that a build stopped half-way has the
+    poses that matter most: the shoulder within 45 degrees of hanging down (the plan's first
+    rings), then the elbow, then the rest of the shoulder."""
+    shoulder = [t for t in plan if t["joint"].startswith("Shoulder")]
+    return shoulder[:19] + [t for t in plan if t["joint"].startswith("Elbow")] + shoulder[19:]
+
+
+def reach_manifest(plan, made):
+    """Format 1 manifest of the reach examples made so far (``made``: names)."""
+    joints = {}
+    for joint, bone in (("ShoulderLeft", "LeftArm"), ("ElbowLeft", "LeftForeArm")):
+        joints[joint] = {"bone": bone, "threshold": poselib.REACH_THRESHOLDS[joint.removesuffix("Left")],
+                         "region": joint, "distance": "swing_twist", "twist_weight": poselib.REACH_TWIST_WEIGHT}
+    return {"format": 1, "obj_up": "Y", "joints": joints,
+            "targets": [{"name": t["name"], "joint": t["joint"], "rotation": {"quaternion": t["rotation"]},
+                         "shape": t["shape"], "space": "posed",
+                         "pose": {b: {"quaternion": q} for b, q in t["pose"].items()}}
+                        for t in plan if t["name"] in made]}
+
+
+def build_reach(quality, redo=False, limit=None):
+    """The left side of the reach database into assets/kimono/reach/: each planned example
+    simulated unless its shape is there already, at most ``limit`` of them this run (a build of
+    hours spans several runs), the manifest rewritten after each."""
+    os.makedirs(os.path.join(REACH, "targets"), exist_ok=True)
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+    plan = reach_order(poselib.reach_database(bpy.data.objects["Armature"]))
+    report_path = os.path.join(REACH, "build_report.json")
+    report = json.load(open(report_path)) if os.path.exists(report_path) else {}
+    done = 0
+    for number, target in enumerate(plan, 1):
+        path = os.path.join(REACH, target["shape"])
+        if os.path.exists(path) and not redo:
+            continue
+        if limit is not None and done >= limit:
+            break
+        log(f"reach {number}/{len(plan)}: {target['name']}")
+        frames, seconds = simulate_pose(target["name"], target["pose"], quality,
+                                        os.path.relpath(path, OUT), faces=False)
+        report.setdefault("shapes", {})[target["name"]] = dict(quality=quality, frames=frames, seconds=seconds)
+        write_report(report_path, report)
+        done += 1
+        made = {t["name"] for t in plan if os.path.exists(os.path.join(REACH, t["shape"]))}
+        with open(os.path.join(REACH, "manifest.json"), "w") as fh:
+            json.dump(reach_manifest(plan, made), fh, indent=1)
+            fh.write("\n")
+    missing = [t["name"] for t in plan if not os.path.exists(os.path.join(REACH, t["shape"]))]
+    log(f"reach: {len(plan) - len(missing)} of {len(plan)} examples made" + (f"; next: {missing[0]}" if missing else ""))
+
+
 def q_list(q):
     return [round(float(c), 6) for c in q]
 
@@ -306,13 +364,20 @@ def main():
     ap.add_argument("--real-validation", action="store_true",
                     help="only the validation poses from real capture (validation_real.json): pick them "
                          "from the sample clip and simulate those whose shape is missing (resumable)")
-    ap.add_argument("--redo", action="store_true", help="with --real-validation: simulate every pose again")
+    ap.add_argument("--reach", action="store_true",
+                    help="only the reach database's left side (assets/kimono/reach/): simulate the examples "
+                         "whose shape is missing (resumable)")
+    ap.add_argument("--limit", type=int, help="with --reach: at most this many examples this run")
+    ap.add_argument("--redo", action="store_true", help="with --real-validation or --reach: simulate every pose again")
     a = ap.parse_args()
     if a.refresh_base:
         refresh_base()
         return
     if a.real_validation:
         build_real_validation(a.quality, a.redo)
+        return
+    if a.reach:
+        build_reach(a.quality, a.redo, a.limit)
         return
 
     if a.from_anny_wheel:

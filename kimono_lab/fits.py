@@ -28,6 +28,12 @@ def nearest_only(database):
     return with_thresholds(database, {j.name: NEAREST_ONLY for j in database.joints})
 
 
+def with_swing_twist(database, weight):
+    """``database`` with every joint's distance ``swing_twist`` at twist weight ``weight``."""
+    joints = [replace(j, distance="swing_twist", twist_weight=float(weight)) for j in database.joints]
+    return Database(joints, database.targets, database.mode, database.fallback)
+
+
 def with_rest_examples(database):
     """``database`` plus, per joint with examples, a rest-pose example (identity rotation), the
     0th example the garment's own base shape is: targets ``K..`` are these, with no shape. Use

@@ -69,6 +69,9 @@ def render_all(bpy, asset_dir, out_dir, log, res=480):
     jobs = [("Rest", {}, "kimono_rest.obj.gz")]
     jobs += [(t["name"], t.get("pose", {}), t["shape"]) for t in man["targets"]]
     jobs += [(v["name"], v["pose"], v["shape"]) for v in val["poses"]]
+    real_path = os.path.join(asset_dir, "validation_real.json")
+    real = json.load(open(real_path))["poses"] if os.path.exists(real_path) else []
+    jobs += [(v["name"], v["pose"], v["shape"]) for v in real]
     bpy.ops.wm.open_mainfile(filepath=os.path.join(asset_dir, "base.blend"))
     R.setup_render(bpy, res)
     arm = bpy.data.objects["Armature"]
@@ -93,6 +96,7 @@ def render_all(bpy, asset_dir, out_dir, log, res=480):
     groups = {
         "targets": [n for n, _, _ in jobs if n == "Rest" or n in {t["name"] for t in man["targets"]}],
         "validation": [n for n, _, _ in jobs if n == "Rest" or n.startswith("V")],
+        "real": [n for n, _, _ in jobs if n == "Rest" or n in {v["name"] for v in real}],
     }
     made = []
     for g, names in groups.items():

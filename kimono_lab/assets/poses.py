@@ -8,8 +8,6 @@ local pose rotations (pose_bone.rotation_quaternion, w x y z) relative to rest.
 """
 import math
 
-from mathutils import Quaternion, Vector
-
 JOINTS = {
     # joint: (bone, side)
     "ShoulderLeft": ("LeftArm", "Left"),
@@ -51,12 +49,16 @@ def _local(arm, bone, q_world):
 
 def shoulder_q(arm, side, deg):
     a = math.radians(deg)
+    from mathutils import Quaternion, Vector  # Blender's (the armature's rest frames are)
+
     axis = Vector((0, 1, 0)) if side == "Left" else Vector((0, -1, 0))
     return _local(arm, side + "Arm", Quaternion(axis, a))
 
 
 def elbow_q(arm, side, deg):
     b = math.radians(deg)
+    from mathutils import Quaternion, Vector
+
     axis = Vector((0, 0, -1)) if side == "Left" else Vector((0, 0, 1))
     return _local(arm, side + "ForeArm", Quaternion(axis, b))
 
@@ -137,10 +139,10 @@ REAL_COUNT = 14
 
 
 def spread_frames(rotations, count):
-    """``count`` frame indices of ``rotations`` (bone -> (N, 4) ``wxyz``) as unlike each other and
-    the rest pose as the clip allows: one at a time, the frame whose nearest pose among those
-    picked (and rest) is farthest, a pose's distance being its largest bone turn. Deterministic
-    (ties: the earliest frame)."""
+    """Up to ``count`` frame indices of ``rotations`` (bone -> (N, 4) ``wxyz``) as unlike each other
+    and the rest pose as the clip allows (fewer when it has fewer distinct poses): one at a time,
+    the frame whose nearest pose among those picked (and rest) is farthest, a pose's distance
+    being its largest bone turn. Deterministic (ties: the earliest frame)."""
     import numpy as np
 
     from kimono_addon.core import quaternion as qn
@@ -155,6 +157,8 @@ def spread_frames(rotations, count):
     picked = []
     for _ in range(min(int(count), len(stack))):
         frame = int(np.argmax(nearest))
+        if nearest[frame] <= 1e-6:  # every frame left is a pose picked already (or rest)
+            break
         picked.append(frame)
         nearest = np.minimum(nearest, turns_to(stack[frame]))
     return sorted(picked)
@@ -170,4 +174,87 @@ def real_validation(rotations, frame_numbers, count=REAL_COUNT):
         pose = {b: _ql(rotations[b][index]) for b in REAL_BONES}
         out.append(dict(name=name, pose=pose, shape=f"validation/{name}.obj.gz",
                         source=f"{REAL_CLIP} frame {frame} (retargeted at 24 fps)"))
+    return out
+
+
+# The database that covers real motion ("reach"): the left side simulated, the right mirrored.
+#
+# Shoulder: where the upper arm points, on rings around the arm hanging down (the pose real
+# capture spends most of its time in, whatever the clip), every REACH_STEP degrees, as far as
+# the arm reaches (``arm_reaches``); twist none (the joints compare by swing and twist apart).
+# Elbow: the forearm's flexion every ELBOW_STEP degrees up to ELBOW_MAX, its plane anywhere in
+# a band about the rig's own hinge (forward, azimuth 90 in the forearm's local X -> Z) to up
+# (180): skeletons differ in how their rest pose turns the upper arm (palms down or forward),
+# which turns the elbow's plane by as much once retargeted.
+REACH_STEP = 22.5
+ELBOW_STEP, ELBOW_MAX = 25.0, 150.0
+ELBOW_BAND = (80.0, 160.0)  # degrees of azimuth about the forearm, from its local +X (down) to +Z (forward)
+REACH_THRESHOLDS = {"Shoulder": 0.07, "Elbow": 0.088}  # ~1.8x the D between neighbours (swing only)
+REACH_TWIST_WEIGHT = 0.1
+
+
+def arm_reaches(direction):
+    """Whether a left upper arm can point along world ``direction`` (x out to the left, -y
+    forward, z up) without going through the body: not far across the chest, not into the
+    torso unless in front of it, not far behind the back."""
+    lateral, forward, down = float(direction[0]), -float(direction[1]), -float(direction[2])
+    if lateral < -0.6 or forward < -0.75:
+        return False
+    return not (lateral < 0.0 and forward < 0.2 and down > -0.3)
+
+
+def _shortest(a, b):
+    from mathutils import Vector
+
+    a, b = Vector(a).normalized(), Vector(b).normalized()
+    return a.rotation_difference(b)
+
+
+def reach_shoulder(arm, side="Left"):
+    """The shoulder's example rotations (local ``wxyz``), rest-relative, of ``side``'s upper arm."""
+    import numpy as np
+    from mathutils import Quaternion, Vector
+
+    from kimono_addon.core import example_poses
+
+    bone = arm.data.bones[side + "Arm"]
+    rest = (bone.matrix_local.to_3x3() @ Vector((0, 1, 0))).normalized()
+    down = Vector((0, 0, -1))
+    centre = _shortest((0, 1, 0), down)  # the grid's +Y (its centre) onto the arm hanging down
+    out = []
+    for q in example_poses.swing_grid(REACH_STEP, 180.0):
+        direction = centre @ (Quaternion(q) @ Vector((0, 1, 0)))
+        if not arm_reaches(direction if side == "Left" else Vector((-direction.x, direction.y, direction.z))):
+            continue
+        out.append(_ql(_local(arm, side + "Arm", _shortest(rest, direction))))
+    return [tuple(np.round(q, 6)) for q in out]
+
+
+def reach_elbow():
+    """The elbow's example rotations (local ``wxyz`` of the forearm): flexion rings across the band."""
+    from kimono_addon.core import example_poses
+
+    low, high = ELBOW_BAND
+    out = []
+    flexion = ELBOW_STEP
+    while flexion <= ELBOW_MAX + 1e-9:
+        arc = (high - low) * math.sin(math.radians(flexion))
+        count = max(1, int(math.ceil(arc / ELBOW_STEP))) + 1
+        out += [_ql(example_poses.from_swing_twist(flexion, low + (high - low) * k / (count - 1))) for k in range(count)]
+        flexion += ELBOW_STEP
+    return out
+
+
+def reach_database(arm):
+    """The left side's examples of the reach database, as ``database`` gives them."""
+    from kimono_addon.core import example_poses
+
+    out, taken = [], set()
+    for joint, bone, rotations in (("ShoulderLeft", "LeftArm", reach_shoulder(arm)),
+                                   ("ElbowLeft", "LeftForeArm", reach_elbow())):
+        for q in rotations:
+            name = example_poses.example_name(joint, q, taken)
+            taken.add(name)
+            out.append(dict(name=name, joint=joint, bone=bone, rotation=list(q), pose={bone: list(q)},
+                            shape=f"targets/{name}.obj.gz"))
     return out

@@ -56,3 +56,14 @@ def test_fit_powers_finds_each_joints_own_power():
     assert fits.fit_powers(cases, joint_of, (0.5, 1.0, 2.0)) == truth_powers
     # one power for all would have been worse
     assert fits.combine_powers(by_power, joint_of, {"A": 1.0, "B": 1.0}).tolist() == by_power[1.0].tolist()
+
+
+def test_with_swing_twist_sets_every_joint():
+    from kimono_addon.core.database import Database, Joint, Target
+    from kimono_lab import fits
+
+    database = Database([Joint("ShoulderLeft", "LeftArm", 0.05), Joint("ElbowLeft", "LeftForeArm", 0.05)],
+                        [Target("S", "ShoulderLeft", (1, 0, 0, 0))], "smooth", "rest")
+    changed = fits.with_swing_twist(database, 0.1)
+    assert [(j.distance, j.twist_weight) for j in changed.joints] == [("swing_twist", 0.1)] * 2
+    assert (changed.mode, changed.fallback, changed.targets) == ("smooth", "rest", database.targets)
