@@ -10,6 +10,7 @@ from helpers import animate, evaluated_positions, key_writes
 
 from kimono_addon.blender import compat, scene_data
 from kimono_addon.blender.drive import key_relay, pose_reading, python_backend, runtime
+from kimono_addon.core.symmetry import mirror_correspondence
 from kimono_lab.example_garment import world_rotation_to_local
 
 
@@ -299,6 +300,28 @@ def test_mirror_reports_an_asymmetric_mesh(example):
     with pytest.raises(RuntimeError, match="not left-right symmetric: 2 of 1248 vertices have no mirror partner "
                                            "within [0-9.e-]+ \\(largest gap 0.01"):
         bpy.ops.kimono.mirror_targets(source="Right")
+
+
+def test_mirror_with_a_tolerance_carries_the_corrective_not_the_asymmetry(example):
+    """A garment symmetric only to within a tolerance (one vertex moved 1 cm, as a draped
+    kimono's fronts are): the mirrored target is this side's basis plus the mirrored offset."""
+    example.import_targets()
+    garment = example.garment
+    key = garment.data.shape_keys
+    basis = scene_data.key_positions(key.reference_key)
+    partner, _ = mirror_correspondence(basis, 1e-6)
+    moved = int(np.flatnonzero(basis[:, 0] > 0.1)[0])  # a vertex on the left (+X) side
+    for name in ["Basis"] + [t.name for t in garment.kimono.targets if "Left" in t.joint]:
+        key.key_blocks[name].data[moved].co.x += 0.01  # moved in the basis and every left shape
+    assert bpy.ops.kimono.mirror_targets(source="Left", tolerance=0.02) == {"FINISHED"}
+    basis = scene_data.key_positions(key.reference_key)
+    for target in [t for t in garment.kimono.targets if "Right" in t.joint and t.source.startswith("mirror:")]:
+        left = scene_data.key_positions(key.key_blocks[target.source.removeprefix("mirror:")])
+        right = scene_data.key_positions(key.key_blocks[target.name])
+        expected = basis + ((left - basis) * np.array([-1.0, 1.0, 1.0]))[partner]
+        assert np.abs(right - expected).max() < 1e-6, target.name
+        # The moved vertex's partner keeps its own basis position plus the mirrored offset.
+        assert abs(right[partner[moved], 0] - (basis[partner[moved], 0] - (left - basis)[moved, 0])) < 1e-6
 
 
 def _carrier_drivers(garment):

@@ -22,8 +22,10 @@ def _largest_gap(positions, unmatched, limit=2000):
 def mirror_targets(garment, source_side="Right", tolerance=None):
     """Create or replace the mirror of every target whose joint is on ``source_side``.
 
-    Vertices are paired by position across the garment's X = 0 plane; an asymmetric mesh is
-    reported (with the count and the largest gap) and nothing is changed. Returns the names made.
+    Vertices are paired by position across the garment's X = 0 plane, within ``tolerance`` (by
+    default 1e-4 of the garment's size); each target's offset from the basis is mirrored onto
+    its partner vertices. A mesh asymmetric beyond the tolerance is reported (with the count and
+    the largest gap) and nothing is changed. Returns the names made.
     """
     settings = garment.kimono
     armature = settings.armature
@@ -54,7 +56,12 @@ def mirror_targets(garment, source_side="Right", tolerance=None):
         rest_source = np.array(bones[joint.bone].matrix_local.to_3x3())
         rest_mirror = np.array(bones[other_bone].matrix_local.to_3x3())
         rotation = quaternion.mirror_local_rotation(target.rotation, rest_source, rest_mirror)
-        shape = scene_data.key_positions(key.key_blocks[target.name])[partner] * np.array([-1.0, 1.0, 1.0])
+        # The mirrored corrective (the shape's offset from the basis), added to this side's own
+        # basis: the mirror image of the shape itself for a symmetric garment, and for one
+        # symmetric only to within the tolerance (a draped kimono's overlapping fronts) no copy
+        # of the other side's asymmetry.
+        offset = (scene_data.key_positions(key.key_blocks[target.name]) - base)[partner] * np.array([-1.0, 1.0, 1.0])
+        shape = base + offset
         plans.append((target, joint, other_joint, other_bone, rotation, shape))
     made, mirrored_regions = [], set()
     for target, joint, other_joint, other_bone, rotation, shape in plans:
