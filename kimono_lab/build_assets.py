@@ -345,6 +345,25 @@ def build_reach(quality, redo=False, limit=None):
     log(f"reach: {len(plan) - len(missing)} of {len(plan)} examples made" + (f"; next: {missing[0]}" if missing else ""))
 
 
+def finish_reach(tolerance=0.05):
+    """The reach database whole, into assets/kimono/reach/full/: the left side's examples built
+    into a scene, mirrored onto the right with the add-on's Mirror (the draped kimono is
+    symmetric only to within ``tolerance``, its fronts overlapping, so the correctives are
+    mirrored, not the shapes), and written by its Export Database, points only, 0.1 mm."""
+    from kimono_addon.blender.examples import export
+    from kimono_addon.blender.pipeline import build
+    from kimono_addon.blender.targets import mirroring
+
+    with tempfile.TemporaryDirectory() as directory:
+        blend = os.path.join(directory, "reach.blend")
+        garment = build.build("Kimono", os.path.join(REACH, "manifest.json"), os.path.join(OUT, "base.blend"), blend)
+        made = mirroring.mirror_targets(garment, "Left", tolerance)
+        log(f"reach: mirrored {len(made)} examples onto the right")
+        path = export.export_database(garment, os.path.join(REACH, "full"), "posed", overwrite=True, decimals=4,
+                                      faces=False)
+    log(f"reach: wrote {os.path.relpath(path, ROOT)} ({len(garment.kimono.targets)} examples)")
+
+
 def q_list(q):
     return [round(float(c), 6) for c in q]
 
@@ -368,6 +387,8 @@ def main():
                     help="only the reach database's left side (assets/kimono/reach/): simulate the examples "
                          "whose shape is missing (resumable)")
     ap.add_argument("--limit", type=int, help="with --reach: at most this many examples this run")
+    ap.add_argument("--reach-finish", action="store_true",
+                    help="the reach database with both sides (assets/kimono/reach/full/): the left side mirrored")
     ap.add_argument("--redo", action="store_true", help="with --real-validation or --reach: simulate every pose again")
     a = ap.parse_args()
     if a.refresh_base:
@@ -378,6 +399,9 @@ def main():
         return
     if a.reach:
         build_reach(a.quality, a.redo, a.limit)
+        return
+    if a.reach_finish:
+        finish_reach()
         return
 
     if a.from_anny_wheel:

@@ -1,5 +1,6 @@
 """Making examples inside Blender (Simulate Examples, Add Example at Current Pose) on the small
 example garment, in draft quality: a few short simulations."""
+import json
 import os
 import subprocess
 import sys
@@ -217,6 +218,29 @@ def test_export_database_round_trips_through_the_importer(example, tmp_path, spa
     assert set(again) == set(shapes)
     assert max(np.abs(again[n] - shapes[n]).max() for n in shapes) <= 1e-5 * size
     assert max(abs(a[n] - b[n]) for a, b in zip(again_values, values) for n in a) <= 1e-6
+
+
+def test_export_database_points_only_and_rounded(example, tmp_path):
+    import gzip
+
+    from kimono_addon.blender.examples import export
+    from kimono_lab import example_garment
+
+    example.import_targets()
+    shapes, _ = _keys_and_values(example.garment, [1])
+    manifest = export.export_database(example.garment, str(tmp_path / "small"), "rest", decimals=4, faces=False)
+    first = json.load(open(manifest))["targets"][0]
+    text = gzip.open(tmp_path / "small" / first["shape"], "rt").read()
+    assert "\nf " not in text and text.startswith("v ")
+    assert all(len(word.split(".")[1]) == 4 for word in text.split()[1:4])  # a tenth of a millimetre
+    with pytest.raises(capture.ExampleFailure, match="decimals"):
+        export.export_database(example.garment, str(tmp_path / "other"), "rest", decimals=0)
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    _, garment = example_garment.build_example_scene()
+    bpy.context.view_layer.objects.active = garment
+    assert bpy.ops.kimono.import_targets(filepath=manifest) == {"FINISHED"}
+    again, _ = _keys_and_values(garment, [1])
+    assert max(np.abs(again[n] - shapes[n]).max() for n in shapes) <= 0.5e-4 + 1e-6  # rounding, no more
 
 
 def test_cli_export_database(garment, tmp_path):

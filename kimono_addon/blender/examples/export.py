@@ -29,8 +29,13 @@ def _file_name(name, taken, folder="targets", suffix=".obj.gz"):
     return f"{folder}/{candidate}{suffix}"
 
 
-def export_database(garment, folder, space="posed", overwrite=False):
-    """Write ``garment``'s joints and examples to ``folder``; the manifest's path."""
+def export_database(garment, folder, space="posed", overwrite=False, decimals=6, faces=True):
+    """Write ``garment``'s joints and examples to ``folder``; the manifest's path. ``decimals``:
+    of the coordinates, in the garment's units (6: a micrometre in metres; 4, a tenth of a
+    millimetre, what a cloth simulation can promise, compresses to about half). ``faces``: off
+    writes points-only OBJs (the importer then checks the vertex count alone), half the size."""
+    if not (isinstance(decimals, int) and 1 <= decimals <= 9):
+        raise capture.ExampleFailure(f"decimals must be a whole number from 1 to 9, got {decimals!r}")
     if space not in ("posed", "rest"):
         raise capture.ExampleFailure(f"space must be 'posed' or 'rest', got {space!r}")
     settings = garment.kimono
@@ -48,7 +53,7 @@ def export_database(garment, folder, space="posed", overwrite=False):
         raise capture.ExampleFailure(f"{parent}: not a folder that can be written")
     modifier = scene_data.armature_modifier(garment)
     at_pose = skinning_matrices(garment, modifier) if (space == "posed" and modifier is not None) else None
-    sizes, corners = scene_data.face_topology(garment.data)
+    sizes, corners = scene_data.face_topology(garment.data) if faces else (None, None)
     joint_bones = {j.name: j.bone for j in settings.joints}
     manifest = {"format": manifest_io.FORMAT_VERSION, "obj_up": "Z", "obj_scale": 1.0,
                 "mode": settings.mode, "fallback": settings.fallback,
@@ -79,7 +84,7 @@ def export_database(garment, folder, space="posed", overwrite=False):
                 target_space = "posed"
             relative = _file_name(target.name, taken)
             with gzip.open(os.path.join(staging, relative), "wb", compresslevel=6) as handle:
-                handle.write(obj_io.format_obj(positions, sizes, corners))
+                handle.write(obj_io.format_obj(positions, sizes, corners, decimals))
             manifest["targets"].append({"name": target.name, "joint": target.joint,
                                         "rotation": {"quaternion": [float(v) for v in np.round(tuple(target.rotation), 9)]},
                                         "shape": relative, "space": target_space})
