@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 SIDES = ("Left", "Right")
 
 # Roles and the bone each preset gives them. ``{s}`` is "Left"/"Right", ``{l}`` is "L"/"R",
-# ``{side}`` is "left"/"right".
+# ``{side}`` is "left"/"right", ``{x}`` is "l"/"r".
 _ROLES = {
     #  role              CMU BVH             Mixamo            Rigify          MakeHuman        Kinect v2
     "SpineBase":       ("Hips",            "Hips",           "spine",        "root",          "SpineBase"),
@@ -28,9 +28,33 @@ _ROLES = {
     "Ankle{s}":        ("{s}Foot",         "{s}Foot",        "foot.{l}",     "foot.{l}",      "Ankle{s}"),
     "Foot{s}":         ("{s}ToeBase",      "{s}ToeBase",     "toe.{l}",      "toe1-1.{l}",    None),
 }
+# More conventions, the same roles. The same word can mean another bone: Biovision's and SMPL's
+# ``LeftShoulder`` / ``left_shoulder`` is the upper arm, CMU's and VRM's the clavicle, so a
+# preset only fits when its arm bones also chain the right way (``_broken_link``).
+_MORE_ROLES = {
+    # role: Biovision BVH, 3ds Max Biped, Unreal mannequin, VRM humanoid, SMPL / SMPL-X, Daz Genesis
+    "SpineBase": ("Hips", "Pelvis", "pelvis", "Hips", "pelvis", "hip"),
+    "SpineMid": ("Chest", "Spine", "spine_01", "Spine", "spine2", "abdomenUpper"),
+    "SpineShoulder": ("Chest2", "Spine1", "spine_03", "UpperChest", "spine3", "chestUpper"),
+    "Neck": ("Neck", "Neck", "neck_01", "Neck", "neck", "neckLower"),
+    "Head": ("Head", "Head", "head", "Head", "head", "head"),
+    "Clavicle{s}": ("{s}Collar", "{l} Clavicle", "clavicle_{x}", "{s}Shoulder", "{side}_collar", "{x}Collar"),
+    "Shoulder{s}": ("{s}Shoulder", "{l} UpperArm", "upperarm_{x}", "{s}UpperArm", "{side}_shoulder", "{x}ShldrBend"),
+    "Elbow{s}": ("{s}Elbow", "{l} Forearm", "lowerarm_{x}", "{s}LowerArm", "{side}_elbow", "{x}ForearmBend"),
+    "Wrist{s}": ("{s}Wrist", "{l} Hand", "hand_{x}", "{s}Hand", "{side}_wrist", "{x}Hand"),
+    "Hip{s}": ("{s}Hip", "{l} Thigh", "thigh_{x}", "{s}UpperLeg", "{side}_hip", "{x}ThighBend"),
+    "Knee{s}": ("{s}Knee", "{l} Calf", "calf_{x}", "{s}LowerLeg", "{side}_knee", "{x}Shin"),
+    "Ankle{s}": ("{s}Ankle", "{l} Foot", "foot_{x}", "{s}Foot", "{side}_ankle", "{x}Foot"),
+    "Foot{s}": (None, "{l} Toe0", "ball_{x}", "{s}Toes", "{side}_foot", "{x}Toe"),
+}
+# Daz splits upper arm and forearm into a bend bone and a twist bone below it: a clip's limb
+# turns in full (bend, then twist) at the twist bone, so that is the one read in a source.
+_DAZ_TWIST = {"Shoulder{s}": "{x}ShldrTwist", "Elbow{s}": "{x}ForearmTwist", "Hip{s}": "{x}ThighTwist"}
 _COLUMNS = ("cmu", "mixamo", "rigify", "makehuman", "kinect")
 # Bones every skeleton must have for a preset to fit: the arms drive the kimono.
 ARM_ROLES = tuple(f"{j}{s}" for s in SIDES for j in ("Shoulder", "Elbow"))
+# Each arm's chain, from the body out: a bone found for a role must descend from the one before.
+ARM_CHAINS = tuple(tuple(f"{j}{s}" for j in ("Clavicle", "Shoulder", "Elbow", "Wrist")) for s in SIDES)
 
 
 def _expand(template_roles, column):
@@ -43,7 +67,7 @@ def _expand(template_roles, column):
             if side is None:
                 roles[role] = name
             else:
-                roles[role.format(s=side)] = name.format(s=side, l=side[0], side=side.lower())
+                roles[role.format(s=side)] = name.format(s=side, l=side[0], side=side.lower(), x=side[0].lower())
     return roles
 
 
@@ -54,6 +78,7 @@ class Preset:
     roles: dict  # role -> bone name (without prefix)
     prefixes: tuple = ("",)  # tried in order; the one that finds most bones wins
     extra_bones: tuple = field(default=())  # names that only this preset uses, to tell presets apart
+    source_roles: dict = field(default_factory=dict)  # role -> the bone read instead in a clip (a twist bone)
 
     def bones(self, prefix=""):
         return {role: prefix + bone for role, bone in self.roles.items()}
@@ -66,6 +91,19 @@ PRESETS = {
     "RIGIFY": Preset("RIGIFY", "Rigify (upper_arm.L, DEF-/ORG-)", _expand(_ROLES, 2), prefixes=("", "DEF-", "ORG-")),
     "MAKEHUMAN": Preset("MAKEHUMAN", "MakeHuman default rig (upperarm01.L)", _expand(_ROLES, 3)),
     "KINECT": Preset("KINECT", "Kinect v2 JointType names", _expand(_ROLES, 4)),
+    "BIOVISION": Preset("BIOVISION", "Biovision / Motion Analysis BVH (LeftCollar, LeftShoulder, LeftElbow)",
+                        _expand(_MORE_ROLES, 0)),
+    "BIPED": Preset("BIPED", "3ds Max Biped (Bip01 L UpperArm)", _expand(_MORE_ROLES, 1),
+                    prefixes=("Bip01 ", "Bip001 ")),
+    "UNREAL": Preset("UNREAL", "Unreal Engine mannequin (upperarm_l)", _expand(_MORE_ROLES, 2)),
+    "VRM": Preset("VRM", "VRM humanoid (LeftUpperArm, J_Bip_L_UpperArm)", _expand(_MORE_ROLES, 3)),
+    "SMPL": Preset("SMPL", "SMPL / SMPL-X joints (left_shoulder is the upper arm)", _expand(_MORE_ROLES, 4)),
+    "VROID": Preset("VROID", "VRoid (J_Bip_L_UpperArm)", {
+        role: "J_Bip_" + (f"{bone[0]}_{bone.removeprefix('Left').removeprefix('Right')}" if role.endswith(SIDES)
+                          else "C_" + bone)
+        for role, bone in _expand(_MORE_ROLES, 3).items()}),
+    "DAZ": Preset("DAZ", "Daz Genesis (lShldrBend, lForearmBend)", _expand(_MORE_ROLES, 5),
+                  source_roles=_expand({k: (v,) for k, v in _DAZ_TWIST.items()}, 0)),
 }
 
 _MIXAMO_PREFIX = re.compile(r"^mixamorig\d*:")
@@ -81,39 +119,83 @@ class Detection:
 
 
 def _normalise(names):
-    # Mixamo files from other tools number the namespace (mixamorig1:, mixamorig2:).
+    # Mixamo files from other tools number the namespace (mixamorig1:, mixamorig2:); VRM's own
+    # names are camelCase (leftUpperArm) where exporters capitalise them: a name also matches
+    # regardless of case when no bone has it exactly.
     out = {}
     for name in names:
         out[name] = name
         match = _MIXAMO_PREFIX.match(name)
         if match:
             out.setdefault("mixamorig:" + name[match.end():], name)
+    for name in list(out):
+        out.setdefault(name.lower(), out[name])
     return out
 
 
-def detect(bone_names, preset=None):
+def _find(present, name):
+    return present.get(name, present.get(name.lower()))
+
+
+def _ancestors(name, parents):
+    seen = []
+    parent = parents.get(name)
+    while parent is not None and parent not in seen:
+        seen.append(parent)
+        parent = parents.get(parent)
+    return seen
+
+
+def _broken_link(found, parents):
+    """Where an arm's bones found do not descend one from the other, body outwards
+    (``ARM_CHAINS``): "B is not below A", or None when they all do."""
+    for chain in ARM_CHAINS:
+        bones = [found[role] for role in chain if role in found]
+        for a, b in zip(bones, bones[1:]):
+            if a not in _ancestors(b, parents):
+                return f"{b} is not below {a}"
+    return None
+
+
+def detect(bone_names, preset=None, parents=None, heads=None):
     """Which preset fits these bone names best (or how ``preset`` fits), and the bones it found.
 
-    A preset fits when it finds both arms (upper arm and forearm on each side). Ties go to the
-    preset whose own extra bones are present (CMU's ``LowerBack`` versus Mixamo's ``Spine2``).
+    A preset fits when it finds both arms (upper arm and forearm on each side) and, given the
+    skeleton's ``parents`` (bone -> parent bone or None), when they chain body outwards: the
+    same name means different bones in different conventions. Ties go to the preset whose own
+    extra bones are present (CMU's ``LowerBack`` versus Mixamo's ``Spine2``). When no preset
+    fits and the rest ``heads`` (bone -> world position, Z up) are given too, the arms are found
+    from the hierarchy alone (``detect_structure``).
     """
     present = _normalise(bone_names)
     candidates = [PRESETS[preset]] if preset else list(PRESETS.values())
-    best = None
+    best = closest = None
     for candidate in candidates:
         for prefix in candidate.prefixes:
             wanted = candidate.bones(prefix)
-            found = {role: present[name] for role, name in wanted.items() if name in present}
-            arms = sum(role in found for role in ARM_ROLES)
+            found = {role: _find(present, name) for role, name in wanted.items() if _find(present, name)}
+            named = sum(role in found for role in ARM_ROLES)
+            broken = _broken_link(found, parents) if parents is not None else None
             extra = sum(prefix + b in present for b in candidate.extra_bones)
-            score = (arms, len(found), extra)
-            if best is None or score > best[0]:
-                best = (score, candidate, prefix, found, wanted)
-    (arms, count, _), candidate, prefix, found, wanted = best
+            entry = ((0 if broken else named, len(found), extra), candidate, prefix, found, wanted, broken)
+            if best is None or entry[0] > best[0]:
+                best = entry
+            if closest is None or (named, len(found), extra) > closest[0]:
+                closest = ((named, len(found), extra),) + entry[1:]
+    (arms, count, _), candidate, prefix, found, wanted, _ = best
     missing = [name for role, name in wanted.items() if role not in found]
     if arms < len(ARM_ROLES):
+        if not preset and parents is not None and heads is not None:
+            structure = detect_structure(bone_names, parents, heads)
+            if structure.preset:
+                return structure
+        _, candidate, prefix, found, wanted, broken = closest
+        missing = [name for role, name in wanted.items() if role not in found]
         arm_missing = [wanted[r] for r in ARM_ROLES if r not in found]
-        listed = ", ".join(arm_missing)
+        if broken and not arm_missing:
+            listed = f"none, but its arms do not chain from the body to the hand ({broken})"
+        else:
+            listed = ", ".join(arm_missing)
         if preset:
             message = f"the skeleton is not a {candidate.label} skeleton: bones not found: {listed}"
         else:
@@ -126,16 +208,105 @@ def detect(bone_names, preset=None):
     return Detection(candidate.name, prefix, found, missing, message)
 
 
-def bone_map(source_names, target_names, source_preset=None, target_preset=None):
+def bone_map(source_names, target_names, source_preset=None, target_preset=None, source_parents=None,
+             target_parents=None, source_heads=None, target_heads=None):
     """Source bone -> target bone for every role both skeletons have, with both detections.
 
     Raises ``ValueError`` with the detection's message when either skeleton is unknown.
     """
-    source = detect(source_names, source_preset)
+    source = detect(source_names, source_preset, source_parents, source_heads)
     if not source.preset:
         raise ValueError(f"source: {source.message}")
-    target = detect(target_names, target_preset)
+    target = detect(target_names, target_preset, target_parents, target_heads)
     if not target.preset:
         raise ValueError(f"target: {target.message}")
-    mapping = {source.bones[role]: target.bones[role] for role in source.bones if role in target.bones}
+    present = _normalise(source_names)
+    reads = PRESETS[source.preset].source_roles if source.preset in PRESETS else {}
+    mapping = {}
+    for role, bone in source.bones.items():
+        if role in target.bones:
+            # A twist bone below the found one turns the limb in full: read it instead.
+            twist = _find(present, source.prefix + reads[role]) if role in reads else None
+            mapping[twist or bone] = target.bones[role]
     return mapping, source, target
+
+
+STRUCTURE = "STRUCTURE"  # Detection.preset when the arms were found from the hierarchy
+
+
+def detect_structure(bone_names, parents, heads):
+    """Both arms of a humanoid found from its hierarchy and rest positions, whatever its bones
+    are called: the branches off the body that start above the hips and reach farthest to
+    either side are the arms; along each, body outwards, the hand is the first bone the fingers
+    branch from (or the branch's last bone), the forearm and upper arm the two before it and a
+    clavicle the one before those. The character's left is up x forward, forward from the
+    feet's toes when there are any, else Blender's -Y. One bone per segment is assumed (twist
+    bones need a preset or a bone map). ``Detection.preset`` is ``STRUCTURE``, or "" when the
+    skeleton has no two arms."""
+    import numpy as np
+
+    names = [n for n in bone_names if n in heads]
+    children = {n: [] for n in names}
+    for name in names:
+        parent = parents.get(name)
+        if parent in children:
+            children[parent].append(name)
+    size = {}
+
+    def subtree(name):
+        if name not in size:
+            size[name] = 1 + sum(subtree(c) for c in children[name])
+        return size[name]
+
+    def chain(name):
+        out = [name]
+        while children[out[-1]]:
+            out.append(max(sorted(children[out[-1]]), key=subtree))
+        return out
+
+    position = {n: np.asarray(heads[n], dtype=float) for n in names}
+    roots = [n for n in names if parents.get(n) not in children]
+    if not roots:
+        return Detection("", "", {}, [], "no root bone")
+    root = max(sorted(roots), key=subtree)
+    heights = np.array([position[n][2] for n in names])
+    low, top = float(position[root][2]), float(heights.max())
+    forward = _forward(names, children, position, low)
+    left = np.cross([0.0, 0.0, 1.0], forward)
+    starts = [c for n in names if len(children[n]) >= 2 for c in children[n]]
+    arms = []
+    for start in sorted(starts):
+        bones = chain(start)
+        if len(bones) < 3 or position[start][2] < low + 0.25 * (top - low):
+            continue
+        reach = float(np.dot(position[bones[-1]] - position[root], left))
+        arms.append((reach, bones))
+    if len(arms) < 2 or max(a[0] for a in arms) <= 0 or min(a[0] for a in arms) >= 0:
+        return Detection("", "", {}, [], "no two arms found from the hierarchy: branches off the body above the hips, "
+                                         "reaching out to either side")
+    found = {}
+    for side, (_, bones) in (("Left", max(arms, key=lambda a: a[0])), ("Right", min(arms, key=lambda a: a[0]))):
+        hand = next((i for i in range(2, len(bones)) if len(children[bones[i]]) >= 2), len(bones) - 1)
+        found[f"Wrist{side}"], found[f"Elbow{side}"], found[f"Shoulder{side}"] = bones[hand], bones[hand - 1], bones[hand - 2]
+        if hand >= 3:
+            found[f"Clavicle{side}"] = bones[hand - 3]
+    listed = "; ".join(f"{s}: " + " > ".join(found[f"{r}{s}"] for r in ("Clavicle", "Shoulder", "Elbow", "Wrist")
+                                             if f"{r}{s}" in found) for s in SIDES)
+    return Detection(STRUCTURE, "", found, [], f"no preset fits; arms found from the hierarchy ({listed})")
+
+
+def _forward(names, children, position, low):
+    """The character's forward (horizontal unit vector): the mean step from a foot to its toe
+    (bones ending near the floor, below a tenth of the hips' height above the lowest head), when
+    there are some; else Blender's front, -Y."""
+    import numpy as np
+
+    floor = min(float(position[n][2]) for n in names)
+    near_floor = floor + 0.1 * max(low - floor, 1e-9)
+    steps = [position[child] - position[name] for name in names for child in children[name]
+             if not children[child] and position[child][2] <= near_floor]
+    if steps:
+        mean = np.mean(steps, axis=0) * np.array([1.0, 1.0, 0.0])
+        if np.linalg.norm(mean) > 1e-9:
+            return mean / np.linalg.norm(mean)
+    return np.array([0.0, -1.0, 0.0])

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import bpy
 
-from ...core import bvh_motion, kinect_table, limits, presets
+from ...core import bvh_motion, kinect_table, limits
 from ..retarget import transfer
 from .errors import PipelineError, Progress
 from .scene import frame_range
@@ -130,7 +130,7 @@ def retarget_kinect(path, garments, frames=None, rest_frame=0):
         raise PipelineError(f"--kinect-rest-frame {rest_frame}: the table has {count} frames at the scene's rate")
     start = frame_range(frames, scene)[0]
     for target in {g.kimono.armature for g in garments if g.kimono.armature is not None}:
-        found = presets.detect([b.name for b in target.data.bones])
+        found = transfer.detect(target)
         if not found.preset:
             raise PipelineError(f"{target.name}: {found.message}")
         by_bone = {found.bones[role]: d for role, d in directions.items() if role in found.bones}

@@ -36,11 +36,30 @@ def stored_map(target):
     return {pair.source: pair.target for pair in settings.bone_map if pair.source and pair.target}
 
 
+def skeleton(armature):
+    """What the presets decide a skeleton's convention from: its bone names, each bone's parent
+    (or None) and rest head in the world (Z up)."""
+    world = np.array(armature.matrix_world, dtype=float)
+    bones = armature.data.bones
+    names = [b.name for b in bones]
+    parents = {b.name: (b.parent.name if b.parent else None) for b in bones}
+    heads = {b.name: (world @ np.append(np.array(b.head_local, dtype=float), 1.0))[:3] for b in bones}
+    return names, parents, heads
+
+
+def detect(armature):
+    """The convention of ``armature``'s skeleton (``presets.detect``): by names checked against
+    the hierarchy, or the arms found from the hierarchy when no preset fits."""
+    names, parents, heads = skeleton(armature)
+    return presets.detect(names, parents=parents, heads=heads)
+
+
 def detect_map(source, target):
     """Source bone -> target bone from the skeletons' presets; ValueError naming missing bones."""
-    mapping, found_source, found_target = presets.bone_map([b.name for b in source.data.bones],
-                                                           [b.name for b in target.data.bones])
-    return mapping, found_source, found_target
+    (source_names, source_parents, source_heads), (target_names, target_parents, target_heads) = (
+        skeleton(source), skeleton(target))
+    return presets.bone_map(source_names, target_names, source_parents=source_parents, target_parents=target_parents,
+                            source_heads=source_heads, target_heads=target_heads)
 
 
 def store_map(target, mapping, source_preset="", target_preset=""):

@@ -3,7 +3,6 @@ Detect / Retarget / Stop Live operators and a "Retarget" sub-panel of the Kimono
 import bpy
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, IntProperty, PointerProperty, StringProperty
 
-from ...core import presets
 from . import transfer
 
 
@@ -178,7 +177,7 @@ class KIMONO_PT_retarget(bpy.types.Panel):
         row.operator("kimono.detect_bone_map", icon="VIEWZOOM")
         ui = context.window_manager.kimono_retarget_ui
         row.prop(ui, "show_map", text="", icon="PREFERENCES")
-        found = presets.detect([b.name for b in settings.source.data.bones])
+        found = transfer.detect(settings.source)
         layout.label(text=f"Source: {found.message}"[:120], icon="CHECKMARK" if found.preset else "ERROR")
         if ui.show_map:
             box = layout.box()
