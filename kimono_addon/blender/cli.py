@@ -81,8 +81,9 @@ def _open_driven_scene(args):
     source if one is given) and the frame range."""
     scene_step.open_blend(args.blend)
     garments = scene_step.driven_garments(args.garment)
-    motion = MotionSource(bvh=args.bvh, source_armature=args.source_armature, kinect=args.kinect,
-                          bvh_scale=args.bvh_scale, kinect_rest_frame=args.kinect_rest_frame, mode=args.retarget_mode)
+    motion = MotionSource(bvh=args.bvh, source_armature=args.source_armature, kinect=args.kinect, fbx=args.fbx,
+                          bvh_scale=args.bvh_scale, kinect_rest_frame=args.kinect_rest_frame, mode=args.retarget_mode,
+                          bone_map=args.bone_map)
     apply_motion(motion, garments, args.frames)
     scene = bpy.context.scene
     frames = scene_step.frame_range(args.frames, scene)
@@ -181,6 +182,10 @@ def _scene_arguments(sub):
     sub.add_argument("--bvh", help="a BVH clip to drive the armature with (imported with Blender's BVH importer), retargeted")
     sub.add_argument("--source-armature",
                      help="an armature to drive the armature with, retargeted: NAME in the scene or FILE.blend:NAME")
+    sub.add_argument("--fbx", help="an FBX clip (Mixamo's download format) to drive the armature with (imported with "
+                                   "Blender's FBX importer), retargeted")
+    sub.add_argument("--bone-map", help="a bone map file (JSON: the tab's Export Bone Map) pairing the motion's bones "
+                                        "with the armature's, instead of the presets' detection")
     sub.add_argument("--kinect", help="a Kinect v2 table (CSV of joint positions per timestamp) to drive the armature with")
     sub.add_argument("--kinect-rest-frame", type=int, default=0,
                      help="with --kinect orientations: the table's frame (at the scene's rate) whose twist counts as rest")

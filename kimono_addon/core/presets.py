@@ -239,7 +239,8 @@ def detect_structure(bone_names, parents, heads):
     are called: the branches off the body that start above the hips and reach farthest to
     either side are the arms; along each, body outwards, the hand is the first bone the fingers
     branch from (or the branch's last bone), the forearm and upper arm the two before it and a
-    clavicle the one before those. The character's left is up x forward, forward from the
+    clavicle the one before those; the spine runs from the root to the bone both arms hang from.
+    The character's left is up x forward, forward from the
     feet's toes when there are any, else Blender's -Y. One bone per segment is assumed (twist
     bones need a preset or a bone map). ``Detection.preset`` is ``STRUCTURE``, or "" when the
     skeleton has no two arms."""
@@ -290,6 +291,19 @@ def detect_structure(bone_names, parents, heads):
         found[f"Wrist{side}"], found[f"Elbow{side}"], found[f"Shoulder{side}"] = bones[hand], bones[hand - 1], bones[hand - 2]
         if hand >= 3:
             found[f"Clavicle{side}"] = bones[hand - 3]
+    # The spine: the root up to the bone both arms hang from (the arms' local turns are relative
+    # to it, so it is followed too), its middle bone between.
+    left_up = [found["ShoulderLeft"]] + _ancestors(found["ShoulderLeft"], parents)
+    right_up = set(_ancestors(found["ShoulderRight"], parents))
+    common = next((b for b in left_up if b in right_up), None)
+    if common is not None and common in children:
+        spine = [common] + [b for b in _ancestors(common, parents) if b in children]
+        spine.reverse()  # root first
+        found["SpineBase"] = spine[0]
+        if len(spine) > 1:
+            found["SpineShoulder"] = spine[-1]
+        if len(spine) > 2:
+            found["SpineMid"] = spine[1:-1][len(spine[1:-1]) // 2]
     listed = "; ".join(f"{s}: " + " > ".join(found[f"{r}{s}"] for r in ("Clavicle", "Shoulder", "Elbow", "Wrist")
                                              if f"{r}{s}" in found) for s in SIDES)
     return Detection(STRUCTURE, "", found, [], f"no preset fits; arms found from the hierarchy ({listed})")

@@ -52,7 +52,7 @@ def test_evaluate_writes_the_database_then_one_line_per_frame(scene, tmp_path):
     lines = _read_jsonl(out)
     header, frames = lines[0], lines[1:]
     assert header["database"]["mode"] == "paper" and len(header["database"]["targets"]) == 14
-    assert set(header["database"]["joints"]["ShoulderRight"]) == {"bone", "threshold", "region"}
+    assert set(header["database"]["joints"]["ShoulderRight"]) == {"bone", "threshold", "region", "distance"}
     assert [f["frame"] for f in frames] == list(range(1, 13))
     for record in frames:
         for name, target in record["targets"].items():

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import bpy
 
-from ...core import bvh_motion, kinect_table, limits
+from ...core import bone_map_io, bvh_motion, kinect_table, limits
 from ..retarget import transfer
 from .errors import PipelineError, Progress
 from .scene import frame_range
@@ -21,12 +21,14 @@ class MotionSource:
     bvh: str = None
     source_armature: str = None
     kinect: str = None
+    fbx: str = None
     bvh_scale: float = 1.0
     kinect_rest_frame: int = 0
     mode: str = "bake"  # or "live": constraints instead of a baked action
+    bone_map: str = None  # a bone map file (core.bone_map_io) instead of the presets' detection
 
     def given(self):
-        return [name for name in ("bvh", "source_armature", "kinect") if getattr(self, name)]
+        return [name for name in ("bvh", "source_armature", "kinect", "fbx") if getattr(self, name)]
 
 
 def import_bvh(path, scale):
@@ -74,27 +76,82 @@ def _read_bvh(path):
     return text
 
 
-def retarget_bvh(path, scale, garments, frames=None, mode="bake"):
-    """Import a clip and make each garment's armature follow it (bone map from presets)."""
+def read_bone_map(path):
+    """A bone map file's pairs (``core.bone_map_io``), or a PipelineError saying why not."""
+    try:
+        return bone_map_io.read(path)[0]
+    except bone_map_io.BoneMapError as error:
+        raise PipelineError(str(error)) from None
+
+
+def import_fbx(path):
+    """The armature of an FBX clip (Mixamo's download format), with its motion, by Blender's own
+    FBX importer; the scene's frame range becomes the clip's. The one armature with an action
+    (of several, the one with most bones)."""
+    import addon_utils
+
+    if not os.path.isfile(path):
+        raise PipelineError(f"{path}: no such FBX file")
+    if os.path.getsize(path) > limits.MAX_FILE_BYTES:
+        raise PipelineError(f"{path}: larger than {limits.MAX_FILE_BYTES // 2**20} MiB: more than any clip needs")
+    with open(path, "rb") as handle:
+        head = handle.read(23)
+    if not (head.startswith(b"Kaydara FBX Binary") or b"FBX" in head or head.lstrip().startswith(b";")):
+        raise PipelineError(f"{path}: not an FBX file")
+    addon_utils.enable("io_scene_fbx", default_set=False)
+    before = set(bpy.data.objects)
+    try:
+        bpy.ops.import_scene.fbx(filepath=os.path.abspath(path), automatic_bone_orientation=True)
+    except (RuntimeError, ValueError, IndexError, KeyError, TypeError, AttributeError) as error:
+        for o in [o for o in bpy.data.objects if o not in before]:
+            bpy.data.objects.remove(o)
+        last = [line for line in str(error).strip().splitlines() if line.strip()][-1:] or [type(error).__name__]
+        raise PipelineError(f"{path}: Blender's FBX importer could not read it ({last[0].strip()})") from None
+    made = [o for o in bpy.data.objects if o not in before]
+    armatures = [o for o in made if o.type == "ARMATURE"]
+    animated = [o for o in armatures if o.animation_data and o.animation_data.action]
+    if not animated:
+        for o in made:
+            bpy.data.objects.remove(o)
+        raise PipelineError(f"{path}: no animated armature in the file" + (" (an armature without motion)" if armatures else ""))
+    source = max(animated, key=lambda o: len(o.data.bones))
+    start, end = (int(round(v)) for v in source.animation_data.action.frame_range)
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = start, max(end, start)
+    for o in made:
+        if o != source:  # the source is hidden once followed: a hidden armature does not move
+            o.hide_render = o.hide_viewport = True
+    return source
+
+
+def retarget_bvh(path, scale, garments, frames=None, mode="bake", mapping=None):
+    """Import a clip and make each garment's armature follow it (bone map from presets, or ``mapping``)."""
     source = import_bvh(path, scale)
-    retarget(source, garments, frames, mode, label=path)
+    retarget(source, garments, frames, mode, label=path, mapping=mapping)
     source.hide_render = source.hide_viewport = True
     return source
 
 
-def retarget(source, garments, frames=None, mode="bake", label=None):
-    """Make each garment's armature follow ``source`` (an armature object) through the bone map
-    stored on the kimono armature or detected from both skeletons' presets: baked over ``frames``
-    (A:B text, default the scene's range) or live with constraints."""
+def retarget(source, garments, frames=None, mode="bake", label=None, mapping=None):
+    """Make each garment's armature follow ``source`` (an armature object) through ``mapping``
+    (source bone -> target bone, checked against both skeletons and the garments' joints), or
+    the bone map stored on the kimono armature or detected from both skeletons' presets: baked
+    over ``frames`` (A:B text, default the scene's range) or live with constraints."""
     scene = bpy.context.scene
     label = label or source.name
+    given_map = mapping
     done = set()
     for garment in garments:
         target = garment.kimono.armature
         if target is None or target.name in done:
             continue
         try:
-            mapping = transfer.map_for(source, target)
+            if given_map is not None:
+                driving = [j.bone for g in garments if g.kimono.armature == target for j in g.kimono.joints]
+                bone_map_io.check(given_map, source.data.bones, target.data.bones, driving)
+                mapping = given_map
+            else:
+                mapping = transfer.map_for(source, target)
             if mode == "live":
                 bones = transfer.constrain_live(source, target, mapping)
             else:
@@ -168,10 +225,16 @@ def apply_motion(motion, garments, frames=None):
         return
     given = motion.given()
     if len(given) > 1:
-        raise PipelineError("give only one of --bvh, --source-armature, --kinect")
+        raise PipelineError("give only one of --bvh, --fbx, --source-armature, --kinect")
+    if motion.bone_map and (not given or motion.kinect):
+        raise PipelineError("--bone-map goes with a skeleton's motion: --bvh, --fbx or --source-armature")
+    mapping = read_bone_map(motion.bone_map) if motion.bone_map else None
     if motion.bvh:
-        retarget_bvh(motion.bvh, motion.bvh_scale, garments, frames, motion.mode)
+        retarget_bvh(motion.bvh, motion.bvh_scale, garments, frames, motion.mode, mapping)
+    elif motion.fbx:
+        source = retarget(import_fbx(motion.fbx), garments, frames, motion.mode, label=motion.fbx, mapping=mapping)
+        source.hide_render = source.hide_viewport = True
     elif motion.source_armature:
-        retarget(source_armature(motion.source_armature), garments, frames, motion.mode)
+        retarget(source_armature(motion.source_armature), garments, frames, motion.mode, mapping=mapping)
     elif motion.kinect:
         retarget_kinect(motion.kinect, garments, frames, motion.kinect_rest_frame)

@@ -2,7 +2,9 @@
 Detect / Retarget / Stop Live operators and a "Retarget" sub-panel of the Kimono tab."""
 import bpy
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, IntProperty, PointerProperty, StringProperty
+from bpy_extras.io_utils import ExportHelper, ImportHelper
 
+from ...core import bone_map_io
 from . import transfer
 
 
@@ -98,6 +100,63 @@ class KIMONO_OT_bone_map_edit(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class KIMONO_OT_export_bone_map(bpy.types.Operator, ExportHelper):
+    """Save the bone map as a file (JSON), to use again in the tab or with --bone-map on the command line"""
+
+    bl_idname = "kimono.export_bone_map"
+    bl_label = "Export Bone Map"
+    filename_ext = ".json"
+    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
+
+    @classmethod
+    def poll(cls, context):
+        target = kimono_armature(context)
+        return target is not None and bool(transfer.stored_map(target))
+
+    def execute(self, context):
+        target = kimono_armature(context)
+        settings, mapping = target.kimono_retarget, transfer.stored_map(target)
+        text = bone_map_io.format_map(mapping, settings.source_preset, settings.target_preset)
+        try:
+            with open(self.filepath, "w", encoding="utf-8") as handle:
+                handle.write(text)
+        except OSError as error:
+            self.report({"ERROR"}, f"{self.filepath}: {error.strerror or error}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"wrote {len(mapping)} bone pairs to {self.filepath}")
+        return {"FINISHED"}
+
+
+class KIMONO_OT_import_bone_map(bpy.types.Operator, ImportHelper):
+    """Read a bone map file (JSON, as Export Bone Map writes it) into this armature's bone map, checked
+    against both skeletons and the garments' joints first"""
+
+    bl_idname = "kimono.import_bone_map"
+    bl_label = "Import Bone Map"
+    bl_options = {"REGISTER", "UNDO"}
+    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
+
+    @classmethod
+    def poll(cls, context):
+        target = kimono_armature(context)
+        return target is not None and target.kimono_retarget.source is not None
+
+    def execute(self, context):
+        target = kimono_armature(context)
+        settings = target.kimono_retarget
+        try:
+            mapping, source_preset, target_preset = bone_map_io.read(self.filepath)
+            driving = [j.bone for g in context.scene.objects if g.type == "MESH" and g.kimono.armature == target
+                       for j in g.kimono.joints]
+            bone_map_io.check(mapping, settings.source.data.bones, target.data.bones, driving, self.filepath)
+        except bone_map_io.BoneMapError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        transfer.store_map(target, mapping, source_preset, target_preset)
+        self.report({"INFO"}, f"{len(mapping)} bone pairs from {self.filepath}")
+        return {"FINISHED"}
+
+
 class KIMONO_OT_retarget(bpy.types.Operator):
     """Make the kimono armature follow the source armature's world pose through the bone map,
     corrected for rest pose (T or A) and bone roll: baked to an action or live with constraints"""
@@ -188,6 +247,9 @@ class KIMONO_PT_retarget(bpy.types.Panel):
                 op = row.operator("kimono.bone_map_edit", text="", icon="X")
                 op.action, op.index = "REMOVE", index
             box.operator("kimono.bone_map_edit", text="Add", icon="ADD").action = "ADD"
+            row = box.row(align=True)
+            row.operator("kimono.import_bone_map", text="Import", icon="IMPORT")
+            row.operator("kimono.export_bone_map", text="Export", icon="EXPORT")
         row = layout.row(align=True)
         row.prop(settings, "method", expand=True)
         row = layout.row(align=True)
@@ -197,7 +259,8 @@ class KIMONO_PT_retarget(bpy.types.Panel):
 
 
 classes = (KimonoBonePair, KimonoRetargetSettings, KimonoRetargetUIState, KIMONO_OT_detect_bone_map,
-           KIMONO_OT_bone_map_edit, KIMONO_OT_retarget, KIMONO_OT_retarget_stop_live, KIMONO_PT_retarget)
+           KIMONO_OT_bone_map_edit, KIMONO_OT_export_bone_map, KIMONO_OT_import_bone_map, KIMONO_OT_retarget,
+           KIMONO_OT_retarget_stop_live, KIMONO_PT_retarget)
 
 
 def register_extra():
