@@ -12,6 +12,7 @@ from mathutils import Matrix, Vector
 from kimono_addon.blender import compat
 from kimono_addon.blender.drive import pose_reading, runtime
 from kimono_addon.blender.retarget import transfer
+from kimono_addon.core import presets
 
 FRAMES = range(1, 25)
 SHOULDER = 1.4
@@ -38,6 +39,18 @@ def _a_turn(role, degrees=45.0):
     return Matrix.Rotation(math.radians(sign * degrees), 3, "Y")
 
 
+def _names(column):
+    """Role -> bone name: column 0 Rigify, 1 Mixamo, or a preset's name (its own names, the
+    extra "belly" bone none of them maps)."""
+    if isinstance(column, int):
+        return {role: names[column] for role, names in BONES.items()}
+    preset = presets.PRESETS[column]
+    prefix = preset.prefixes[0]
+    roles = {"hips": "SpineBase", "spine": "SpineMid", "chest": "SpineShoulder", "arm.L": "ShoulderLeft",
+             "fore.L": "ElbowLeft", "arm.R": "ShoulderRight", "fore.R": "ElbowRight"}
+    return {role: prefix + (preset.roles[roles[role]] if role in roles else "belly_extra") for role in BONES}
+
+
 def _build(name, column, a_pose, object_matrix):
     data = bpy.data.armatures.new(name)
     rig = bpy.data.objects.new(name, data)
@@ -46,15 +59,16 @@ def _build(name, column, a_pose, object_matrix):
     bpy.context.view_layer.objects.active = rig
     bpy.ops.object.mode_set(mode="EDIT")
     inverse = object_matrix.inverted()
-    for role, (rigify, mixamo, parent, head, tail) in BONES.items():
-        bone = data.edit_bones.new((rigify, mixamo)[column])
+    names = _names(column)
+    for role, (_, _, parent, head, tail) in BONES.items():
+        bone = data.edit_bones.new(names[role])
         turn = _a_turn(role) if a_pose else Matrix.Identity(3)
         origin = Vector(BONES["arm.L" if role.endswith(".L") else "arm.R"][3]) if role[:3] in ("arm", "for") else Vector(head)
         h, t = origin + turn @ (Vector(head) - origin), origin + turn @ (Vector(tail) - origin)
         bone.head, bone.tail = inverse @ h, inverse @ t
         bone.roll = ROLLS_A[role] if a_pose else 0.0
         if parent:
-            bone.parent = data.edit_bones[BONES[parent][column]]
+            bone.parent = data.edit_bones[names[parent]]
     bpy.ops.object.mode_set(mode="OBJECT")
     for pose_bone in rig.pose.bones:
         pose_bone.rotation_mode = "QUATERNION"
@@ -83,11 +97,12 @@ def _motion(role, frame):
 
 def _animate(rig, column, a_pose):
     """Key every bone so its world frame is G(t) F_T_rest O (the skeleton's own roll and rest)."""
-    by_name = {BONES[role][column]: role for role in BONES}
+    names = _names(column)
+    by_name = {names[role]: role for role in BONES}
     world = rig.matrix_world.to_3x3().normalized()
     for frame in FRAMES:
         for role in BONES:  # parents first
-            name = BONES[role][column]
+            name = names[role]
             rest_world = world @ rig.data.bones[name].matrix_local.to_3x3()
             # F_A_rest = turn F_T_rest, so G F_T_rest O = G turn^-1 R_rest.
             turn = _a_turn(role) if a_pose else Matrix.Identity(3)
@@ -152,6 +167,24 @@ def test_same_world_pose_on_t_and_a_rest_skeletons_gives_the_same_ratios(driven_
     assert _rotation_gap(rotations_t, rotations_a) < 0.01
     # The motion really moves the ratios: the arms come down from T.
     assert np.max(np.abs(ratios_t[-1] - ratios_t[0])) > 0.5
+
+
+CONVENTIONS = [p for p in presets.PRESETS if p not in ("RIGIFY", "MIXAMO")]  # those two: above
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+def test_every_convention_on_an_a_rest_gives_the_t_rest_rigify_ratios(driven_example, convention):
+    example, t_rig, _ = driven_example
+    scene = bpy.context.scene
+    transfer.bake_retarget(scene, t_rig, example.rig, FRAMES[0], FRAMES[-1])
+    _, ratios_t = _read(example)
+    other = _build(f"Source{convention}", convention, True,
+                   Matrix.Translation((-1.0, 2.0, 0.0)) @ Matrix.Rotation(math.radians(-30), 4, "Z"))
+    _animate(other, convention, True)
+    assert transfer.detect(other).preset == convention
+    transfer.bake_retarget(scene, other, example.rig, FRAMES[0], FRAMES[-1])
+    _, ratios = _read(example)
+    assert np.max(np.abs(ratios - ratios_t)) < 1e-5
 
 
 def test_live_constraints_follow_like_the_bake(driven_example):
