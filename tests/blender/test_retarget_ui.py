@@ -215,3 +215,25 @@ def test_kinect_orientations_add_the_arms_twist_relative_to_the_rest_frame(examp
         untwisted = rt.swing_onto(rest, posed[:, 1])
         twist = math.degrees(math.acos(np.clip(posed[:, 0] @ untwisted[:, 0], -1, 1)))
         assert twist == pytest.approx(40.0 * t, abs=0.2)
+
+
+def test_export_and_import_bone_map_round_trip_and_bad_files_change_nothing(with_source, tmp_path):
+    example, source = with_source
+    settings = example.rig.kimono_retarget
+    assert bpy.ops.kimono.detect_bone_map() == {"FINISHED"}
+    before = {p.source: p.target for p in settings.bone_map}
+    path = tmp_path / "map.json"
+    assert bpy.ops.kimono.export_bone_map(filepath=str(path)) == {"FINISHED"}
+    settings.bone_map.clear()
+    assert bpy.ops.kimono.import_bone_map(filepath=str(path)) == {"FINISHED"}
+    assert {p.source: p.target for p in settings.bone_map} == before
+    assert settings.source_preset == "MIXAMO"
+    bad = {"absent.json": None, "twice.json": '{"bones": {"mixamorig:LeftArm": "LeftArm", "mixamorig:Spine": "LeftArm"}}',
+           "one_arm.json": '{"bones": {"mixamorig:LeftArm": "LeftArm", "mixamorig:LeftForeArm": "LeftForeArm"}}',
+           "no_bone.json": '{"bones": {"NoSuch": "LeftArm"}}'}
+    for name, text in bad.items():
+        if text is not None:
+            (tmp_path / name).write_text(text)
+        with pytest.raises(RuntimeError):
+            bpy.ops.kimono.import_bone_map(filepath=str(tmp_path / name))
+        assert {p.source: p.target for p in settings.bone_map} == before, name
