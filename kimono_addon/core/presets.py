@@ -200,7 +200,8 @@ def detect(bone_names, preset=None, parents=None, heads=None):
             message = f"the skeleton is not a {candidate.label} skeleton: bones not found: {listed}"
         else:
             message = (f"unknown skeleton: no preset finds both arms; closest is {candidate.label}, "
-                       f"whose bones not found are: {listed}")
+                       f"whose bones not found are: {listed}; give a bone map (--bone-map MAP.json, or the "
+                       "Retarget panel's map)")
         return Detection("", prefix, found, missing, message)
     message = f"{candidate.label}: {count} of {len(wanted)} bones found"
     if missing:

@@ -172,15 +172,16 @@ def test_same_world_pose_on_t_and_a_rest_skeletons_gives_the_same_ratios(driven_
 CONVENTIONS = [p for p in presets.PRESETS if p not in ("RIGIFY", "MIXAMO")]  # those two: above
 
 
+@pytest.mark.parametrize("a_rest", [False, True], ids=["T", "A"])
 @pytest.mark.parametrize("convention", CONVENTIONS)
-def test_every_convention_on_an_a_rest_gives_the_t_rest_rigify_ratios(driven_example, convention):
+def test_every_convention_on_either_rest_gives_the_t_rest_rigify_ratios(driven_example, convention, a_rest):
     example, t_rig, _ = driven_example
     scene = bpy.context.scene
     transfer.bake_retarget(scene, t_rig, example.rig, FRAMES[0], FRAMES[-1])
     _, ratios_t = _read(example)
-    other = _build(f"Source{convention}", convention, True,
+    other = _build(f"Source{convention}", convention, a_rest,
                    Matrix.Translation((-1.0, 2.0, 0.0)) @ Matrix.Rotation(math.radians(-30), 4, "Z"))
-    _animate(other, convention, True)
+    _animate(other, convention, a_rest)
     assert transfer.detect(other).preset == convention
     transfer.bake_retarget(scene, other, example.rig, FRAMES[0], FRAMES[-1])
     _, ratios = _read(example)

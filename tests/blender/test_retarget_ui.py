@@ -237,3 +237,36 @@ def test_export_and_import_bone_map_round_trip_and_bad_files_change_nothing(with
         with pytest.raises(RuntimeError):
             bpy.ops.kimono.import_bone_map(filepath=str(tmp_path / name))
         assert {p.source: p.target for p in settings.bone_map} == before, name
+
+
+def test_the_panel_retargets_an_imported_fbx_clip(example, tmp_path):
+    """An FBX clip imported with File > Import > FBX (here one Blender's exporter wrote from a
+    BVH armature) is a Source like any armature: the kimono's arms point where the clip's do."""
+    import addon_utils
+
+    for module in ("io_anim_bvh", "io_scene_fbx"):
+        addon_utils.enable(module, default_set=False)
+    assert example.import_targets() == {"FINISHED"}
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = FRAMES[0], FRAMES[-1]
+    example.rig.animation_data_clear()
+    clip = _build("Clip", 1, True, Matrix.Identity(4))
+    _animate(clip, 1, True)
+    path = str(tmp_path / "clip.fbx")
+    for o in bpy.context.scene.objects:
+        o.select_set(o == clip)
+    bpy.ops.export_scene.fbx(filepath=path, use_selection=True, object_types={"ARMATURE"}, bake_anim=True,
+                             add_leaf_bones=False, bake_anim_use_nla_strips=False, bake_anim_use_all_actions=False)
+    before = set(bpy.data.objects)
+    bpy.ops.import_scene.fbx(filepath=path, automatic_bone_orientation=True)
+    imported = next(o for o in bpy.data.objects if o not in before and o.type == "ARMATURE")
+    example.rig.kimono_retarget.source = imported
+    bpy.context.view_layer.objects.active = example.garment
+    assert bpy.ops.kimono.detect_bone_map() == {"FINISHED"}
+    assert bpy.ops.kimono.retarget(method="BAKE") == {"FINISHED"}
+    start = int(imported.animation_data.action.frame_range[0])
+    for frame in (start + 4, start + 20):
+        scene.frame_set(frame)
+        source = transfer.world_pose(imported, ["mixamorig:LeftArm"])["mixamorig:LeftArm"]
+        target = transfer.world_pose(example.rig, ["LeftArm"])["LeftArm"]
+        np.testing.assert_allclose(target[:, 1], source[:, 1], atol=1e-4)
