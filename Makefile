@@ -18,7 +18,7 @@ DEMO_ARGS ?=
 BENCH_ARGS ?=
 
 .PHONY: venv test test-core test-blender lint extension demo bench profile accuracy clean
-venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.ready) $(VENV_DIR)/lint/.installed
+venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.ready) $(VENV_DIR)/lint/.installed $(VENV_DIR)/farm/.installed
 
 $(VENV_DIR)/bpy-%/.installed: requirements-bpy-%.txt
 	@py="$(call find_python,$(call python_of,$*))"; [ -n "$$py" ] || { echo "bpy $* needs Python $(call python_of,$*): install it (e.g. 'pyenv install $(call python_of,$*)') or pass PYTHON$(subst .,_,$(call python_of,$*))=/path/to/python$(call python_of,$*)"; exit 1; }; \
@@ -38,6 +38,12 @@ $(VENV_DIR)/lint/.installed: requirements-lint.txt
 	$(VENV_DIR)/lint/bin/pip install --quiet --disable-pip-version-check -r $<
 	touch $@
 
+# Open Job Description's CLI, pinned, for the farm template's tests (openjd check, openjd run).
+$(VENV_DIR)/farm/.installed: requirements-farm.txt
+	"$(or $(call find_python,3.11),$(call find_python,3.13))" -m venv $(VENV_DIR)/farm
+	$(VENV_DIR)/farm/bin/pip install --quiet --disable-pip-version-check -r $<
+	touch $@
+
 lint: $(VENV_DIR)/lint/.installed
 	$(VENV_DIR)/lint/bin/ruff check kimono_addon kimono_lab scripts tests
 
@@ -49,6 +55,7 @@ test: venv
 	$(VENV_DIR)/lint/bin/ruff check kimono_addon kimono_lab scripts tests
 	$(VENV_DIR)/bpy-$(CORE_NUMPY1)/bin/python -m pytest -q tests/core tests/lab
 	$(PY) -m pytest -q -W error::DeprecationWarning -W error::PendingDeprecationWarning tests/core tests/lab
+	node --test tests/farm/
 	@set -e; for v in $(BLENDER_VERSIONS); do \
 		echo "== Blender $$v"; \
 		$(VENV_DIR)/bpy-$$v/bin/python -m pytest -q tests/blender tests/assets; \

@@ -15,6 +15,9 @@ Commands:
     bake      keyframe the ratios so the .blend plays without the add-on
     simulate  make a joint's examples with Blender's cloth at the poses asked for (-> a .blend)
     export-database  a garment's joints and examples as manifest.json and one .obj.gz each
+    check-farm    what a farm worker without the add-on would render differently (exit 1 if anything)
+    farm-prepare  a scene such a worker renders the same: motion followed, ratios baked, files packed
+    assemble      rendered frames -> an MP4 and a contact sheet
 """
 import argparse
 import os
@@ -27,6 +30,7 @@ from .pipeline import bake as bake_step
 from .pipeline import build as build_step
 from .pipeline import evaluate as evaluate_step
 from .pipeline import examples as examples_step
+from .pipeline import farm as farm_step
 from .pipeline import render as render_step
 from .pipeline import scene as scene_step
 from .pipeline.motion import MotionSource, apply_motion
@@ -126,6 +130,22 @@ def cmd_bake(args):
         scene_step.check_writable(args.out, args.overwrite)
     _, garments, frames = _open_driven_scene(args)
     bake_step.bake_scene(garments, frames, args.out, args.overwrite)
+
+
+def cmd_check_farm(args):
+    scene_step.open_blend(args.blend)
+    return 0 if farm_step.report(farm_step.check()) else 1
+
+
+def cmd_farm_prepare(args):
+    scene_step.check_writable(args.out, args.overwrite)
+    scene, garments, frames = _open_driven_scene(args)
+    farm_step.prepare(scene, garments, frames, args.out, args.drive, args.engine, args.resolution, args.samples,
+                      args.overwrite)
+
+
+def cmd_assemble(args):
+    farm_step.assemble(args.frames_dir, args.mp4, args.sheet, args.fps, args.prefix, args.overwrite)
 
 
 def cmd_simulate(args):
@@ -277,6 +297,31 @@ def parser(prog="kimono"):
     _scene_arguments(bake)
     bake.add_argument("--out", help="the baked .blend to write")
     bake.set_defaults(handler=cmd_bake)
+
+    check = commands.add_parser("check-farm", help="report what a farm worker without the add-on would render "
+                                                   "differently (exit status 1 if anything)")
+    check.add_argument("blend", help="the scene (.blend)")
+    check.set_defaults(handler=cmd_check_farm)
+
+    prepare = commands.add_parser("farm-prepare", help="make a scene a worker without the add-on renders the same: "
+                                                       "motion followed, ratios baked or in drivers, files packed")
+    _scene_arguments(prepare)
+    prepare.add_argument("--drive", choices=["bake", "drivers"], default="bake",
+                         help="keyframe the ratios (default) or compile them into drivers")
+    prepare.add_argument("--engine", choices=list(render_step.ENGINES), default="CYCLES")
+    prepare.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
+    prepare.add_argument("--samples", type=int, default=16, help="samples per pixel (Cycles, EEVEE)")
+    prepare.add_argument("--out", required=True, help="the prepared .blend to write")
+    prepare.set_defaults(handler=cmd_farm_prepare)
+
+    assemble = commands.add_parser("assemble", help="join rendered PNG frames into an MP4 and a contact sheet")
+    assemble.add_argument("frames_dir", help="the folder of PREFIXNNNN.png frames")
+    assemble.add_argument("--prefix", default="frame_", help="file name prefix of the frames")
+    assemble.add_argument("--mp4", help="the MP4 to write")
+    assemble.add_argument("--sheet", help="the contact sheet (PNG) to write")
+    assemble.add_argument("--fps", type=float, default=24.0, help="frames per second of the MP4 (default 24)")
+    assemble.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    assemble.set_defaults(handler=cmd_assemble)
     return top
 
 
