@@ -29,11 +29,10 @@ class Quality:
     garment: the pinned body of a kimono is still long before its sleeves are."""
 
     def __init__(self, substeps, collision_substeps, distance, move_frames, hold_frames, settle_mm, min_hold_frames,
-                 settle_frames=3, settle_damping=None):
+                 settle_frames=3):
         self.substeps, self.collision_substeps, self.distance = substeps, collision_substeps, distance
         self.move_frames, self.hold_frames, self.min_hold_frames = move_frames, hold_frames, min_hold_frames
         self.settle_mm, self.settle_frames = settle_mm, settle_frames
-        self.settle_damping = settle_damping  # the cloth's air damping once the pose is reached (None: unchanged)
 
 
 QUALITY = {

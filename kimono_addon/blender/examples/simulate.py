@@ -99,7 +99,7 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
         move *= min(1.0, turn / max(full_turn, 1e-9))
     move = max(2, int(math.ceil(move)))
     frames = 1 + move + preset.hold_frames
-    with _simulating(garment, armature, body, pins, quality, frames) as (scene, modifier):
+    with _simulating(garment, armature, body, pins, quality, frames) as scene:
         bones = {b: armature.pose.bones[b] for b in pose}
         if start is not None:
             # The cloth starts in the example's settled shape: its key stays at 1 throughout
@@ -109,7 +109,7 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
         size = float(np.ptp(_positions(garment, scene), axis=0).max())
         if region is None or not np.any(region):
             region = np.ones(len(garment.data.vertices), dtype=bool)
-        previous, calm, damped = None, 0, False
+        previous, calm = None, 0
         for frame in range(1, frames + 1):
             t = min(1.0, (frame - 1) / move)
             for b, bone in bones.items():
@@ -124,12 +124,7 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
                                              "closer to rest")
             previous = positions
             yield frame, frames
-            if t >= 1.0 and preset.settle_damping and not damped:
-                # The pose is reached: the air thickens so that the swinging dies out sooner; a
-                # hanging garment's resting shape does not depend on it. Blender holds the
-                # frame after a setting changes as it was: that frame's stillness is not calm.
-                modifier.settings.air_damping, damped = preset.settle_damping, frame
-            elif t >= 1.0 and frame > damped + 1:  # settle until the region stops moving
+            if t >= 1.0:  # the pose is reached: settle until the region stops moving
                 calm = calm + 1 if typical * 1000.0 < preset.settle_mm else 0
                 if calm >= preset.settle_frames and frame - 1 - move >= preset.min_hold_frames:
                     break
@@ -230,7 +225,7 @@ def _simulating(garment, armature, body, pins, quality, frames):
         if key is not None:
             modifier.settings.rest_shape_key = key.reference_key  # the cloth's own lengths, whatever it starts from
         scene.frame_start, scene.frame_end = 1, frames
-        yield scene, modifier
+        yield scene
     finally:
         if modifier is not None:
             garment.modifiers.remove(modifier)
