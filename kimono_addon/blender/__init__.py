@@ -1,7 +1,7 @@
 """Blender glue, by feature: ``drive`` (how a frame is driven, both backends), ``guard`` (the body
 guard), ``fit`` (automatic thresholds, powers, regions), ``targets`` (import, mirror, the tab's
-operators), ``retarget`` (motion from other skeletons), ``pipeline`` and ``cli`` (the command
-line); settings (``properties``) and the tab (``panel``). Registered together here.
+operators), ``retarget`` (motion from other skeletons), ``gltf`` (Export glTF), ``pipeline`` and ``cli``
+(the command line); settings (``properties``) and the tab (``panel``). Registered together here.
 
 Each module in ``MODULES`` may define ``classes`` (registered in order) and ``register_extra``
 / ``unregister_extra`` for what is not a class (properties on Blender types, menus, handlers).
@@ -14,13 +14,14 @@ from . import cli, panel, properties
 from .drive import app_handlers, runtime
 from .examples import operators as example_operators
 from .fit import operators as fit_operators
+from .gltf import operators as gltf_operators
 from .guard import operators as guard_operators
 from .retarget import ui as retarget_ui
 from .targets import operators as target_operators
 
 # Settings first (the operators and panels read them), the app handlers once all is in place.
 MODULES = (properties, target_operators, example_operators, panel, app_handlers, retarget_ui, fit_operators,
-           guard_operators, cli)
+           guard_operators, gltf_operators, cli)
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(
     tuple(cls for module in MODULES for cls in getattr(module, "classes", ()))

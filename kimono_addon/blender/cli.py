@@ -15,6 +15,7 @@ Commands:
     bake      keyframe the ratios so the .blend plays without the add-on
     simulate  make a joint's examples with Blender's cloth at the poses asked for (-> a .blend)
     export-database  a garment's joints and examples as manifest.json and one .obj.gz each
+    export-gltf   the garment, armature, body and motion as .glb, weights sampled, database in extras
     check-farm    what a farm worker without the add-on would render differently (exit 1 if anything)
     farm-prepare  a scene such a worker renders the same: motion followed, ratios baked, files packed
     assemble      rendered frames -> an MP4 and a contact sheet
@@ -31,6 +32,7 @@ from .pipeline import build as build_step
 from .pipeline import evaluate as evaluate_step
 from .pipeline import examples as examples_step
 from .pipeline import farm as farm_step
+from .pipeline import gltf as gltf_step
 from .pipeline import render as render_step
 from .pipeline import scene as scene_step
 from .pipeline.motion import MotionSource, apply_motion
@@ -130,6 +132,14 @@ def cmd_bake(args):
         scene_step.check_writable(args.out, args.overwrite)
     _, garments, frames = _open_driven_scene(args)
     bake_step.bake_scene(garments, frames, args.out, args.overwrite)
+
+
+def cmd_export_gltf(args):
+    scene_step.check_writable(args.out, args.overwrite)
+    scene, garments, frames = _open_driven_scene(args)
+    if len(garments) != 1:
+        raise PipelineError("choose the garment with --garment (the scene has several)")
+    gltf_step.export_gltf(scene, garments[0], frames, args.out, args.overwrite)
 
 
 def cmd_check_farm(args):
@@ -297,6 +307,12 @@ def parser(prog="kimono"):
     _scene_arguments(bake)
     bake.add_argument("--out", help="the baked .blend to write")
     bake.set_defaults(handler=cmd_bake)
+
+    gltf = commands.add_parser("export-gltf", help="write the garment, armature, body and motion as a binary glTF "
+                                                   "with the morph weights sampled and the database in extras")
+    _scene_arguments(gltf)
+    gltf.add_argument("--out", required=True, help="the .glb to write")
+    gltf.set_defaults(handler=cmd_export_gltf)
 
     check = commands.add_parser("check-farm", help="report what a farm worker without the add-on would render "
                                                    "differently (exit status 1 if anything)")

@@ -57,6 +57,8 @@ class KIMONO_PT_garment(bpy.types.Panel):
             row = layout.row(align=True)
             row.operator("kimono.suggest_next_pose", text="Suggest Next Pose", icon="LIGHT")
             row.operator("kimono.export_database", text="Export Database", icon="EXPORT")
+            if settings.targets:
+                layout.operator("kimono.export_gltf", text="Export glTF", icon="EXPORT")
             for item in context.window_manager.kimono_ui.suggestions:
                 if item.joint not in settings.joints:
                     continue

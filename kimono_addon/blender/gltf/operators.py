@@ -1,0 +1,50 @@
+"""File > Export > Kimono glTF, and the tab's button: the scene's frame range sampled."""
+import bpy
+from bpy.props import StringProperty
+from bpy_extras.io_utils import ExportHelper
+
+from ..pipeline import PipelineError
+from ..pipeline import gltf as gltf_step
+from ..scene_data import active_garment
+
+
+class KIMONO_OT_export_gltf(bpy.types.Operator, ExportHelper):
+    """Write the driven garment, its armature, the body and the motion as a binary glTF: the
+    ratios sampled on every frame as morph weights, and the example database in the garment's
+    extras for an engine to drive the morphs live"""
+
+    bl_idname = "kimono.export_gltf"
+    bl_label = "Export Kimono glTF"
+    filename_ext = ".glb"
+    filter_glob: StringProperty(default="*.glb", options={"HIDDEN"})
+
+    @classmethod
+    def poll(cls, context):
+        garment = active_garment(context)
+        return garment is not None and len(garment.kimono.targets) > 0 and context.mode == "OBJECT"
+
+    def execute(self, context):
+        scene = context.scene
+        try:
+            gltf_step.export_gltf(scene, active_garment(context), (scene.frame_start, scene.frame_end, scene.frame_step),
+                                  self.filepath, overwrite=True)
+        except (PipelineError, ValueError) as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"wrote {self.filepath}")
+        return {"FINISHED"}
+
+
+def _menu_export(self, context):
+    self.layout.operator(KIMONO_OT_export_gltf.bl_idname, text="Kimono glTF (.glb)")
+
+
+classes = (KIMONO_OT_export_gltf,)
+
+
+def register_extra():
+    bpy.types.TOPBAR_MT_file_export.append(_menu_export)
+
+
+def unregister_extra():
+    bpy.types.TOPBAR_MT_file_export.remove(_menu_export)
