@@ -14,11 +14,14 @@ find_python = $(or $(PYTHON$(subst .,_,$(1))),$(shell \
 	if python$(1) -c '' 2>/dev/null; then command -v python$(1); \
 	elif p=$$(pyenv prefix $(1) 2>/dev/null) && "$$p/bin/python$(1)" -c '' 2>/dev/null; then echo "$$p/bin/python$(1)"; fi))
 PY := $(VENV_DIR)/bpy-$(BPY)/bin/python
+CHROMIUM ?= /usr/bin/chromium
+export CHROMIUM
 DEMO_ARGS ?=
 BENCH_ARGS ?=
 
-.PHONY: venv test test-core test-blender lint extension demo bench profile accuracy clean
-venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.ready) $(VENV_DIR)/lint/.installed $(VENV_DIR)/farm/.installed
+.PHONY: venv test test-core test-blender lint extension demo bench profile accuracy clean web
+venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.ready) $(VENV_DIR)/lint/.installed $(VENV_DIR)/farm/.installed \
+	web/node_modules/.installed $(CHROMIUM)
 
 $(VENV_DIR)/bpy-%/.installed: requirements-bpy-%.txt
 	@py="$(call find_python,$(call python_of,$*))"; [ -n "$$py" ] || { echo "bpy $* needs Python $(call python_of,$*): install it (e.g. 'pyenv install $(call python_of,$*)') or pass PYTHON$(subst .,_,$(call python_of,$*))=/path/to/python$(call python_of,$*)"; exit 1; }; \
@@ -44,6 +47,16 @@ $(VENV_DIR)/farm/.installed: requirements-farm.txt
 	$(VENV_DIR)/farm/bin/pip install --quiet --disable-pip-version-check -r $<
 	touch $@
 
+# The web viewer's packages (three.js; playwright-core for its browser test), pinned by the lock
+# file, and Debian's Chromium for that test.
+web/node_modules/.installed: web/package-lock.json
+	cd web && npm ci --no-audit --no-fund --loglevel=error
+	touch $@
+$(CHROMIUM):
+	@command -v apt-get >/dev/null || { echo "the web viewer's test needs Chromium: pass CHROMIUM=/path/to/chromium"; exit 1; }
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null 2>&1 || \
+		{ apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null; }
+
 lint: $(VENV_DIR)/lint/.installed
 	$(VENV_DIR)/lint/bin/ruff check kimono_addon kimono_lab scripts tests
 
@@ -55,7 +68,7 @@ test: venv
 	$(VENV_DIR)/lint/bin/ruff check kimono_addon kimono_lab scripts tests
 	$(VENV_DIR)/bpy-$(CORE_NUMPY1)/bin/python -m pytest -q tests/core tests/lab
 	$(PY) -m pytest -q -W error::DeprecationWarning -W error::PendingDeprecationWarning tests/core tests/lab
-	node --test tests/farm/
+	node --test tests/farm/ tests/web/
 	@set -e; for v in $(BLENDER_VERSIONS); do \
 		echo "== Blender $$v"; \
 		$(VENV_DIR)/bpy-$$v/bin/python -m pytest -q tests/blender tests/assets; \
@@ -89,3 +102,14 @@ accuracy: $(VENV_DIR)/bpy-$(BPY)/.ready
 
 clean:
 	rm -rf $(VENV_DIR) dist
+
+# The web viewer on the sample kimono driven by CMU 01_01: exported to web/kimono.glb (not kept
+# in the repository), then served at http://localhost:8000/ until Ctrl-C.
+web: $(VENV_DIR)/bpy-$(BPY)/.ready web/node_modules/.installed
+	mkdir -p out/web
+	$(PY) scripts/kimono_cli.py build --garment Kimono --manifest assets/kimono/manifest.json \
+		--armature assets/kimono/base.blend --out out/web/kimono.blend --overwrite
+	$(PY) scripts/kimono_cli.py export-gltf out/web/kimono.blend --bvh assets/mocap/cmu_01_01.bvh --bvh-scale 0.056 \
+		--out web/kimono.glb --overwrite
+	@echo "the viewer: http://localhost:8000/ (Ctrl-C stops)"
+	cd web && python3 -m http.server 8000 --bind 127.0.0.1
