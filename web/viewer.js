@@ -44,7 +44,8 @@ function frameCamera(object) {
   const box = new THREE.Box3().setFromObject(object);
   const centre = box.getCenter(new THREE.Vector3());
   const size = box.getSize(new THREE.Vector3()).length();
-  camera.position.set(centre.x + size * 0.35, centre.y + size * 0.08, centre.z + size * 1.55);
+  // The character faces glTF's -Z (Blender's -Y); the camera in front, a little to its right.
+  camera.position.set(centre.x - size * 0.35, centre.y + size * 0.08, centre.z - size * 1.55);
   camera.lookAt(centre);
 }
 
@@ -67,8 +68,19 @@ function drawPlot(driver) {
   });
 }
 
+// The sample's materials shade by a vertex attribute in Blender, which glTF does not carry:
+// plain colours by material name instead, both sides drawn (a sleeve's inside shows).
+const COLOURS = { Kimono: 0x21386f, Obi: 0xc79430, Eri: 0xebe6d6, Skin: 0xcc9e85 };
+
 async function start() {
   const gltf = await new GLTFLoader().loadAsync(file);
+  gltf.scene.traverse((object) => {
+    for (const material of [object.material].flat().filter(Boolean)) {
+      material.side = THREE.DoubleSide;
+      const name = Object.keys(COLOURS).find((key) => material.name.startsWith(key));
+      if (name) material.color.setHex(COLOURS[name]);
+    }
+  });
   scene.add(gltf.scene);
   // Built before the mixer moves anything: the bones' rotations now are the rest.
   const driver = new KimonoDriver(gltf.scene);
@@ -84,7 +96,7 @@ async function start() {
   frameCamera(gltf.scene);
   const costs = [];
 
-  function show(index) {
+  function show(index, render = true) {
     mixer.setTime(times[index]);  // bones and baked weights at that frame
     const baked = driver.meshes[0].morphTargetInfluences.slice();
     const began = performance.now();
@@ -94,20 +106,24 @@ async function start() {
     if (mode === "baked") driver.meshes.forEach((mesh) => baked.forEach((w, i) => { mesh.morphTargetInfluences[i] = w; }));
     history.push(Array.from(mode === "baked" ? driver.database.targets.map((t) => baked[t.morph]) : result.ratios));
     if (history.length > 240) history.shift();
-    renderer.render(scene, camera);
-    drawPlot(driver);
+    if (render) {
+      renderer.render(scene, camera);
+      drawPlot(driver);
+    }
     info.textContent = `frame ${index + 1} / ${times.length}`;
     return { baked, live, ratios: Array.from(result.ratios) };
   }
 
   let frame = 0;
+  show(0);
   let last = performance.now();
   let drawn = 0;
   let since = performance.now();
   let fps = 0;
   renderer.setAnimationLoop(() => {
     const now = performance.now();
-    if (playing && now - last >= 1000 * (times[1] - times[0] || 1 / 24)) {
+    if (!playing) return;  // paused: a frame is drawn when it is asked for
+    if (now - last >= 1000 * step) {
       frame = (frame + 1) % times.length;
       last = now;
     }
@@ -121,7 +137,8 @@ async function start() {
     targets: driver.database.targets.map((t) => ({ name: t.name, morph: t.morph })),
     setMode: (value) => { mode = value; },
     pause: () => { playing = false; },
-    showFrame: (index) => { playing = false; frame = index; return show(index); },
+    // The weights at a frame; drawn too unless ``draw`` is false (a test stepping every frame).
+    showFrame: (index, draw = true) => { playing = false; frame = index; return show(index, draw); },
     runtimeCosts: () => costs.slice(),
     // The runtime's cost per frame, ms: ``count`` updates timed together (the browser's clock
     // is coarsened to 0.1 ms, more than one update takes).
@@ -131,6 +148,17 @@ async function start() {
       return (performance.now() - began) / count;
     },
     framesPerSecond: () => fps,
+    // Frames drawn per second while playing, over ``seconds``.
+    measureFrameRate: (seconds = 5) => new Promise((resolve) => {
+      playing = true;
+      const began = performance.now(), counted = { n: 0 };  // one tick per frame the loop draws
+      const tick = () => {
+        counted.n += 1;
+        if (performance.now() - began >= seconds * 1000) resolve((counted.n * 1000) / (performance.now() - began));
+        else requestAnimationFrame(tick);
+      };
+      requestAnimationFrame(tick);
+    }),
   };
 }
 

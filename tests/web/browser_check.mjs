@@ -27,7 +27,7 @@ try {
   let worst = 0;
   let bakedWorst = 0;
   for (let i = 0; i < Math.min(count, frames.length); i++) {
-    const shown = await page.evaluate((index) => window.kimono.showFrame(index), i);
+    const shown = await page.evaluate((index) => window.kimono.showFrame(index, false), i);
     targets.forEach((target, k) => {
       const expected = frames[i].targets[target.name].ratio;
       worst = Math.max(worst, Math.abs(shown.ratios[k] - expected));
@@ -40,10 +40,8 @@ try {
   await page.evaluate(() => { window.kimono.setMode("live"); });
   await page.evaluate(() => window.kimono.showFrame(Math.floor(window.kimono.frames / 2)));
   await page.screenshot({ path: shot });
-  // The page playing for two seconds: its frame rate with software GL.
-  await page.evaluate(() => { document.getElementById("play").click(); });
-  await page.waitForTimeout(2500);
-  const fps = await page.evaluate(() => window.kimono.framesPerSecond());
+  // The page playing for five seconds: its frame rate with software GL.
+  const fps = await page.evaluate(() => window.kimono.measureFrameRate(5));
   console.log(JSON.stringify({ frames: Math.min(count, frames.length), glb_frames: count, targets: names.length,
                                live_vs_evaluate: worst, baked_vs_keys: bakedWorst,
                                runtime_ms_median: costs[Math.floor(costs.length / 2)], page_fps: fps, errors }));
