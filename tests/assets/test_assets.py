@@ -60,12 +60,21 @@ def load_json(name):
 
 
 def all_shapes():
+    """Every shape shipped: the targets, the validation poses, and those of the validation poses
+    from real capture and of the reach database already simulated (both built shape by shape)."""
     man = load_json("manifest.json")
     val = load_json("validation.json")
     out = [(t["name"], t["shape"], {b: d["quaternion"] for b, d in t.get("pose", {}).items()})
            for t in man["targets"]]
     out += [(p["name"], p["shape"], {b: d["quaternion"] for b, d in p["pose"].items()})
             for p in val["poses"]]
+    for listing, folder in (("validation_real.json", ""), (os.path.join("reach", "manifest.json"), "reach")):
+        if os.path.isfile(os.path.join(ASSETS, listing)):
+            entries = load_json(listing)
+            for p in entries.get("poses", entries.get("targets", [])):
+                rel = os.path.join(folder, p["shape"])
+                if os.path.isfile(os.path.join(ASSETS, rel)):
+                    out.append((p["name"], rel, {b: d["quaternion"] for b, d in p["pose"].items()}))
     return out
 
 
@@ -291,7 +300,7 @@ def test_the_eri_edge_runs_across_the_faces(scene):
 def test_topology_of_every_shape(rest, shapes):
     for name, ((v, f), _) in shapes.items():
         assert v.shape == rest["v"].shape, name
-        assert f == rest["f"], name
+        assert f == rest["f"] or f == [], name  # the reach database's shapes are points only
 
 
 def test_no_explosion_edge_stretch(rest, shapes):
@@ -339,8 +348,9 @@ def test_shapes_stay_on_body_without_penetration(scene, rest, shapes):
 def test_shapes_actually_follow_the_pose(rest, shapes):
     """Sanity: a lowered arm's sleeve is lower than at rest; the other sleeve barely moves."""
     r = y_up_to_z_up(rest["v"])
+    lowered = {t["name"] for t in load_json("manifest.json")["targets"]}  # the T -> A database's
     for name, ((v, _), pose) in shapes.items():
-        if not name.startswith("ShoulderLeft"):
+        if not name.startswith("ShoulderLeft") or name not in lowered:
             continue
         s = y_up_to_z_up(v)
         left, right = r[:, 0] > 0.5, r[:, 0] < -0.5
