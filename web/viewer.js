@@ -16,7 +16,7 @@ const scene = new THREE.Scene();
 scene.background = new THREE.Color(0x16171b);
 scene.add(new THREE.HemisphereLight(0xffffff, 0x333344, 2.2));
 const sun = new THREE.DirectionalLight(0xffffff, 2.0);
-sun.position.set(1.5, 3, 2.5);
+sun.position.set(-1.5, 3, -2.5);  // in front of the character (it faces -Z)
 scene.add(sun);
 const camera = new THREE.PerspectiveCamera(30, innerWidth / innerHeight, 0.05, 50);
 
