@@ -53,6 +53,16 @@ def test_export_gltf_round_trip(scene, tmp_path):  # noqa: F811
     expected = np.array([[line["keys"][name] for name in order] for line in lines[1:]])
     assert np.abs(weights - expected).max() <= 1e-6
     assert np.ptp(expected, axis=0).max() > 0.5  # the motion moves them
+    # Blender's own glTF importer reads it back: the garment with the same shape keys.
+    import addon_utils
+
+    addon_utils.enable("io_scene_gltf2", default_set=False)
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    bpy.ops.import_scene.gltf(filepath=str(out))
+    imported = next(o for o in bpy.data.objects if o.type == "MESH" and o.data.shape_keys
+                    and len(o.data.shape_keys.key_blocks) == len(order) + 1)
+    assert [b.name for b in imported.data.shape_keys.key_blocks[1:]] == order
+    assert imported.find_armature() is not None
     # The database in the extras drives the morphs as Blender does.
     node = next(n for n in document["nodes"] if n.get("name") == "Garment")
     database, morphs = gltf_schema.read_database_extras(node["extras"]["kimono_database"])
