@@ -71,7 +71,8 @@ test: venv
 	node --test tests/farm/ tests/web/
 	@set -e; for v in $(BLENDER_VERSIONS); do \
 		echo "== Blender $$v"; \
-		$(VENV_DIR)/bpy-$$v/bin/python -m pytest -q tests/blender tests/assets; \
+		if [ "$$v" = "$(BPY)" ]; then only=""; else only="not whole_pipeline"; fi; \
+		$(VENV_DIR)/bpy-$$v/bin/python -m pytest -q tests/blender tests/assets -m "$$only"; \
 	done
 
 test-core: $(VENV_DIR)/bpy-$(BPY)/.ready

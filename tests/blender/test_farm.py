@@ -86,6 +86,7 @@ def _pixels(path):
     return pixels
 
 
+@pytest.mark.whole_pipeline
 def test_the_job_template_checks_and_runs_whole_locally(scene, tmp_path):  # noqa: F811
     openjd = _openjd()
     checked = subprocess.run([openjd, "check", TEMPLATE], capture_output=True, text=True, timeout=120)

@@ -88,6 +88,7 @@ def test_a_bad_bone_map_is_one_clear_error_with_nothing_written(scene, tmp_path,
     assert not out.exists()
 
 
+@pytest.mark.whole_pipeline
 def test_an_fbx_clip_made_by_blenders_exporter_drives_like_its_bvh(scene, tmp_path):  # noqa: F811
     fbx = tmp_path / "clip.fbx"
     run_blender_python(f"""

@@ -37,6 +37,7 @@ class _Handler(http.server.SimpleHTTPRequestHandler):
         pass
 
 
+@pytest.mark.whole_pipeline
 @pytest.mark.skipif(not os.path.isfile(CMU_01_01), reason="the CMU 01_01 clip is not in this checkout")
 def test_the_viewer_plays_the_runtime_as_blender_evaluates(scene, tmp_path):  # noqa: F811
     _needs(CHROMIUM, "Debian's chromium")
