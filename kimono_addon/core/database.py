@@ -212,12 +212,15 @@ class Database:
         }
 
 
+def _relative(aw, ax, ay, az, bw, bx, by, bz):
+    """``quaternion._relative_rows`` for two unit quaternions: ``a^-1 b`` as (w, vx, vy, vz)."""
+    return (aw * bw + ax * bx + ay * by + az * bz, aw * bx - bw * ax - (ay * bz - az * by),
+            aw * by - bw * ay - (az * bx - ax * bz), aw * bz - bw * az - (ax * by - ay * bx))
+
+
 def _swing_twist(aw, ax, ay, az, bw, bx, by, bz, twist_weight):
     """``quaternion.unit_swing_twist_distance``, operation for operation, for two unit quaternions."""
-    w = aw * bw + ax * bx + ay * by + az * bz
-    vx = aw * bx - bw * ax - (ay * bz - az * by)
-    vy = aw * by - bw * ay - (az * bx - ax * bz)
-    vz = aw * bz - bw * az - (ax * by - ay * bx)
+    w, vx, vy, vz = _relative(aw, ax, ay, az, bw, bx, by, bz)
     twist_half = math.atan2(abs(vy), abs(w))
     swing_half = math.atan2(math.sqrt(vx * vx + vz * vz), math.sqrt(w * w + vy * vy))
     return swing_half * swing_half + twist_weight * twist_half * twist_half
@@ -225,10 +228,8 @@ def _swing_twist(aw, ax, ay, az, bw, bx, by, bz, twist_weight):
 
 def _half_angle(aw, ax, ay, az, bw, bx, by, bz):
     """``quaternion.unit_pose_distance``'s half angle, operation for operation, for two unit quaternions."""
-    vx = aw * bx - bw * ax - (ay * bz - az * by)
-    vy = aw * by - bw * ay - (az * bx - ax * bz)
-    vz = aw * bz - bw * az - (ax * by - ay * bx)
-    return math.atan2(math.sqrt(vx * vx + vy * vy + vz * vz), abs(aw * bw + ax * bx + ay * by + az * bz))
+    w, vx, vy, vz = _relative(aw, ax, ay, az, bw, bx, by, bz)
+    return math.atan2(math.sqrt(vx * vx + vy * vy + vz * vz), abs(w))
 
 
 # Margin on the dot-product bound: far above its rounding error, far below any pose difference

@@ -142,18 +142,22 @@ def pose_distance(qa, qb):
     return flat.reshape(qa.shape[:-1]) if qa.ndim > 1 else flat[0]
 
 
+def _relative_rows(a, b):
+    """The relative rotation ``a^-1 b`` of unit stacks (N, 4), written out: its w is ``a . b`` and
+    its vector part ``w_a v_b - w_b v_a - v_a x v_b``."""
+    aw, ax, ay, az = a.T
+    bw, bx, by, bz = b.T
+    return (aw * bw + ax * bx + ay * by + az * bz, aw * bx - bw * ax - (ay * bz - az * by),
+            aw * by - bw * ay - (az * bx - ax * bz), aw * bz - bw * az - (ax * by - ay * bx))
+
+
 def unit_pose_distance(a, b):
     """``pose_distance`` row by row for stacks (N, 4) already of unit length (the per-frame path).
 
     The relative rotation ``a^-1 b`` is written out: its w is ``a . b`` and its vector part
     ``w_a v_b - w_b v_a - v_a x v_b``; the half angle is atan2(|v|, |w|), exact also near 0.
     """
-    aw, ax, ay, az = a.T
-    bw, bx, by, bz = b.T
-    w = aw * bw + ax * bx + ay * by + az * bz
-    vx = aw * bx - bw * ax - (ay * bz - az * by)
-    vy = aw * by - bw * ay - (az * bx - ax * bz)
-    vz = aw * bz - bw * az - (ax * by - ay * bx)
+    w, vx, vy, vz = _relative_rows(a, b)
     half_angle = np.arctan2(np.sqrt(vx * vx + vy * vy + vz * vz), np.abs(w))
     return half_angle * half_angle
 
@@ -179,12 +183,7 @@ def unit_swing_twist_distance(a, b, twist_weight):
     """``swing_twist_distance`` row by row for unit stacks (N, 4), ``twist_weight`` one or per
     row: the relative rotation written out as in ``unit_pose_distance``; both half angles by
     atan2, exact near 0 (the swing's vector part is ``(v_x, v_z)`` of ``r``)."""
-    aw, ax, ay, az = a.T
-    bw, bx, by, bz = b.T
-    w = aw * bw + ax * bx + ay * by + az * bz
-    vx = aw * bx - bw * ax - (ay * bz - az * by)
-    vy = aw * by - bw * ay - (az * bx - ax * bz)
-    vz = aw * bz - bw * az - (ax * by - ay * bx)
+    w, vx, vy, vz = _relative_rows(a, b)
     twist_half = np.arctan2(np.abs(vy), np.abs(w))
     swing_half = np.arctan2(np.sqrt(vx * vx + vz * vz), np.sqrt(w * w + vy * vy))
     return swing_half * swing_half + twist_weight * twist_half * twist_half

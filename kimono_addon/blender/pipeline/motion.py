@@ -147,8 +147,7 @@ def retarget(source, garments, frames=None, mode="bake", label=None, mapping=Non
             continue
         try:
             if given_map is not None:
-                driving = [j.bone for g in garments if g.kimono.armature == target for j in g.kimono.joints]
-                bone_map_io.check(given_map, source.data.bones, target.data.bones, driving)
+                transfer.check_map(given_map, source, target, garments)
                 mapping = given_map
             else:
                 mapping = transfer.map_for(source, target)

@@ -4,7 +4,7 @@ action, or kept live with Copy Rotation constraints."""
 import numpy as np
 from bpy.utils import escape_identifier
 
-from ...core import kinect_table, presets
+from ...core import bone_map_io, kinect_table, presets
 from ...core import retarget as rt
 from .. import compat, scene_data
 
@@ -60,6 +60,13 @@ def detect_map(source, target):
         skeleton(source), skeleton(target))
     return presets.bone_map(source_names, target_names, source_parents=source_parents, target_parents=target_parents,
                             source_heads=source_heads, target_heads=target_heads)
+
+
+def check_map(mapping, source, target, garments, where="bone map"):
+    """``core.bone_map_io.check`` of a map between ``source`` and ``target``: the bones it must
+    drive are those the joints of the ``garments`` ``target`` drives read."""
+    driving = [j.bone for g in garments if g.type == "MESH" and g.kimono.armature == target for j in g.kimono.joints]
+    bone_map_io.check(mapping, source.data.bones, target.data.bones, driving, where)
 
 
 def store_map(target, mapping, source_preset="", target_preset=""):

@@ -52,6 +52,12 @@ def kimono_armature(context):
     return getattr(settings, "armature", None) if settings is not None else None
 
 
+def _armature_with_source(context):
+    """The kimono armature when a source armature is set on it, else None."""
+    target = kimono_armature(context)
+    return target if target is not None and target.kimono_retarget.source is not None else None
+
+
 class KIMONO_OT_detect_bone_map(bpy.types.Operator):
     """Fill the bone map from the skeleton presets detected in both armatures' bone names"""
 
@@ -61,8 +67,7 @@ class KIMONO_OT_detect_bone_map(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        target = kimono_armature(context)
-        return target is not None and target.kimono_retarget.source is not None
+        return _armature_with_source(context) is not None
 
     def execute(self, context):
         target = kimono_armature(context)
@@ -138,17 +143,14 @@ class KIMONO_OT_import_bone_map(bpy.types.Operator, ImportHelper):
 
     @classmethod
     def poll(cls, context):
-        target = kimono_armature(context)
-        return target is not None and target.kimono_retarget.source is not None
+        return _armature_with_source(context) is not None
 
     def execute(self, context):
         target = kimono_armature(context)
         settings = target.kimono_retarget
         try:
             mapping, source_preset, target_preset = bone_map_io.read(self.filepath)
-            driving = [j.bone for g in context.scene.objects if g.type == "MESH" and g.kimono.armature == target
-                       for j in g.kimono.joints]
-            bone_map_io.check(mapping, settings.source.data.bones, target.data.bones, driving, self.filepath)
+            transfer.check_map(mapping, settings.source, target, context.scene.objects, self.filepath)
         except bone_map_io.BoneMapError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -170,8 +172,7 @@ class KIMONO_OT_retarget(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        target = kimono_armature(context)
-        return target is not None and target.kimono_retarget.source is not None
+        return _armature_with_source(context) is not None
 
     def execute(self, context):
         target = kimono_armature(context)
