@@ -16,7 +16,7 @@ import numpy as np
 
 from ...core import coverage
 from ...core import quaternion as qn
-from .. import compat, scene_data
+from .. import posing, scene_data
 from . import capture, cloth
 
 PIN_GROUP = "KimonoSimulatePin"  # the named pin groups, combined, while a simulation runs
@@ -197,49 +197,39 @@ def _simulating(garment, armature, body, pins, quality, frames):
         "enabled": settings.enabled,
         "values": [b.value for b in key.key_blocks] if key is not None else [],
         "modifiers": [(m, m.show_viewport) for m in garment.modifiers],
-        "action": compat.action_and_slot(armature.animation_data),
-        "pose": {b.name: (b.rotation_mode, tuple(b.location), tuple(b.rotation_quaternion), tuple(b.rotation_euler),
-                          tuple(b.rotation_axis_angle), tuple(b.scale)) for b in armature.pose.bones},
     }
     made_collision = False
     modifier = None
     try:
-        settings.enabled = False
-        if key is not None:
-            for block in key.key_blocks:
-                block.value = 0.0
-        for m in garment.modifiers:
-            if m.type not in {"ARMATURE"}:
-                m.show_viewport = False  # the body guard and the like: the cloth collides instead
-        compat.set_action_and_slot(armature.animation_data, (None, None))
-        for bone in armature.pose.bones:
-            bone.rotation_mode = "QUATERNION"
-            bone.location, bone.rotation_quaternion, bone.scale = (0, 0, 0), (1, 0, 0, 0), (1, 1, 1)
-        pin = ""
-        if pins:
-            weights = np.max(scene_data.group_weights(garment, list(pins)), axis=1)
-            scene_data.set_group_weights(garment, PIN_GROUP, weights)
-            pin = PIN_GROUP
-        made_collision = cloth.ensure_collision(body)
-        modifier = cloth.add_cloth(garment, pin, quality, frame_end=frames, name="KimonoSimulateCloth")
-        if key is not None:
-            modifier.settings.rest_shape_key = key.reference_key  # the cloth's own lengths, whatever it starts from
-        scene.frame_start, scene.frame_end = 1, frames
-        yield scene
+        with posing.rest_pose(armature):
+            try:
+                settings.enabled = False
+                if key is not None:
+                    for block in key.key_blocks:
+                        block.value = 0.0
+                for m in garment.modifiers:
+                    if m.type not in {"ARMATURE"}:
+                        m.show_viewport = False  # the body guard and the like: the cloth collides instead
+                pin = ""
+                if pins:
+                    weights = np.max(scene_data.group_weights(garment, list(pins)), axis=1)
+                    scene_data.set_group_weights(garment, PIN_GROUP, weights)
+                    pin = PIN_GROUP
+                made_collision = cloth.ensure_collision(body)
+                modifier = cloth.add_cloth(garment, pin, quality, frame_end=frames, name="KimonoSimulateCloth")
+                if key is not None:
+                    modifier.settings.rest_shape_key = key.reference_key  # the cloth's own lengths, whatever it starts from
+                scene.frame_start, scene.frame_end = 1, frames
+                yield scene
+            finally:
+                if modifier is not None:
+                    garment.modifiers.remove(modifier)
+                if made_collision:
+                    body.modifiers.remove(next(m for m in body.modifiers if m.type == "COLLISION"))
+                group = garment.vertex_groups.get(PIN_GROUP)
+                if group is not None:
+                    garment.vertex_groups.remove(group)
     finally:
-        if modifier is not None:
-            garment.modifiers.remove(modifier)
-        if made_collision:
-            body.modifiers.remove(next(m for m in body.modifiers if m.type == "COLLISION"))
-        group = garment.vertex_groups.get(PIN_GROUP)
-        if group is not None:
-            garment.vertex_groups.remove(group)
-        for bone in armature.pose.bones:
-            mode, location, quaternion, euler, axis_angle, scale = saved["pose"][bone.name]
-            bone.rotation_mode = mode
-            bone.location, bone.rotation_quaternion, bone.rotation_euler = location, quaternion, euler
-            bone.rotation_axis_angle, bone.scale = axis_angle, scale
-        compat.set_action_and_slot(armature.animation_data, saved["action"])
         for m, shown in saved["modifiers"]:
             m.show_viewport = shown
         if key is not None:
