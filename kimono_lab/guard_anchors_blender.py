@@ -14,10 +14,10 @@ from contextlib import contextmanager
 import bpy
 import numpy as np
 
-from kimono_addon.blender import compat, posing
+from kimono_addon.blender import compat, posing, scene_data
 from kimono_addon.blender.drive import runtime
 from kimono_addon.blender.examples import cloth
-from kimono_addon.blender.guard import node_groups
+from kimono_addon.blender.guard import body_guard, node_groups, rays
 from kimono_addon.core import example_poses
 
 from . import guard_anchors
@@ -27,7 +27,7 @@ TAG, VERSION = "kimono_guard_anchors", 2
 MODIFIER = "KimonoBodyGuardAnchors"
 ATTRIBUTE = "kimono_guard_anchor_{}"
 NEAREST = "kimono_guard_nearest"  # while binding only
-OTHER_GUARDS = ("KimonoBodyGuard", "KimonoBodyGuardRays")  # the exact method's modifiers
+OTHER_GUARDS = (body_guard.GUARD, rays.MODIFIER)  # the add-on's guard, off while binding
 COUNT = 4  # anchors per garment vertex: its own patch of skin and up to three other parts
 MARGIN = 0.15  # metres: a body vertex this near a garment vertex in some pose can be an anchor
 # Metres: a garment vertex is guarded when, in some pose tried, it is this little in front of its
@@ -46,7 +46,7 @@ INPUTS = [("Geometry", "NodeSocketGeometry"), ("Body", "NodeSocketObject"), ("Of
 def range_poses(garment):
     """Poses over the joints' range: every joint's bone swung in directions every ``RANGE_STEP``
     degrees up to ``RANGE_SWING`` from rest. A joint whose bone hangs from another joint's (an
-    elbow below a shoulder) takes each of ``CHAIN_SWINGS`` directions with each of its parent's,
+    elbow below a shoulder) takes each of its directions, ``CHAIN_STEP`` apart, with each of its parent's,
     since where the forearm's sleeve goes depends on both; joints on separate chains (the two
     arms) run through their directions in different orders in the same poses. {bone: wxyz} each."""
     settings = garment.kimono
@@ -96,19 +96,17 @@ def example_poses_of(garment):
     return [{bones[t.joint]: tuple(t.rotation)} for t in garment.kimono.targets if bones.get(t.joint)]
 
 
-def bind(garment, body, poses=None, mask=None, progress=None):
+def bind(garment, body, poses=None, progress=None):
     """Find the anchors of ``garment`` on ``body`` (``pick_anchors``) over the rest pose, each
     example's pose and ``poses`` (``range_poses`` by default), the garment driven in each as it
-    plays; write them to the garment's mesh, for the vertices of ``mask`` (bool, all by default).
-    The pose, the keys and the rest of the scene are left as they were. The number of garment
-    vertices with an anchor."""
+    plays; write them to the garment's mesh. The pose, the keys and the rest of the scene are left
+    as they were. The number of garment vertices with an anchor."""
     armature = garment.kimono.armature
     if armature is None:
         raise ValueError(f"garment {garment.name!r} has no armature: the guard follows the body's bones")
     runs = [{}] + example_poses_of(garment) + (range_poses(garment) if poses is None else list(poses))
     indices = np.full((len(runs), len(garment.data.vertices)), guard_anchors.NONE, dtype=np.int64)
-    distances = np.full(indices.shape, np.inf)
-    closest = np.full(indices.shape[1], np.inf)
+    heights = np.full(indices.shape, np.inf)
     key = garment.data.shape_keys
     values = [b.value for b in key.key_blocks] if key is not None else []
     try:
@@ -120,8 +118,7 @@ def bind(garment, body, poses=None, mask=None, progress=None):
                 depsgraph = bpy.context.evaluated_depsgraph_get()
                 if key is not None and runtime.drive_from_pose(garment, depsgraph) is not None:
                     bpy.context.view_layer.update()
-                indices[run], _, distances[run] = _nearest(garment, body, depsgraph)
-                closest = np.minimum(closest, distances[run])
+                indices[run], heights[run] = _nearest(garment, body, depsgraph)
                 if progress is not None:
                     progress(run + 1, len(runs))
     finally:
@@ -129,10 +126,8 @@ def bind(garment, body, poses=None, mask=None, progress=None):
             for block, value in zip(key.key_blocks, values):
                 block.value = value
         bpy.context.view_layer.update()
-    anchors = guard_anchors.pick_anchors(indices, distances, _rest_positions(body), COUNT, SPACING)
-    anchors[~(closest < CLOSE)] = guard_anchors.NONE
-    if mask is not None:
-        anchors[~np.asarray(mask, dtype=bool)] = guard_anchors.NONE
+    anchors = guard_anchors.pick_anchors(indices, heights, scene_data.vertex_positions(body.data), COUNT, SPACING)
+    anchors[~(heights.min(axis=0) < CLOSE)] = guard_anchors.NONE
     # Empty slots repeat the first anchor: the modifier then needs no test for them (a vertex's
     # nearest anchor is the same whichever copy it takes).
     anchors = np.where(anchors >= 0, anchors, anchors[:, :1])
@@ -161,7 +156,7 @@ def remove(garment):
 
 
 def add_anchor_guard(garment, body, offset):
-    """The fast guard's modifier on ``garment`` (made or updated), after ``bind``."""
+    """The what-if's modifier on ``garment`` (made or updated), after ``bind``."""
     tree = node_groups.tagged_tree(TREE, TAG, VERSION, INPUTS, _build)
     modifier = garment.modifiers.get(MODIFIER) or garment.modifiers.new(MODIFIER, "NODES")
     modifier.node_group = tree
@@ -173,10 +168,6 @@ def add_anchor_guard(garment, body, offset):
     return modifier
 
 
-def is_bound(garment):
-    return all(ATTRIBUTE.format(slot) in garment.data.attributes for slot in range(COUNT))
-
-
 def unbind(garment):
     for slot in range(COUNT):
         attribute = garment.data.attributes.get(ATTRIBUTE.format(slot))
@@ -184,17 +175,14 @@ def unbind(garment):
             garment.data.attributes.remove(attribute)
 
 
-def _rest_positions(body):
-    positions = np.empty(len(body.data.vertices) * 3)
-    body.data.vertices.foreach_get("co", positions)
-    return positions.reshape(-1, 3)
-
-
 def _nearest(garment, body, depsgraph):
-    """Per garment vertex, the nearest vertex of the posed body within ``MARGIN``, how far it is
-    and how far in front of that vertex's tangent plane (``NONE``, inf, inf where there is none).
-    The search is Blender's (a geometry nodes Sample Nearest on a modifier put on for it)."""
-    index = _attribute(garment, depsgraph, NEAREST, np.int64)
+    """Per garment vertex, the nearest vertex of the posed body within ``MARGIN`` and how far the
+    garment vertex is in front of that vertex's tangent plane (``NONE`` and inf where there is
+    none). The search is Blender's (a geometry nodes Sample Nearest on a modifier put on for it)."""
+    mesh = garment.evaluated_get(depsgraph).data
+    found = np.empty(len(mesh.vertices), dtype=np.int32)
+    mesh.attributes[NEAREST].data.foreach_get("value", found)
+    index = found.astype(np.int64)
     points = cloth.evaluated_positions(garment, depsgraph)
     skin = _in_space_of(cloth.evaluated_positions(body, depsgraph), body, garment)
     mesh = body.evaluated_get(depsgraph).data
@@ -208,17 +196,9 @@ def _nearest(garment, body, depsgraph):
     distance, height = np.full(len(points), np.inf), np.full(len(points), np.inf)
     distance[ok] = np.linalg.norm(away, axis=1)
     height[ok] = np.einsum("ij,ij->i", away, normals[index[ok]])
-    index[~ok] = guard_anchors.NONE
-    far = distance >= MARGIN
-    index[far], distance[far], height[far] = guard_anchors.NONE, np.inf, np.inf
-    return index, distance, height
-
-
-def _attribute(obj, depsgraph, name, dtype):
-    mesh = obj.evaluated_get(depsgraph).data
-    values = np.empty(len(mesh.vertices), dtype=np.int32)
-    mesh.attributes[name].data.foreach_get("value", values)
-    return values.astype(dtype)
+    far = ~ok | (distance >= MARGIN)
+    index[far], height[far] = guard_anchors.NONE, np.inf
+    return index, height
 
 
 def _in_space_of(positions, obj, other):

@@ -61,8 +61,10 @@ def random_postures(count, seed):
         if upper[0] < -0.2 and upper[1] > -0.5:  # across the body without going in front of it
             continue
         bend = math.radians(rng.uniform(0.0, 130.0))
-        forward = np.array([0.0, -1.0, 0.0]) - upper * upper[1] * -1.0
-        forward = forward / max(np.linalg.norm(forward), 1e-9) if np.linalg.norm(forward) > 1e-6 else np.array([0, 0, 1.0])
+        forward = np.array([0.0, -1.0, 0.0])
+        forward = forward - np.dot(forward, upper) * upper  # the body's front, across the upper arm
+        length = np.linalg.norm(forward)
+        forward = forward / length if length > 1e-6 else np.array([0.0, 0.0, 1.0])
         fore = math.cos(bend) * upper + math.sin(bend) * forward
         out.append((tuple(upper), tuple(fore)))
     return out

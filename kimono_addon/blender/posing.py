@@ -1,5 +1,5 @@
-"""An armature posed by the add-on for a while (a simulation, the body guard's binding) and put
-back exactly as it was after, whatever happens."""
+"""An armature posed by the add-on for a while (a simulation of an example) and put back exactly
+as it was after, whatever happens."""
 from contextlib import contextmanager
 
 from . import compat
