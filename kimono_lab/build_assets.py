@@ -22,12 +22,15 @@ import bpy
 import numpy as np
 
 from kimono_addon.blender import scene_data
+from kimono_addon.blender.drive import pose_reading
+from kimono_addon.blender.examples import cloth, export, simulate
+from kimono_addon.blender.pipeline import build, motion, scene
+from kimono_addon.blender.targets import mirroring
 from kimono_addon.core import obj_io
 
 from .assets import body as bodylib
 from .assets import kimono as kimonolib
 from .assets import poses as poselib
-from .assets import sim
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -177,19 +180,16 @@ def build_base(quality):
     mod.object = arm
     log("kimono skinned: bone groups + ShoulderLeft/Right, ElbowLeft/Right regions + Pin")
 
-    # drape at rest
-    sim.ensure_collision(body)
-    sim.add_cloth(ob, quality=quality, frame_end=SETTLE_FRAMES)
+    # Drape at rest: the add-on's own settling (Simulate Examples' cloth) with no pose to reach,
+    # held a fixed SETTLE_FRAMES: every example starts from this drape, so it is settled further
+    # than the residual test would (150 frames left 0.08 mm a frame at p95).
+    scene.ensure_registered()
     log(f"rest drape: {SETTLE_FRAMES} frames ({quality})")
-    co, res, _ = sim.run(bpy, ob, SETTLE_FRAMES, log=log, every=15)
-    log(f"rest drape settled: residual {res * 1000:.2f} mm/frame max, "
-        f"{sim.run.last_p95 * 1000:.2f} mm p95")
-    for m in list(ob.modifiers):
-        if m.type == "CLOTH":
-            ob.modifiers.remove(m)
-    for m in list(body.modifiers):
-        if m.type == "COLLISION":
-            body.modifiers.remove(m)
+    t = time.time()
+    steps = []
+    co = simulate.run(simulate.settling(ob, arm, {}, body, ["Pin"], quality, "rest drape", hold=SETTLE_FRAMES,
+                                        stop_early=False), lambda frame, frames: steps.append(frame))
+    log(f"rest drape: {len(steps)} frames in {time.time() - t:.0f} s")
     bpy.context.scene.frame_set(1)
     ob.data.vertices.foreach_set("co", co.ravel())
     ob.data.update()
@@ -198,8 +198,7 @@ def build_base(quality):
     bpy.ops.wm.save_as_mainfile(filepath=path, compress=True)
     log(f"saved {os.path.relpath(path, ROOT)}")
     export_obj(ob, os.path.join(OUT, "kimono_rest.obj.gz"))
-    return dict(settle_residual_mm=round(res * 1000, 3),
-                settle_residual_p95_mm=round(sim.run.last_p95 * 1000, 3), n_verts=len(me.vertices),
+    return dict(settle_frames=len(steps), n_verts=len(me.vertices),
                 n_faces=len(me.polygons), info={k: (round(v, 5) if isinstance(v, float) else v)
                                                 for k, v in km.info.items()})
 
@@ -227,9 +226,6 @@ def simulate_pose(name, pose, quality, rel_path, faces=True):
     test) pinned by the ``Pin`` group, and write the settled, posed shape to ``rel_path``
     (Y up like Blender's OBJ exporter, 0.1 mm: what a cloth simulation can promise, and it
     compresses to about half of micrometres)."""
-    from kimono_addon.blender.examples import simulate
-    from kimono_addon.blender.pipeline import scene
-
     scene.ensure_registered()
     bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
     arm, body, ob = bpy.data.objects["Armature"], bpy.data.objects["Body"], bpy.data.objects["Kimono"]
@@ -249,9 +245,6 @@ def simulate_pose(name, pose, quality, rel_path, faces=True):
 def real_rotations():
     """Per frame, the local rotations of the four arm bones of base.blend's armature following
     the sample clip, as ``evaluate`` reads them: (frame numbers, {bone: (N, 4)})."""
-    from kimono_addon.blender.drive import pose_reading
-    from kimono_addon.blender.pipeline import motion, scene
-
     scene.ensure_registered()
     bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
     garment, arm = bpy.data.objects["Kimono"], bpy.data.objects["Armature"]
@@ -350,10 +343,6 @@ def finish_reach(tolerance=0.05):
     into a scene, mirrored onto the right with the add-on's Mirror (the draped kimono is
     symmetric only to within ``tolerance``, its fronts overlapping, so the correctives are
     mirrored, not the shapes), and written by its Export Database, points only, 0.1 mm."""
-    from kimono_addon.blender.examples import export
-    from kimono_addon.blender.pipeline import build
-    from kimono_addon.blender.targets import mirroring
-
     with tempfile.TemporaryDirectory() as directory:
         blend = os.path.join(directory, "reach.blend")
         garment = build.build("Kimono", os.path.join(REACH, "manifest.json"), os.path.join(OUT, "base.blend"), blend)
@@ -370,7 +359,7 @@ def q_list(q):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--quality", choices=sorted(sim.QUALITY), default="final")
+    ap.add_argument("--quality", choices=sorted(cloth.QUALITY), default="final")
     ap.add_argument("--only-base", action="store_true")
     ap.add_argument("--skip-base", action="store_true", help="reuse the existing base.blend")
     ap.add_argument("--only", action="append", default=[], help="simulate only these shapes")

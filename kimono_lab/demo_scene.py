@@ -18,6 +18,7 @@ import bpy
 from mathutils import Quaternion, Vector
 
 from kimono_addon.blender import cli
+from kimono_addon.blender.examples import cloth as silk  # this module's ``cloth`` is the demo step
 from kimono_addon.blender.pipeline import render, scene
 
 SHOULDER_DOWN_DEG = 65.0
@@ -62,15 +63,13 @@ def animate(frames):
 def cloth(frames):
     """The same garment under Blender's cloth simulation: keys and body guard off, body as
     collider, the pinned collar and obi following the skinning."""
-    from .assets import sim
-
     garment = _garment()
     render.skinning_only([garment])
     body = bpy.data.objects.get("Body")
     if body is not None:
-        sim.ensure_collision(body)
+        silk.ensure_collision(body)
     pin = "Pin" if "Pin" in garment.vertex_groups else ""
-    sim.add_cloth(garment, pin_group=pin, quality="draft", frame_end=bpy.context.scene.frame_end)
+    silk.add_cloth(garment, pin_group=pin, quality="draft", frame_end=bpy.context.scene.frame_end)
 
 
 def stage():

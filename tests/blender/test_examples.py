@@ -180,6 +180,22 @@ def test_starting_from_the_nearest_example_moves_less_and_leaves_the_scene_as_it
     assert _scene_state(garment) == state
 
 
+def test_a_rest_drape_holds_the_rest_pose_for_the_frames_asked(garment):
+    # The asset build drapes a freshly cut garment this way: no pose to reach, a fixed hold.
+    state = _scene_state(garment)
+    body = bpy.data.objects["Body"]
+    ran = []
+    shape = simulate.run(simulate.settling(garment, garment.kimono.armature, {}, body, ["Spine"], "draft",
+                                           "rest drape", hold=8, stop_early=False),
+                         lambda frame, frames: ran.append((frame, frames)))
+    assert ran == [(f, 1 + 2 + 8) for f in range(1, 12)]  # no move frames, every frame of the hold
+    basis = scene_data.key_positions(garment.data.shape_keys.key_blocks[0])
+    pinned = scene_data.group_weights(garment, ["Spine"])[:, 0] >= 0.999
+    moved = np.sqrt(((shape - basis) ** 2).sum(1))
+    assert moved[pinned].max() < 2e-3 and moved[~pinned].max() > 1e-3  # the sleeves sag, the torso holds
+    assert _scene_state(garment) == state
+
+
 def _keys_and_values(garment, frames):
     keys = garment.data.shape_keys.key_blocks
     shapes = {t.name: scene_data.key_positions(keys[t.name]) for t in garment.kimono.targets}

@@ -76,14 +76,18 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
     return capture.to_rest(garment, full, posed, name)
 
 
-def settling(garment, armature, pose, body, pins=(), quality="draft", name="shape", start=None, region=None):
+def settling(garment, armature, pose, body, pins=(), quality="draft", name="shape", start=None, region=None,
+             hold=None, stop_early=True):
     """Step by step (yields ``(frame, frames)``), move ``armature``'s bones from rest into
     ``pose`` (bone -> ``wxyz``) with ``garment`` as cloth on ``body``, let it settle, and return
     its posed positions (V, 3), garment object space. What Simulate Examples and the sample's
     asset build both simulate with; nothing of the scene is changed after.
 
     ``start``: (shape key, {bone: rotation}): begin in that key's shape at those rotations.
-    ``region``: the vertices (bool mask) whose settling ends the run; all by default. The bones
+    ``region``: the vertices (bool mask) whose settling ends the run; all by default. ``hold``:
+    the most frames to hold the pose while it settles (the preset's by default), all of them
+    unless ``stop_early`` (the residual test). A freshly cut garment's rest drape (an empty
+    ``pose``) is held longer and whole: it is the Basis every example is made from. The bones
     take the preset's move frames for a turn of up to ``EASY_TURN`` degrees, and longer in
     proportion beyond: a forearm swung far in a short time snags its sleeve on the hand."""
     preset = cloth.QUALITY[quality]
@@ -94,11 +98,12 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
     origins = {bone: np.array(qn.as_unit((start[1] if start else {}).get(bone, qn.IDENTITY))) for bone in pose}
     turn = max((qn.angle(qn.multiply(qn.conjugate(origins[b]), q)) for b, q in pose.items()), default=0.0)
     full_turn = max((qn.angle(q) for q in pose.values()), default=0.0)
-    move = max(1.0, math.degrees(full_turn) / EASY_TURN) * preset.move_frames
+    # No pose (a rest drape): nothing to move, the hold alone.
+    move = max(1.0, math.degrees(full_turn) / EASY_TURN) * (preset.move_frames if pose else 0)
     if start is not None:
         move *= min(1.0, turn / max(full_turn, 1e-9))
     move = max(2, int(math.ceil(move)))
-    frames = 1 + move + preset.hold_frames
+    frames = 1 + move + (preset.hold_frames if hold is None else hold)
     with _simulating(garment, armature, body, pins, quality, frames) as scene:
         bones = {b: armature.pose.bones[b] for b in pose}
         if start is not None:
@@ -124,7 +129,7 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
                                              "closer to rest")
             previous = positions
             yield frame, frames
-            if t >= 1.0:  # the pose is reached: settle until the region stops moving
+            if t >= 1.0 and stop_early:  # the pose is reached: settle until the region stops moving
                 calm = calm + 1 if typical * 1000.0 < preset.settle_mm else 0
                 if calm >= preset.settle_frames and frame - 1 - move >= preset.min_hold_frames:
                     break
