@@ -44,17 +44,17 @@ def nearest(rotations, examples, full=False):
 def suggest(rotations, examples, count=3, separation=15.0, full=False):
     """The frames (indices into ``rotations``) where the database is weakest, farthest first, each
     at least ``separation`` degrees from the others picked and from every example: one at a
-    time, the frame farthest from every example and every frame picked so far."""
+    time, the frame farthest from every example and every frame picked so far. A joint with no
+    examples yet is measured from its rest pose, where the garment has its own shape: its first
+    suggestion is the frame farthest from rest."""
     rotations = np.asarray(rotations, dtype=float).reshape(-1, 4)
     if not len(rotations):
         return []
     examples = np.asarray(examples, dtype=float).reshape(-1, 4)
-    distance = nearest(rotations, examples, full)[0]
+    distance = nearest(rotations, examples if len(examples) else qn.IDENTITY, full)[0]
     picked = []
     for _ in range(int(count)):
         candidate = int(np.argmax(distance))
-        if not np.isfinite(distance[candidate]) and picked:
-            break
         if distance[candidate] < separation:
             break
         picked.append(candidate)

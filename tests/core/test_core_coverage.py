@@ -45,3 +45,12 @@ def test_suggestions_are_the_farthest_frames_and_distinct():
     assert all(d >= 20 + 15 for d in degrees)
     # A motion the examples cover within the separation gets no suggestion.
     assert coverage.suggest(ep.about_axis("Z", [5, 10, 15]), examples, separation=15.0) == []
+
+
+def test_a_joint_without_examples_is_suggested_the_frames_farthest_from_rest():
+    motion = ep.about_axis("Z", [30, 10, 80, 50, 75])
+    picked = coverage.suggest(motion, np.zeros((0, 4)), count=3, separation=15.0)
+    # 80 degrees first; then 30 and 50 are both 30 from rest or 80 (the earlier first), then 50 (20
+    # from 30); 75 and 10 are within the separation of 80 and of rest.
+    assert picked == [2, 0, 3]
+    assert coverage.suggest(ep.about_axis("Z", [5, 10]), [], separation=15.0) == []  # all near rest
