@@ -2,12 +2,21 @@
 the committed examples of the same poses (made by the asset build, from the rest drape):
 
     python scripts/examples_bench.py [--quality final] [--probe ShoulderLeft_39 ...] [--out bench/examples.json]
+    python scripts/examples_bench.py --probe ShoulderLeft_39 --variants default,substeps=6,air_damping=20
 
 Per probe, the example is simulated twice: from the rest drape, and from the nearest *other*
 example of its joint (``--from-nearest``; the probe's own example is hidden from the search).
 Error: per-vertex distance between the shape keys, in mm, over the joint's region.
+
+``--variants``: instead, the probe is simulated from rest once held ``--reference-hold`` frames
+with no early stop (the settled reference), then once per variant of the preset, each a
+``+``-joined list of ``name=value`` over the preset's numbers (``substeps``, ``move_frames``,
+``settle_mm``...) and the silk's (``air_damping``, ``mass``...), ``default`` for none; each
+is timed and measured against the reference.
 """
 import argparse
+import contextlib
+import copy
 import os
 import sys
 import tempfile
@@ -50,8 +59,7 @@ def measure(probe, quality, ways=("from_rest", "from_nearest")):
         shapes[way] = shape
         error = np.sqrt(((shape - truth) ** 2).sum(1))[region] * 1000.0
         row[way] = {"seconds": round(seconds, 1), "frames": frames, "start": begin[0] if begin else "rest",
-                    "error_mm": {"mean": round(float(error.mean()), 2), "p95": round(float(np.percentile(error, 95)), 2),
-                                 "max": round(float(error.max()), 2)}}
+                    "error_mm": _stats(error)}
         print(f"{probe} {way}: {seconds:.1f} s, {frames} frames, vs the committed example {error.mean():.2f} mm mean, "
               f"{error.max():.1f} mm max", file=sys.stderr, flush=True)
     if len(shapes) == 2:
@@ -60,13 +68,79 @@ def measure(probe, quality, ways=("from_rest", "from_nearest")):
     return row
 
 
+def _stats(error):
+    return {"mean": round(float(error.mean()), 2), "p95": round(float(np.percentile(error, 95)), 2),
+            "max": round(float(error.max()), 2)}
+
+
+@contextlib.contextmanager
+def varied(quality, spec):
+    """The preset ``quality`` and the silk changed by ``spec`` (see the module), put back after."""
+    from kimono_addon.blender.examples import cloth
+
+    preset, silk = cloth.QUALITY[quality], dict(cloth.CLOTH)
+    changed, new_silk = copy.copy(preset), dict(silk)
+    for part in ([] if spec == "default" else spec.split("+")):
+        name, _, value = part.partition("=")
+        if hasattr(changed, name):
+            setattr(changed, name, type(getattr(changed, name))(float(value)))
+        elif name in silk:
+            new_silk[name] = float(value)
+        else:
+            raise SystemExit(f"examples_bench: no preset or silk setting {name!r} in variant {spec!r}")
+    cloth.CLOTH.update(new_silk)
+    cloth.QUALITY[quality] = changed
+    try:
+        yield
+    finally:
+        cloth.QUALITY[quality] = preset
+        cloth.CLOTH.clear()
+        cloth.CLOTH.update(silk)
+
+
+def measure_variants(probe, quality, variants, reference_hold):
+    """The probe from rest, settled for ``reference_hold`` frames, then each variant against it."""
+    import bpy
+
+    from kimono_addon.blender import scene_data
+    from kimono_addon.blender.examples import simulate
+
+    garment, body = bpy.data.objects["Kimono"], bpy.data.objects["Body"]
+    target = garment.kimono.targets[probe]
+    region = scene_data.group_weights(garment, [garment.kimono.joints[target.joint].region])[:, 0] > 0
+
+    def simulated():
+        started, seen = time.perf_counter(), [0]
+        shape = simulate.run(simulate.simulation(garment, target.joint, tuple(target.rotation), body, ["Pin"], quality,
+                                                 probe), lambda frame, frames: seen.__setitem__(0, frame))
+        return shape, {"seconds": round(time.perf_counter() - started, 1), "frames": seen[0]}
+
+    hold = f"hold_frames={reference_hold}+min_hold_frames={reference_hold}"
+    with varied(quality, hold):
+        reference, row = simulated()
+    rows = [dict(probe=probe, variant="reference: " + hold, **row)]
+    print(f"{probe} reference: {row['seconds']:.1f} s, {row['frames']} frames", file=sys.stderr, flush=True)
+    for spec in variants:
+        with varied(quality, spec):
+            shape, row = simulated()
+        error = np.sqrt(((shape - reference) ** 2).sum(1))[region] * 1000.0
+        row["vs_reference_mm"] = _stats(error)
+        rows.append(dict(probe=probe, variant=spec, **row))
+        print(f"{probe} {spec}: {row['seconds']:.1f} s, {row['frames']} frames, vs the reference "
+              f"{error.mean():.2f} mm mean, {error.max():.1f} mm max", file=sys.stderr, flush=True)
+    return rows
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quality", choices=["draft", "final"], default="final")
     parser.add_argument("--probe", action="append", help=f"committed examples to simulate again (default {', '.join(PROBES)})")
-    parser.add_argument("--out", default=os.path.join(ROOT, "bench", "examples.json"))
+    parser.add_argument("--out", help="default bench/examples.json, with --variants bench/examples_variants.json")
     parser.add_argument("--ways", default="from_rest,from_nearest", help="which ways to run, separated by commas")
+    parser.add_argument("--variants", help="variants of the preset against a settled reference (see above)")
+    parser.add_argument("--reference-hold", type=int, default=144, help="with --variants: the reference's hold frames")
     args = parser.parse_args()
+    args.out = args.out or os.path.join(ROOT, "bench", "examples_variants.json" if args.variants else "examples.json")
     import bpy
 
     from kimono_addon.blender.pipeline import build, scene
@@ -76,9 +150,13 @@ def main():
     with tempfile.TemporaryDirectory() as directory:
         blend = os.path.join(directory, "kimono.blend")
         build.build("Kimono", os.path.join(KIMONO, "manifest.json"), os.path.join(KIMONO, "base.blend"), blend, overwrite=True)
-        rows = [measure(probe, args.quality, args.ways.split(",")) for probe in (args.probe or PROBES)]
+        if args.variants:
+            rows = [row for probe in (args.probe or PROBES)
+                    for row in measure_variants(probe, args.quality, args.variants.split(","), args.reference_hold)]
+        else:
+            rows = [measure(probe, args.quality, args.ways.split(",")) for probe in (args.probe or PROBES)]
     results = {"command": "python scripts/examples_bench.py " + " ".join(a for a in sys.argv[1:] if not a.startswith("--out")),
-               "blender": bpy.app.version_string, "cpus": os.cpu_count(), "probes": rows,
+               "blender": bpy.app.version_string, "cpus": os.cpu_count(), "variants" if args.variants else "probes": rows,
                "seconds": round(time.perf_counter() - started, 1)}
     results_io.write_json(args.out, results)
     print(f"wrote {args.out} in {results['seconds']:.0f} s", file=sys.stderr)
