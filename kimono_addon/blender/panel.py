@@ -63,7 +63,8 @@ class KIMONO_PT_garment(bpy.types.Panel):
                 if item.joint not in settings.joints:
                     continue
                 row = layout.row(align=True)
-                row.label(text=f"{item.joint} at frame {item.frame}: {item.degrees:.0f}° from the nearest example")
+                reference = "the nearest example" if any(t.joint == item.joint for t in settings.targets) else "rest"
+                row.label(text=f"{item.joint} at frame {item.frame}: {item.degrees:.0f}° from {reference}")
                 op = row.operator("kimono.simulate_examples", text="Simulate", icon="MOD_CLOTH")
                 op.joint, op.poses, op.frame_start, op.frame_end, op.frame_step = item.joint, "FRAMES", item.frame, item.frame, 1
         row = layout.row(align=True)

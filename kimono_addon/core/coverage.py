@@ -41,17 +41,23 @@ def nearest(rotations, examples, full=False):
     return angles[np.arange(len(rotations)), index], index
 
 
+def to_database(rotations, examples, full=False):
+    """Per rotation, degrees to the nearest example; to the rest pose while there is none (the
+    garment has its own shape there: skinning alone is what a joint without examples gives)."""
+    examples = np.asarray(examples, dtype=float).reshape(-1, 4)
+    return nearest(rotations, examples if len(examples) else qn.IDENTITY, full)[0]
+
+
 def suggest(rotations, examples, count=3, separation=15.0, full=False):
     """The frames (indices into ``rotations``) where the database is weakest, farthest first, each
     at least ``separation`` degrees from the others picked and from every example: one at a
     time, the frame farthest from every example and every frame picked so far. A joint with no
-    examples yet is measured from its rest pose, where the garment has its own shape: its first
-    suggestion is the frame farthest from rest."""
+    examples yet is measured from its rest pose (``to_database``): its first suggestion is the
+    frame farthest from rest."""
     rotations = np.asarray(rotations, dtype=float).reshape(-1, 4)
     if not len(rotations):
         return []
-    examples = np.asarray(examples, dtype=float).reshape(-1, 4)
-    distance = nearest(rotations, examples if len(examples) else qn.IDENTITY, full)[0]
+    distance = to_database(rotations, examples, full)
     picked = []
     for _ in range(int(count)):
         candidate = int(np.argmax(distance))

@@ -348,6 +348,13 @@ def test_from_a_garment_without_examples_to_a_driven_garment_all_in_blender(blan
     assert bpy.ops.kimono.add_joint(name="ShoulderRight", bone="RightArm", threshold=0.2) == {"FINISHED"}
     region = scene_data.group_weights(garment, ["ShoulderRight"])[:, 0]
     assert 0 < np.count_nonzero(region) < len(region)  # the right sleeve, from the skin weights
+    # With no example yet, Suggest Next Pose measures from rest: the arm's lowest frame first.
+    from kimono_addon.blender.examples import suggest
+
+    animate_t_to_a(rig)
+    (frame, degrees, _), = suggest.suggestions(garment, "ShoulderRight", range(1, 49), count=1)
+    assert frame == 48 and degrees == pytest.approx(60.0, abs=0.5)
+    rig.animation_data.action = None
     assert _simulate(angles="20, 50", pins="Spine") == {"FINISHED"}
     garment.kimono.enabled = True
     bone = rig.pose.bones["RightArm"]

@@ -21,13 +21,14 @@ def joint_rotations(garment, joint, frames):
 
 
 def suggestions(garment, joint_name, frames, count=3, separation=15.0):
-    """[(frame, degrees to the nearest example, rotation)], weakest first."""
+    """[(frame, degrees to the nearest example, rotation)], weakest first; degrees to the rest
+    pose while the joint has no example."""
     joint = capture.joint_of(garment, joint_name)
     frames = list(frames)
     if not frames:
         raise capture.ExampleFailure("give a frame range with at least one frame")
     rotations = joint_rotations(garment, joint, frames)
     examples = [tuple(t.rotation) for t in garment.kimono.targets if t.joint == joint.name]
-    distances, _ = coverage.nearest(rotations, examples)
+    distances = coverage.to_database(rotations, examples)
     picked = coverage.suggest(rotations, examples, count, separation)
     return [(frames[i], float(distances[i]), rotations[i]) for i in picked]
