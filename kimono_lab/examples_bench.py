@@ -11,8 +11,9 @@ Error: per-vertex distance between the shape keys, in mm, over the joint's regio
 ``--variants``: instead, the probe is simulated from rest once held ``--reference-hold`` frames
 with no early stop (the settled reference), then once per variant of the preset, each a
 ``+``-joined list of ``name=value`` over the preset's numbers (``substeps``, ``move_frames``,
-``settle_mm``...) and the silk's (``air_damping``, ``mass``...), ``default`` for none; each
-is timed and measured against the reference.
+``settle_mm``...) and the silk's (``air_damping``, ``mass``...), ``default`` for none, or
+``coarse=N``: the cloth on a copy of the garment un-subdivided N times (``coarse_cloth``, a
+what-if); each is timed and measured against the reference.
 """
 import argparse
 import contextlib
@@ -109,10 +110,16 @@ def measure_variants(probe, quality, variants, reference_hold):
     target = garment.kimono.targets[probe]
     region = scene_data.group_weights(garment, [garment.kimono.joints[target.joint].region])[:, 0] > 0
 
-    def simulated():
+    def simulated(coarse=0):
         started, seen = time.perf_counter(), [0]
-        shape = simulate.run(simulate.simulation(garment, target.joint, tuple(target.rotation), body, ["Pin"], quality,
-                                                 probe), lambda frame, frames: seen.__setitem__(0, frame))
+        args = (garment, target.joint, tuple(target.rotation), body, ["Pin"], quality, probe)
+        if coarse:
+            from . import coarse_cloth
+
+            steps = coarse_cloth.simulation(*args, iterations=coarse)
+        else:
+            steps = simulate.simulation(*args)
+        shape = simulate.run(steps, lambda frame, frames: seen.__setitem__(0, frame))
         return shape, {"seconds": round(time.perf_counter() - started, 1), "frames": seen[0]}
 
     hold = f"hold_frames={reference_hold}+min_hold_frames={reference_hold}"
@@ -121,8 +128,10 @@ def measure_variants(probe, quality, variants, reference_hold):
     rows = [dict(probe=probe, variant="reference: " + hold, **row)]
     print(f"{probe} reference: {row['seconds']:.1f} s, {row['frames']} frames", file=sys.stderr, flush=True)
     for spec in variants:
-        with varied(quality, spec):
-            shape, row = simulated()
+        parts = spec.split("+")
+        coarse = [int(p.partition("=")[2]) for p in parts if p.startswith("coarse=")]
+        with varied(quality, "+".join(p for p in parts if not p.startswith("coarse=")) or "default"):
+            shape, row = simulated(coarse[0] if coarse else 0)
         error = np.sqrt(((shape - reference) ** 2).sum(1))[region] * 1000.0
         row["vs_reference_mm"] = _stats(error)
         rows.append(dict(probe=probe, variant=spec, **row))
@@ -155,7 +164,7 @@ def main():
                     for row in measure_variants(probe, args.quality, args.variants.split(","), args.reference_hold)]
         else:
             rows = [measure(probe, args.quality, args.ways.split(",")) for probe in (args.probe or PROBES)]
-    results = {"command": "python scripts/examples_bench.py " + " ".join(a for a in sys.argv[1:] if not a.startswith("--out")),
+    results = {"command": " ".join(["python scripts/examples_bench.py"] + sys.argv[1:]),
                "blender": bpy.app.version_string, "cpus": os.cpu_count(), "variants" if args.variants else "probes": rows,
                "seconds": round(time.perf_counter() - started, 1)}
     results_io.write_json(args.out, results)
