@@ -83,9 +83,39 @@ def bound_to(garment, copy):
         garment.kimono.enabled = saved[2]
 
 
-def simulation(garment, joint_name, rotation, body, pins, quality, name, iterations):
+def _mean_edge(mesh):
+    co = scene_data.vertex_positions(mesh)
+    edges = np.empty(len(mesh.edges) * 2, dtype=np.int64)
+    mesh.edges.foreach_get("vertices", edges)
+    edges = edges.reshape(-1, 2)
+    return float(np.linalg.norm(co[edges[:, 0]] - co[edges[:, 1]], axis=1).mean())
+
+
+@contextmanager
+def matched_silk(garment, copy, stiffness=True):
+    """The silk's numbers scaled so the copy behaves like the garment (put back after). Blender's
+    cloth (SIM_mass_spring.cc) takes mass per vertex; divides the tension, compression and shear
+    stiffness by the mesh's mean spring length, so a sheet of longer springs is softer in
+    proportion; and multiplies the angular bending stiffness by each hinge's length, so it is
+    stiffer in proportion. The copy gets the garment's mass in all, the stretch stiffness times
+    the edge ratio and the bending stiffness divided by it (``stiffness``; the mass alone else)."""
+    silk = dict(cloth.CLOTH)
+    ratio = _mean_edge(copy.data) / _mean_edge(garment.data)
+    cloth.CLOTH["mass"] = silk["mass"] * len(garment.data.vertices) / len(copy.data.vertices)
+    if stiffness:
+        for name in ("tension_stiffness", "compression_stiffness", "shear_stiffness"):
+            cloth.CLOTH[name] = silk[name] * ratio
+        cloth.CLOTH["bending_stiffness"] = silk["bending_stiffness"] / ratio
+    try:
+        yield ratio
+    finally:
+        cloth.CLOTH.clear()
+        cloth.CLOTH.update(silk)
+
+
+def simulation(garment, joint_name, rotation, body, pins, quality, name, iterations, stiffness=True):
     """Step by step like ``simulate.simulation``: the example's rest-space positions, simulated on
-    the coarse copy and carried onto ``garment``."""
+    the coarse copy (its silk ``matched_silk``) and carried onto ``garment``."""
     joint = capture.joint_of(garment, joint_name)
     pose = {joint.bone: tuple(rotation)}
     copy = coarse_copy(garment, iterations)
@@ -95,15 +125,9 @@ def simulation(garment, joint_name, rotation, body, pins, quality, name, iterati
             region = None
             if joint.region in copy.vertex_groups:
                 region = scene_data.group_weights(copy, [joint.region])[:, 0] > 0
-            # The copy simulated with the garment's own setup, but as heavy: Blender's cloth mass is
-            # per vertex. The garment, bound, waits.
-            silk_mass = cloth.CLOTH["mass"]
-            cloth.CLOTH["mass"] = silk_mass * len(garment.data.vertices) / len(copy.data.vertices)
-            try:
+            with matched_silk(garment, copy, stiffness):
                 posed = yield from simulate.settling(copy, garment.kimono.armature, pose, body, pins, quality, name,
                                                      region=region)
-            finally:
-                cloth.CLOTH["mass"] = silk_mass
             copy.modifiers["Armature"].show_viewport = False
             deform.show_viewport = True
             copy.data.vertices.foreach_set("co", posed.astype(np.float32).ravel())

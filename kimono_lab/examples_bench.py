@@ -13,7 +13,8 @@ with no early stop (the settled reference), then once per variant of the preset,
 ``+``-joined list of ``name=value`` over the preset's numbers (``substeps``, ``move_frames``,
 ``settle_mm``...) and the silk's (``air_damping``, ``mass``...), ``default`` for none, or
 ``coarse=N``: the cloth on a copy of the garment un-subdivided N times (``coarse_cloth``, a
-what-if); each is timed and measured against the reference.
+what-if; ``coarse_mass=N`` scales its mass alone, not its stiffness); each is timed and
+measured against the reference.
 """
 import argparse
 import contextlib
@@ -110,13 +111,13 @@ def measure_variants(probe, quality, variants, reference_hold):
     target = garment.kimono.targets[probe]
     region = scene_data.group_weights(garment, [garment.kimono.joints[target.joint].region])[:, 0] > 0
 
-    def simulated(coarse=0):
+    def simulated(coarse=0, stiffness=True):
         started, seen = time.perf_counter(), [0]
         args = (garment, target.joint, tuple(target.rotation), body, ["Pin"], quality, probe)
         if coarse:
             from . import coarse_cloth
 
-            steps = coarse_cloth.simulation(*args, iterations=coarse)
+            steps = coarse_cloth.simulation(*args, iterations=coarse, stiffness=stiffness)
         else:
             steps = simulate.simulation(*args)
         shape = simulate.run(steps, lambda frame, frames: seen.__setitem__(0, frame))
@@ -129,9 +130,9 @@ def measure_variants(probe, quality, variants, reference_hold):
     print(f"{probe} reference: {row['seconds']:.1f} s, {row['frames']} frames", file=sys.stderr, flush=True)
     for spec in variants:
         parts = spec.split("+")
-        coarse = [int(p.partition("=")[2]) for p in parts if p.startswith("coarse=")]
-        with varied(quality, "+".join(p for p in parts if not p.startswith("coarse=")) or "default"):
-            shape, row = simulated(coarse[0] if coarse else 0)
+        coarse = [(p.partition("=")[0], int(p.partition("=")[2])) for p in parts if p.startswith("coarse")]
+        with varied(quality, "+".join(p for p in parts if not p.startswith("coarse")) or "default"):
+            shape, row = simulated(coarse[0][1], coarse[0][0] == "coarse") if coarse else simulated()
         error = np.sqrt(((shape - reference) ** 2).sum(1))[region] * 1000.0
         row["vs_reference_mm"] = _stats(error)
         rows.append(dict(probe=probe, variant=spec, **row))

@@ -2,6 +2,7 @@
 its shape back through a Surface Deform, leaving the garment as it was."""
 import bpy
 import numpy as np
+import pytest
 from helpers import scene_fingerprint
 
 from kimono_addon.blender import scene_data
@@ -49,3 +50,19 @@ def test_a_coarse_copy_carries_the_skinned_shape_back_and_leaves_the_garment_as_
     coarse_cloth.remove(copy)
     assert name not in bpy.data.objects
     assert (scene_fingerprint(garment), [(m.name, m.show_viewport) for m in garment.modifiers]) == before
+
+
+def test_the_coarse_copys_silk_weighs_as_much_and_bends_and_stretches_like_the_garments(example):
+    garment = example.garment
+    copy = coarse_cloth.coarse_copy(garment, 1)
+    silk = dict(cloth.CLOTH)
+    with coarse_cloth.matched_silk(garment, copy) as ratio:
+        assert ratio > 1.2  # longer edges
+        assert cloth.CLOTH["mass"] * len(copy.data.vertices) == pytest.approx(silk["mass"] * len(garment.data.vertices))
+        assert cloth.CLOTH["tension_stiffness"] == pytest.approx(silk["tension_stiffness"] * ratio)
+        assert cloth.CLOTH["bending_stiffness"] == pytest.approx(silk["bending_stiffness"] / ratio)
+    assert cloth.CLOTH == silk
+    with coarse_cloth.matched_silk(garment, copy, stiffness=False):
+        assert cloth.CLOTH["tension_stiffness"] == silk["tension_stiffness"] and cloth.CLOTH["mass"] > silk["mass"]
+    assert cloth.CLOTH == silk
+    coarse_cloth.remove(copy)
