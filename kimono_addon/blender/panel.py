@@ -141,7 +141,7 @@ FAR_FROM_EXAMPLES = 15.0  # degrees: a pose this far from every example shows on
 def _degrees_from_examples(garment, joint):
     """How far the joint's bone points from its nearest example now, in degrees (None: unknown)."""
     armature = garment.kimono.armature
-    examples = [tuple(t.rotation) for t in garment.kimono.targets if t.joint == joint.name]
+    examples = coverage.examples_of(garment.kimono.targets, joint.name, garment.kimono.mode)
     if armature is None or not examples or armature.pose is None or armature.pose.bones.get(joint.bone) is None:
         return None
     rotation = pose_reading.local_rotation(armature.evaluated_get(bpy.context.evaluated_depsgraph_get()), joint.bone)

@@ -41,6 +41,16 @@ def nearest(rotations, examples, full=False):
     return angles[np.arange(len(rotations)), index], index
 
 
+REST_IS_EXAMPLE = {"fitted"}  # the modes whose blend holds the rest pose as an example (the Basis)
+
+
+def examples_of(targets, joint, mode):
+    """The rotations a joint's coverage is measured against: its targets' (objects with ``joint``
+    and ``rotation``), and the rest pose too in a mode that blends it as an example."""
+    rotations = [tuple(t.rotation) for t in targets if t.joint == joint]
+    return rotations + [tuple(qn.IDENTITY)] if mode in REST_IS_EXAMPLE else rotations
+
+
 def to_database(rotations, examples, full=False):
     """Per rotation, degrees to the nearest example; to the rest pose while there is none (the
     garment has its own shape there: skinning alone is what a joint without examples gives)."""

@@ -54,3 +54,17 @@ def test_a_joint_without_examples_is_suggested_the_frames_farthest_from_rest():
     # from 30); 75 and 10 are within the separation of 80 and of rest.
     assert picked == [2, 0, 3]
     assert coverage.suggest(ep.about_axis("Z", [5, 10]), [], separation=15.0) == []  # all near rest
+
+
+def test_in_a_mode_that_blends_the_rest_pose_rest_counts_as_an_example():
+    from collections import namedtuple
+
+    Target = namedtuple("Target", "joint rotation")
+    targets = [Target("Arm", tuple(ep.about_axis("Z", [60])[0])), Target("Elbow", tuple(ep.about_axis("Z", [30])[0]))]
+    assert len(coverage.examples_of(targets, "Arm", "paper")) == 1
+    with_rest = coverage.examples_of(targets, "Arm", "fitted")
+    assert len(with_rest) == 2 and np.allclose(with_rest[1], (1, 0, 0, 0))
+    near_rest = ep.about_axis("Z", [5])
+    assert coverage.nearest(near_rest, coverage.examples_of(targets, "Arm", "paper"))[0][0] == pytest.approx(55.0)
+    assert coverage.nearest(near_rest, with_rest)[0][0] == pytest.approx(5.0)
+    assert coverage.suggest(near_rest, with_rest) == []  # covered by rest: nothing to suggest

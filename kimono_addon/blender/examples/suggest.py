@@ -28,7 +28,7 @@ def suggestions(garment, joint_name, frames, count=3, separation=15.0):
     if not frames:
         raise capture.ExampleFailure("give a frame range with at least one frame")
     rotations = joint_rotations(garment, joint, frames)
-    examples = [tuple(t.rotation) for t in garment.kimono.targets if t.joint == joint.name]
+    examples = coverage.examples_of(garment.kimono.targets, joint.name, garment.kimono.mode)
     distances = coverage.to_database(rotations, examples)
     picked = coverage.suggest(rotations, examples, count, separation)
     return [(frames[i], float(distances[i]), rotations[i]) for i in picked]

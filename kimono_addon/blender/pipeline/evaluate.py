@@ -31,7 +31,7 @@ def frame_record(garment, database, frame, depsgraph):
 
 def _nearest(rotation, database, joint):
     """Degrees between where the joint's bone points and where it points in its nearest example."""
-    examples = [t.rotation for t in database.targets if t.joint == joint]
+    examples = coverage.examples_of(database.targets, joint, database.mode)
     if rotation is None or not examples:
         return None
     return round(float(coverage.nearest([rotation], examples)[0][0]), 4)
