@@ -11,7 +11,7 @@ import bpy
 import numpy as np
 
 from kimono_addon.blender import scene_data
-from kimono_addon.blender.examples import capture, cloth, simulate
+from kimono_addon.blender.examples import capture, cloth, part, simulate
 
 
 def coarse_copy(garment, iterations):
@@ -83,14 +83,6 @@ def bound_to(garment, copy):
         garment.kimono.enabled = saved[2]
 
 
-def _mean_edge(mesh):
-    co = scene_data.vertex_positions(mesh)
-    edges = np.empty(len(mesh.edges) * 2, dtype=np.int64)
-    mesh.edges.foreach_get("vertices", edges)
-    edges = edges.reshape(-1, 2)
-    return float(np.linalg.norm(co[edges[:, 0]] - co[edges[:, 1]], axis=1).mean())
-
-
 @contextmanager
 def matched_silk(garment, copy, stiffness=True):
     """The silk's numbers scaled so the copy behaves like the garment (put back after). Blender's
@@ -100,7 +92,7 @@ def matched_silk(garment, copy, stiffness=True):
     stiffer in proportion. The copy gets the garment's mass in all, the stretch stiffness times
     the edge ratio and the bending stiffness divided by it (``stiffness``; the mass alone else)."""
     silk = dict(cloth.CLOTH)
-    ratio = _mean_edge(copy.data) / _mean_edge(garment.data)
+    ratio = part.mean_edge(copy.data) / part.mean_edge(garment.data)
     cloth.CLOTH["mass"] = silk["mass"] * len(garment.data.vertices) / len(copy.data.vertices)
     if stiffness:
         for name in ("tension_stiffness", "compression_stiffness", "shear_stiffness"):

@@ -4,8 +4,9 @@ the committed examples of the same poses (made by the asset build, from the rest
     python scripts/examples_bench.py [--quality final] [--probe ShoulderLeft_39 ...] [--out bench/examples.json]
     python scripts/examples_bench.py --probe ShoulderLeft_39 --variants default,substeps=6,air_damping=20
 
-Per probe, the example is simulated twice: from the rest drape, and from the nearest *other*
-example of its joint (``--from-nearest``; the probe's own example is hidden from the search).
+Per probe, the example is simulated twice as Simulate Examples does (the joint's part as cloth):
+from the rest drape, and from the nearest *other* example of its joint (``--from-nearest``; the
+probe's own example is hidden from the search).
 Error: per-vertex distance between the shape keys, in mm, over the joint's region.
 
 ``--variants``: instead, the probe is simulated from rest once held ``--reference-hold`` frames
@@ -13,8 +14,11 @@ with no early stop (the settled reference), then once per variant of the preset,
 ``+``-joined list of ``name=value`` over the preset's numbers (``substeps``, ``move_frames``,
 ``settle_mm``...) and the silk's (``air_damping``, ``mass``...), ``default`` for none, or
 ``coarse=N``: the cloth on a copy of the garment un-subdivided N times (``coarse_cloth``, a
-what-if; ``coarse_mass=N`` scales its mass alone, not its stiffness); each is timed and
-measured against the reference.
+what-if; ``coarse_mass=N`` scales its mass alone, not its stiffness), ``margin=M``: the cloth on
+the joint's region and M metres around it (as Simulate Examples does by default; without it,
+or with ``margin=whole``, the whole garment); each is timed and measured against the reference,
+which is simulated on the whole garment, and the variants after the first on the whole garment
+also against that one.
 """
 import argparse
 import contextlib
@@ -111,7 +115,7 @@ def measure_variants(probe, quality, variants, reference_hold):
     target = garment.kimono.targets[probe]
     region = scene_data.group_weights(garment, [garment.kimono.joints[target.joint].region])[:, 0] > 0
 
-    def simulated(coarse=0, stiffness=True):
+    def simulated(coarse=0, stiffness=True, margin=None):
         started, seen = time.perf_counter(), [0]
         args = (garment, target.joint, tuple(target.rotation), body, ["Pin"], quality, probe)
         if coarse:
@@ -119,7 +123,7 @@ def measure_variants(probe, quality, variants, reference_hold):
 
             steps = coarse_cloth.simulation(*args, iterations=coarse, stiffness=stiffness)
         else:
-            steps = simulate.simulation(*args)
+            steps = simulate.simulation(*args, margin=margin)
         shape = simulate.run(steps, lambda frame, frames: seen.__setitem__(0, frame))
         return shape, {"seconds": round(time.perf_counter() - started, 1), "frames": seen[0]}
 
@@ -128,13 +132,21 @@ def measure_variants(probe, quality, variants, reference_hold):
         reference, row = simulated()
     rows = [dict(probe=probe, variant="reference: " + hold, **row)]
     print(f"{probe} reference: {row['seconds']:.1f} s, {row['frames']} frames", file=sys.stderr, flush=True)
+    whole = None  # the first variant's shape on the whole garment: the add-on's own from-rest simulation
     for spec in variants:
         parts = spec.split("+")
         coarse = [(p.partition("=")[0], int(p.partition("=")[2])) for p in parts if p.startswith("coarse")]
-        with varied(quality, "+".join(p for p in parts if not p.startswith("coarse")) or "default"):
-            shape, row = simulated(coarse[0][1], coarse[0][0] == "coarse") if coarse else simulated()
+        margins = [p.partition("=")[2] for p in parts if p.startswith("margin=")]
+        margin = None if not margins or margins[0] == "whole" else float(margins[0])
+        preset = "+".join(p for p in parts if not p.startswith(("coarse", "margin="))) or "default"
+        with varied(quality, preset):
+            shape, row = simulated(coarse[0][1], coarse[0][0] == "coarse") if coarse else simulated(margin=margin)
         error = np.sqrt(((shape - reference) ** 2).sum(1))[region] * 1000.0
         row["vs_reference_mm"] = _stats(error)
+        if margin is None and not coarse and whole is None:
+            whole = shape
+        elif whole is not None:
+            row["vs_whole_mm"] = _stats(np.sqrt(((shape - whole) ** 2).sum(1))[region] * 1000.0)
         rows.append(dict(probe=probe, variant=spec, **row))
         print(f"{probe} {spec}: {row['seconds']:.1f} s, {row['frames']} frames, vs the reference "
               f"{error.mean():.2f} mm mean, {error.max():.1f} mm max", file=sys.stderr, flush=True)

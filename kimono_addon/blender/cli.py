@@ -169,10 +169,13 @@ def cmd_simulate(args):
                "max_swing": args.max_swing, "twists": args.twists}
     if kind == "FRAMES":
         request["frames"] = scene_step.frame_range(args.pose_frames, bpy.context.scene)
+    if not args.margin >= 0.0:
+        raise PipelineError(f"--margin must be 0 or more metres, not {args.margin:g}")
     scene_step.check_writable(args.out, args.overwrite or os.path.abspath(args.out) == os.path.abspath(args.blend))
     try:
         made = examples_step.simulate_examples(garment, args.joint, request, args.body, args.pin, args.quality,
-                                               args.redo, args.out, args.from_nearest)
+                                               args.redo, args.out, args.from_nearest,
+                                               None if args.whole_garment else args.margin)
     except KeyboardInterrupt:
         print(f"stopped: the examples made so far are in {args.out}; run the same command on it to go on",
               file=sys.stderr)
@@ -290,6 +293,11 @@ def parser(prog="kimono"):
     simulate.add_argument("--redo", action="store_true", help="simulate again the poses that have an example already")
     simulate.add_argument("--from-nearest", action="store_true",
                           help="start each simulation from the joint's nearest example instead of the rest drape")
+    simulate.add_argument("--margin", type=float, default=examples_step.MARGIN, metavar="METRES",
+                          help="the cloth is the joint's region and this much of the garment around it "
+                               f"(default {examples_step.MARGIN:g})")
+    simulate.add_argument("--whole-garment", action="store_true",
+                          help="simulate the whole garment as cloth, not the joint's region and --margin")
     simulate.add_argument("--out", required=True, help="the .blend to write (saved after every example)")
     simulate.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     simulate.set_defaults(handler=cmd_simulate)

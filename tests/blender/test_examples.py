@@ -142,6 +142,8 @@ def test_cli_simulate_writes_the_examples_and_refuses_bad_input(garment, tmp_pat
             "--pin", "Spine", "--out", str(out)]
     refused = subprocess.run(base + ["--body", "Nobody"], capture_output=True, text=True, timeout=300)
     assert refused.returncode == 2 and "choose the body mesh" in refused.stderr and not out.exists()
+    refused = subprocess.run(base + ["--body", "Body", "--margin", "-0.1"], capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2 and "--margin must be 0 or more" in refused.stderr and not out.exists()
     done = subprocess.run(base + ["--body", "Body"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "1 examples simulated for ShoulderLeft" in done.stdout and "ETA" in done.stderr
@@ -194,6 +196,49 @@ def test_a_rest_drape_holds_the_rest_pose_for_the_frames_asked(garment):
     moved = np.sqrt(((shape - basis) ** 2).sum(1))
     assert moved[pinned].max() < 2e-3 and moved[~pinned].max() > 1e-3  # the sleeves sag, the torso holds
     assert _scene_state(garment) == state
+
+
+def _outer_region(garment):
+    """The right shoulder's region cut down to the sleeve's outer part (its mask). The example's
+    sleeves are pieces of their own, which a margin would take whole; so the cut runs across one."""
+    name = garment.kimono.joints["ShoulderRight"].region
+    outer = scene_data.group_weights(garment, [name])[:, 0] * (scene_data.vertex_positions(garment.data)[:, 0] < -0.4)
+    scene_data.set_group_weights(garment, name, outer)
+    return outer > 0
+
+
+def test_the_cloth_on_the_joints_part_leaves_the_rest_of_the_garment_as_skinned(garment):
+    from kimono_addon.blender.examples import part
+    from kimono_addon.core import mesh_graph
+
+    body = bpy.data.objects["Body"]
+    region, margin = _outer_region(garment), 0.1
+    keep = part.keep_mask(garment, region, margin)
+    assert region.sum() < keep.sum() < len(keep)  # a margin round the region, not the whole garment
+    state, data = _scene_state(garment), (len(bpy.data.meshes), len(bpy.data.shape_keys))
+    rotation = example_poses.about_axis("Z", [60])[0]
+    _, rest = _run(simulate.simulation(garment, "ShoulderRight", rotation, body, ["Spine"], "draft", margin=margin))
+    basis = scene_data.key_positions(garment.data.shape_keys.key_blocks[0])
+    moved = np.sqrt(((rest - basis) ** 2).sum(1))
+    edges = np.array([e.vertices[:] for e in garment.data.edges])
+    rim = mesh_graph.rim(edges, keep, part.RIM_RINGS)
+    assert moved[~keep].max() < 1e-5 and moved[rim].max() < 1e-4  # skinned; pinned to the skinning
+    assert moved[region].max() > 3e-3  # the cuff sags from the turned arm: a corrective, simulated
+    assert _scene_state(garment) == state
+    assert (len(bpy.data.meshes), len(bpy.data.shape_keys)) == data  # the cut copy is gone
+
+
+@pytest.mark.parametrize("whole", [False, True])
+def test_the_tabs_whole_garment_switch_chooses_the_cloth(garment, monkeypatch, whole):
+    from kimono_addon.blender.examples import part
+
+    cuts, cut = [], part.cut
+    monkeypatch.setattr(part, "cut", lambda *args: cuts.append(args) or cut(*args))
+    outer = _outer_region(garment)
+    assert _simulate(angles="30", whole_garment=whole, margin=0.05) == {"FINISHED"}
+    assert len(cuts) == (0 if whole else 1)
+    if cuts:
+        assert cuts[0][1].sum() == part.keep_mask(garment, outer, 0.05).sum()
 
 
 def _keys_and_values(garment, frames):

@@ -7,7 +7,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, St
 
 from ...core.joints import DEFAULT_THRESHOLD
 from .. import scene_data
-from . import capture, cloth, editing, export, joints, poses, simulate, suggest
+from . import capture, cloth, editing, export, joints, part, poses, simulate, suggest
 
 
 def _joints(self, context):
@@ -48,6 +48,14 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
     from_nearest: BoolProperty(name="Start From Nearest Example", default=False,
                                description="Start each simulation from the settled shape of the joint's nearest "
                                            "example instead of the rest drape: the cloth travels and settles less")
+    whole_garment: BoolProperty(name="Whole Garment", default=False,
+                                description="Simulate the whole garment as cloth. Off: only the joint's region and "
+                                            "the Margin around it, whose edge follows the skinning; an example "
+                                            "keeps only its region's shape, so this is as good and several "
+                                            "times faster")
+    margin: FloatProperty(name="Margin", default=part.MARGIN, min=0.0, soft_max=1.0, subtype="DISTANCE", unit="LENGTH",
+                          description="How much of the garment around the joint's region is simulated with it, "
+                                      "measured along the cloth")
     example: StringProperty(name="Example", description="Simulate this example again at its own pose (the "
                                                        "other pose settings are not used)")
     redo: BoolProperty(name="Redo Existing", default=False,
@@ -84,6 +92,11 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
                            f"collision distance {preset.distance * 1000:.0f} mm")
         numbers.label(text=f"pose reached in {preset.move_frames} frames, settled below {preset.settle_mm:g} mm a frame "
                            f"(at most {preset.hold_frames} frames)")
+        row = layout.row()
+        row.prop(self, "whole_garment")
+        sub = row.row()
+        sub.active = not self.whole_garment
+        sub.prop(self, "margin")
         layout.prop(self, "from_nearest")
         layout.prop(self, "redo")
         layout.label(text="On a left-right symmetric garment, simulate one side and Mirror the other", icon="INFO")
@@ -110,7 +123,7 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
             garment, body, pins, plan = self._plan(context)
             for name, rotation in plan:
                 simulate.simulate_example(garment, self.joint, rotation, body, pins, self.quality, name,
-                                          from_nearest=self.from_nearest)
+                                          from_nearest=self.from_nearest, margin=self._margin())
         except capture.ExampleFailure as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -150,7 +163,10 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
     def _start_next(self):
         name, rotation = self._plan_left[0]
         self._steps = simulate.making_example(self._garment, self.joint, rotation, self._body, self._pins, self.quality,
-                                              name, self.from_nearest)
+                                              name, self.from_nearest, self._margin())
+
+    def _margin(self):
+        return None if self.whole_garment else self.margin
 
     def _finish(self, context, cancelled=False):
         if self._steps is not None:

@@ -8,6 +8,7 @@ the garment, the armature, the body and the scene are left as they were: the dri
 body guard are switched off and every key set to 0 for the simulation (the examples are made
 from the rest drape), the other bones are at rest, and all of it is put back after.
 """
+import contextlib
 import math
 from contextlib import contextmanager
 
@@ -17,7 +18,7 @@ import numpy as np
 from ...core import coverage
 from ...core import quaternion as qn
 from .. import posing, scene_data
-from . import capture, cloth
+from . import capture, cloth, part
 
 PIN_GROUP = "KimonoSimulatePin"  # the named pin groups, combined, while a simulation runs
 MAX_STEP = 0.25  # metres a vertex may move in one frame before the cloth counts as exploded
@@ -56,7 +57,8 @@ def nearest_example(garment, joint_name, rotation, exclude=()):
     return candidates[int(index[0])] if degrees[0] < rest_degrees - 1e-7 else None
 
 
-def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, start=None, pose=None):
+def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, start=None, pose=None,
+               margin=part.MARGIN):
     """Step by step (yields ``(frame, frames)``), simulate ``garment`` into ``rotation`` of
     ``joint_name``'s bone and return, as the generator's value, the example's rest-space
     positions (V, 3). Raises ``ExampleFailure`` naming the example when the cloth explodes.
@@ -65,19 +67,22 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
     drape (``nearest_example``): the cloth begins in that example's settled shape at its pose, so
     it travels less and the bone's move takes frames in proportion to the turn left.
     ``pose``: other bones' rotations (bone -> ``wxyz``) held with the joint's, as the manifest's
-    ``pose`` of an example made with, say, the elbow bent."""
+    ``pose`` of an example made with, say, the elbow bent. ``margin``: the cloth is the joint's
+    region and this many metres of the garment around it (``part``); None: the whole garment."""
     joint = check_inputs(garment, joint_name, body, pins)
     rotation = tuple(qn.as_unit(rotation))
     name = name or joint_name
     full = dict(pose or {})
     full[joint.bone] = rotation
+    region = _region(garment, joint)
     posed = yield from settling(garment, garment.kimono.armature, full, body, pins, quality, name,
-                                start=start and (start[0], {joint.bone: start[1]}), region=_region(garment, joint))
+                                start=start and (start[0], {joint.bone: start[1]}), region=region,
+                                keep=part.keep_mask(garment, region, margin))
     return capture.to_rest(garment, full, posed, name)
 
 
 def settling(garment, armature, pose, body, pins=(), quality="draft", name="shape", start=None, region=None,
-             hold=None, stop_early=True):
+             hold=None, stop_early=True, keep=None):
     """Step by step (yields ``(frame, frames)``), move ``armature``'s bones from rest into
     ``pose`` (bone -> ``wxyz``) with ``garment`` as cloth on ``body``, let it settle, and return
     its posed positions (V, 3), garment object space. What Simulate Examples and the sample's
@@ -86,7 +91,9 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
     ``start``: (shape key, {bone: rotation}): begin in that key's shape at those rotations.
     ``region``: the vertices (bool mask) whose settling ends the run; all by default. ``hold``:
     the most frames to hold the pose while it settles (the preset's by default), all of them
-    unless ``stop_early`` (the residual test). A freshly cut garment's rest drape (an empty
+    unless ``stop_early`` (the residual test). ``keep``: the vertices (bool mask) the cloth is
+    simulated on, cut out with their rim pinned (``part.cut``); the others come back skinned. A
+    freshly cut garment's rest drape (an empty
     ``pose``) is held longer and whole: it is the Basis every example is made from. The bones
     take the preset's move frames for a turn of up to ``EASY_TURN`` degrees, and longer in
     proportion beyond: a forearm swung far in a short time snags its sleeve on the hand."""
@@ -104,23 +111,24 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
         move *= min(1.0, turn / max(full_turn, 1e-9))
     move = max(2, int(math.ceil(move)))
     frames = 1 + move + (preset.hold_frames if hold is None else hold)
-    with _simulating(garment, armature, body, pins, quality, frames) as scene:
+    if region is None or not np.any(region):
+        region = np.ones(len(garment.data.vertices), dtype=bool)
+    with _simulating(garment, armature, body, pins, quality, frames, keep) as (scene, sheet, indices):
         bones = {b: armature.pose.bones[b] for b in pose}
         if start is not None:
             # The cloth starts in the example's settled shape: its key stays at 1 throughout
             # (changing a key during the simulation would throw the cloth's cache away), and
             # the cloth's own lengths come from the Basis.
-            garment.data.shape_keys.key_blocks[start[0]].value = 1.0
-        size = float(np.ptp(_positions(garment, scene), axis=0).max())
-        if region is None or not np.any(region):
-            region = np.ones(len(garment.data.vertices), dtype=bool)
+            sheet.data.shape_keys.key_blocks[start[0]].value = 1.0
+        size = float(np.ptp(_positions(sheet), axis=0).max())
+        region = region[indices]
         previous, calm = None, 0
         for frame in range(1, frames + 1):
             t = min(1.0, (frame - 1) / move)
             for b, bone in bones.items():
                 bone.rotation_quaternion = _slerp(origins[b], pose[b], _ease(t))
             scene.frame_set(frame)
-            positions = _positions(garment, scene)
+            positions = _positions(sheet)
             steps = np.zeros(1) if previous is None else np.sqrt(((positions - previous) ** 2).sum(1))
             step, typical = float(steps.max()), float(np.percentile(steps[region] if steps.size > 1 else steps, 95))
             if not np.all(np.isfinite(positions)) or step > MAX_STEP or np.ptp(positions, axis=0).max() > 3.0 * size:
@@ -133,17 +141,24 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
                 calm = calm + 1 if typical * 1000.0 < preset.settle_mm else 0
                 if calm >= preset.settle_frames and frame - 1 - move >= preset.min_hold_frames:
                     break
-    return previous
+        if sheet is garment:
+            return previous
+        posed = _positions(garment)  # skinned: the driving, keys and other modifiers are off
+    posed[indices] = previous
+    return posed
 
 
-def making_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, from_nearest=False):
+def making_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, from_nearest=False,
+                   margin=part.MARGIN):
     """``simulation`` that adds the example when it ends: yields ``(frame, frames)``, returns the
-    name. ``from_nearest``: start from the joint's nearest example, when one is nearer than rest."""
+    name. ``from_nearest``: start from the joint's nearest example, when one is nearer than rest.
+    ``margin``: as ``simulation``'s (None: the whole garment)."""
     name = name or capture.proposed_name(garment, joint_name, rotation)
     capture.check_name(name)
     # Redoing an example: start from another one, never from itself.
     start = nearest_example(garment, joint_name, rotation, exclude={name}) if from_nearest else None
-    rest_positions = yield from simulation(garment, joint_name, rotation, body, pins, quality, name, start)
+    rest_positions = yield from simulation(garment, joint_name, rotation, body, pins, quality, name, start,
+                                           margin=margin)
     capture.add_example(garment, joint_name, rotation, rest_positions, name, source=f"simulated:{quality}")
     return name
 
@@ -160,9 +175,9 @@ def run(steps, progress=None):
 
 
 def simulate_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, progress=None,
-                     from_nearest=False):
+                     from_nearest=False, margin=part.MARGIN):
     """Simulate and add the example (``making_example``) in one go; its name."""
-    return run(making_example(garment, joint_name, rotation, body, pins, quality, name, from_nearest), progress)
+    return run(making_example(garment, joint_name, rotation, body, pins, quality, name, from_nearest, margin), progress)
 
 
 def _region(garment, joint):
@@ -174,8 +189,8 @@ def _region(garment, joint):
     return np.ones(len(garment.data.vertices), dtype=bool)
 
 
-def _positions(garment, scene):
-    return cloth.evaluated_positions(garment, bpy.context.evaluated_depsgraph_get())
+def _positions(obj):
+    return cloth.evaluated_positions(obj, bpy.context.evaluated_depsgraph_get())
 
 
 def _ease(t):
@@ -192,8 +207,10 @@ def _slerp(a, b, t):
 
 
 @contextmanager
-def _simulating(garment, armature, body, pins, quality, frames):
-    """The scene set up for one simulation, and put back as it was whatever happens."""
+def _simulating(garment, armature, body, pins, quality, frames, keep=None):
+    """The scene set up for one simulation, and put back as it was whatever happens. Yields the
+    scene, the object the cloth is on (the garment, or the part ``keep`` of it: ``part.cut``) and
+    the garment's index of each of that object's vertices."""
     scene = bpy.context.scene
     settings = garment.kimono
     key = garment.data.shape_keys
@@ -204,7 +221,6 @@ def _simulating(garment, armature, body, pins, quality, frames):
         "modifiers": [(m, m.show_viewport) for m in garment.modifiers],
     }
     made_collision = False
-    modifier = None
     try:
         with posing.rest_pose(armature):
             try:
@@ -215,20 +231,29 @@ def _simulating(garment, armature, body, pins, quality, frames):
                 for m in garment.modifiers:
                     if m.type not in {"ARMATURE"}:
                         m.show_viewport = False  # the body guard and the like: the cloth collides instead
-                pin = ""
+                weights = np.zeros(len(garment.data.vertices))
                 if pins:
                     weights = np.max(scene_data.group_weights(garment, list(pins)), axis=1)
-                    scene_data.set_group_weights(garment, PIN_GROUP, weights)
-                    pin = PIN_GROUP
-                made_collision = cloth.ensure_collision(body)
-                modifier = cloth.add_cloth(garment, pin, quality, frame_end=frames, name="KimonoSimulateCloth")
-                if key is not None:
-                    modifier.settings.rest_shape_key = key.reference_key  # the cloth's own lengths, whatever it starts from
-                scene.frame_start, scene.frame_end = 1, frames
-                yield scene
+                with contextlib.ExitStack() as stack:
+                    sheet, indices = garment, np.arange(len(weights))
+                    if keep is not None and not np.all(keep):
+                        sheet, indices, weights = stack.enter_context(part.cut(garment, keep, weights))
+                    pin = ""
+                    if weights.any():
+                        scene_data.set_group_weights(sheet, PIN_GROUP, weights)
+                        pin = PIN_GROUP
+                    made_collision = cloth.ensure_collision(body)
+                    modifier = cloth.add_cloth(sheet, pin, quality, frame_end=frames, name="KimonoSimulateCloth")
+                    if sheet is garment:
+                        stack.callback(garment.modifiers.remove, modifier)  # the cut goes with its own
+                    else:
+                        part.match_springs(modifier.settings, garment, sheet)
+                    if sheet.data.shape_keys is not None:
+                        # the cloth's own lengths, whatever it starts from
+                        modifier.settings.rest_shape_key = sheet.data.shape_keys.reference_key
+                    scene.frame_start, scene.frame_end = 1, frames
+                    yield scene, sheet, indices
             finally:
-                if modifier is not None:
-                    garment.modifiers.remove(modifier)
                 if made_collision:
                     body.modifiers.remove(next(m for m in body.modifiers if m.type == "COLLISION"))
                 group = garment.vertex_groups.get(PIN_GROUP)

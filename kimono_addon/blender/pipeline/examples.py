@@ -5,9 +5,11 @@ import time
 
 import bpy
 
-from ..examples import capture, poses, simulate
+from ..examples import capture, part, poses, simulate
 from .errors import PipelineError
 from .scene import save_blend
+
+MARGIN = part.MARGIN  # the CLI's default
 
 
 def garment_with_joints(name=None):
@@ -24,10 +26,11 @@ def garment_with_joints(name=None):
 
 
 def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality="draft", redo=False, out=None,
-                      from_nearest=False):
+                      from_nearest=False, margin=part.MARGIN):
     """Simulate the examples ``pose_request`` (keyword arguments of ``poses.requested``) asks
     for; after each, save the file to ``out``. The names made. Ctrl-C stops after putting the
-    scene back, keeping (and having saved) the examples made so far."""
+    scene back, keeping (and having saved) the examples made so far. ``margin``: the cloth is
+    the joint's region and this many metres around it (None: the whole garment)."""
     try:
         rotations = poses.requested(garment, joint, **pose_request)
         body = bpy.data.objects.get(body_name) if body_name else None
@@ -47,7 +50,8 @@ def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality=
                   f"ETA {elapsed / share * (1 - share):6.1f} s", file=sys.stderr, flush=True)
         one = time.perf_counter()
         try:
-            simulate.simulate_example(garment, joint, rotation, body, list(pins), quality, name, progress, from_nearest)
+            simulate.simulate_example(garment, joint, rotation, body, list(pins), quality, name, progress, from_nearest,
+                                      margin)
         except capture.ExampleFailure as error:
             raise PipelineError(str(error)) from None
         made.append(name)
