@@ -44,6 +44,8 @@ import sys
 import tempfile
 import time
 
+from . import results as results_io
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 KIMONO = os.path.join(ROOT, "assets", "kimono")
 CMU_01_01 = os.path.join(ROOT, "assets", "mocap", "cmu_01_01.bvh")
@@ -480,7 +482,7 @@ def main():
         "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
                     "system": f"{platform.system()} {platform.release()}", "python": platform.python_version(),
                     "blender": bpy.app.version_string},
-        "command": "python scripts/bench.py " + " ".join(a for a in sys.argv[1:] if not a.startswith("--out")),
+        "command": results_io.command("bench.py", sys.argv[1:], drop=("--out",)),
         "kimono": kimono,
         "handler_us_median": kimono["handler_us_median"],
         "handler_us_p95": kimono["handler_us_p95"],

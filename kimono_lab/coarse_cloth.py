@@ -13,6 +13,8 @@ import numpy as np
 from kimono_addon.blender import scene_data
 from kimono_addon.blender.examples import capture, cloth, part, simulate
 
+from .silk import changed
+
 
 def coarse_copy(garment, iterations):
     """A copy of ``garment``'s rest mesh un-subdivided ``iterations`` times and triangulated (the
@@ -93,16 +95,13 @@ def matched_silk(garment, copy, stiffness=True):
     the edge ratio and the bending stiffness divided by it (``stiffness``; the mass alone else)."""
     silk = dict(cloth.CLOTH)
     ratio = part.mean_edge(copy.data) / part.mean_edge(garment.data)
-    cloth.CLOTH["mass"] = silk["mass"] * len(garment.data.vertices) / len(copy.data.vertices)
+    values = {"mass": silk["mass"] * len(garment.data.vertices) / len(copy.data.vertices)}
     if stiffness:
         for name in ("tension_stiffness", "compression_stiffness", "shear_stiffness"):
-            cloth.CLOTH[name] = silk[name] * ratio
-        cloth.CLOTH["bending_stiffness"] = silk["bending_stiffness"] / ratio
-    try:
+            values[name] = silk[name] * ratio
+        values["bending_stiffness"] = silk["bending_stiffness"] / ratio
+    with changed(values):
         yield ratio
-    finally:
-        cloth.CLOTH.clear()
-        cloth.CLOTH.update(silk)
 
 
 def simulation(garment, joint_name, rotation, body, pins, quality, name, iterations, stiffness=True):

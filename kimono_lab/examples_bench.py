@@ -84,6 +84,8 @@ def varied(quality, spec):
     """The preset ``quality`` and the silk changed by ``spec`` (see the module), put back after."""
     from kimono_addon.blender.examples import cloth
 
+    from . import silk as silk_io
+
     preset, silk = cloth.QUALITY[quality], dict(cloth.CLOTH)
     changed, new_silk = copy.copy(preset), dict(silk)
     for part in ([] if spec == "default" else spec.split("+")):
@@ -94,14 +96,8 @@ def varied(quality, spec):
             new_silk[name] = float(value)
         else:
             raise SystemExit(f"examples_bench: no preset or silk setting {name!r} in variant {spec!r}")
-    cloth.CLOTH.update(new_silk)
-    cloth.QUALITY[quality] = changed
-    try:
+    with silk_io.changed(new_silk, quality, changed):
         yield
-    finally:
-        cloth.QUALITY[quality] = preset
-        cloth.CLOTH.clear()
-        cloth.CLOTH.update(silk)
 
 
 def measure_variants(probe, quality, variants, reference_hold):

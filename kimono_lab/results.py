@@ -8,3 +8,20 @@ def write_json(path, data):
         json.dump(data, handle, indent=1)
         handle.write("\n")
     os.replace(path + ".tmp", path)
+
+
+def command(script, argv, drop=()):
+    """The command line that made a measurement, for its JSON: ``python scripts/SCRIPT`` and
+    ``argv`` without the options in ``drop`` (where the output goes, not what was measured),
+    whether given as ``--out PATH`` or ``--out=PATH``."""
+    kept, skip = [], False
+    for word in argv:
+        if skip:
+            skip = False
+            continue
+        name = word.partition("=")[0]
+        if name in drop:
+            skip = "=" not in word
+            continue
+        kept.append(word)
+    return " ".join(["python scripts/" + script] + kept)

@@ -173,8 +173,7 @@ def main():
             curves["even"].append(error_with(chosen["even"]))
             log(f"n={n}: suggested {curves['suggested'][-1]:.1f} mm ({', '.join(chosen['suggested'])}), "
                 f"even {curves['even'][-1]:.1f} mm ({', '.join(chosen['even'])})")
-    result = {"command": "python scripts/suggest_check.py " + " ".join(
-                  a for a in sys.argv[1:] if not a.startswith(("--out", "--plot", "--cache"))),
+    result = {"command": results_io.command("suggest_check.py", sys.argv[1:], drop=("--out", "--plot", "--cache")),
               "blender": bpy.app.version_string, "joint": args.joint, "quality": args.quality,
               "clip": os.path.basename(CLIP), "chosen_from_frames": [frames[0], frames[half - 1]],
               "held_out_frames": held, "largest_bend_deg": largest,
