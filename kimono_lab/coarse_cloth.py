@@ -97,7 +97,7 @@ def matched_silk(garment, copy, stiffness=True):
     ratio = part.mean_edge(copy.data) / part.mean_edge(garment.data)
     values = {"mass": silk["mass"] * len(garment.data.vertices) / len(copy.data.vertices)}
     if stiffness:
-        for name in ("tension_stiffness", "compression_stiffness", "shear_stiffness"):
+        for name in part.STRETCH:
             values[name] = silk[name] * ratio
         values["bending_stiffness"] = silk["bending_stiffness"] / ratio
     with changed(values):

@@ -21,6 +21,8 @@ from .. import scene_data
 MARGIN = 0.20  # metres along the surface around the region; docs/examples.md measures others
 RIM_RINGS = 2  # rings of the cut's edge pinned to the skinning: a bending hinge spans two edges
 INDEX = "kimono_part_index"  # the garment's vertex index, carried through the cut
+# The cloth stiffnesses Blender divides by the mesh's mean edge length (SIM_mass_spring.cc).
+STRETCH = ("tension_stiffness", "compression_stiffness", "shear_stiffness")
 
 
 def keep_mask(garment, region, margin=MARGIN):
@@ -82,7 +84,7 @@ def match_springs(settings, garment, copy):
     cloth divides the tension, compression and shear stiffness by the mesh's mean edge length
     (``SIM_mass_spring.cc``); the part's mean differs from the garment's by a percent or two."""
     ratio = mean_edge(copy.data) / mean_edge(garment.data)
-    for name in ("tension_stiffness", "compression_stiffness", "shear_stiffness"):
+    for name in STRETCH:
         setattr(settings, name, getattr(settings, name) * ratio)
     return ratio
 

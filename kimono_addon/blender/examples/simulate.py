@@ -8,9 +8,8 @@ the garment, the armature, the body and the scene are left as they were: the dri
 body guard are switched off and every key set to 0 for the simulation (the examples are made
 from the rest drape), the other bones are at rest, and all of it is put back after.
 """
-import contextlib
 import math
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 
 import bpy
 import numpy as np
@@ -141,10 +140,10 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
                 calm = calm + 1 if typical * 1000.0 < preset.settle_mm else 0
                 if calm >= preset.settle_frames and frame - 1 - move >= preset.min_hold_frames:
                     break
-        if sheet is garment:
-            return previous
-        posed = _positions(garment)  # skinned: the driving, keys and other modifiers are off
-    posed[indices] = previous
+        posed = previous
+        if sheet is not garment:
+            posed = _positions(garment)  # skinned: the driving, keys and other modifiers are off
+            posed[indices] = previous
     return posed
 
 
@@ -234,7 +233,7 @@ def _simulating(garment, armature, body, pins, quality, frames, keep=None):
                 weights = np.zeros(len(garment.data.vertices))
                 if pins:
                     weights = np.max(scene_data.group_weights(garment, list(pins)), axis=1)
-                with contextlib.ExitStack() as stack:
+                with ExitStack() as stack:
                     sheet, indices = garment, np.arange(len(weights))
                     if keep is not None and not np.all(keep):
                         sheet, indices, weights = stack.enter_context(part.cut(garment, keep, weights))
