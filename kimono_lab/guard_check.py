@@ -109,6 +109,44 @@ def animate_arm_range(armature):
     return last
 
 
+def open_motion(label, blend, cmu_frames="2:121"):
+    """The sample kimono's scene ``blend`` opened and animated with motion ``label`` (one of
+    ``MOTIONS``), the other meshes than the garment and the body hidden: the garment, the body,
+    and the first and last frames."""
+    import bpy
+
+    from kimono_addon.blender.pipeline import motion, scene
+
+    from . import demo_scene
+
+    bpy.ops.wm.open_mainfile(filepath=blend)
+    garment, body = bpy.data.objects["Kimono"], bpy.data.objects["Body"]
+    if label == "t_to_a":
+        demo_scene.animate(48)
+        start, end = 1, 48
+    elif label == "cmu_01_01":
+        motion.retarget_bvh(fidelity_motion.CLIP, 0.056, [garment], cmu_frames)
+        start, end = scene.frame_range(cmu_frames, bpy.context.scene)[:2]
+    else:
+        start, end = 1, animate_arm_range(garment.kimono.armature)
+    for obj in bpy.context.scene.objects:
+        if obj.type == "MESH" and obj not in (garment, body):
+            obj.hide_viewport = True
+    return garment, body, start, end
+
+
+def each_motion(motions, cmu_frames="2:121"):
+    """The sample kimono's scene, built once into a temporary folder, opened again for each of
+    ``motions``: yields the label, the garment, the body, and the first and last frames."""
+    from kimono_addon.blender.pipeline import scene
+
+    scene.ensure_registered()
+    with tempfile.TemporaryDirectory() as directory:
+        blend = accuracy.build_scene(directory)
+        for label in motions:
+            yield (label, *open_motion(label, blend, cmu_frames))
+
+
 def show(garment, way):
     """Only ``way``'s modifiers on."""
     from kimono_addon.blender.guard import body_guard
@@ -198,39 +236,22 @@ def main(argv=None):
     import bpy
 
     from kimono_addon.blender.guard import body_guard
-    from kimono_addon.blender.pipeline import motion, scene
 
-    from . import demo_scene, guard_anchors_blender
+    from . import guard_anchors_blender
 
-    scene.ensure_registered()
     started = time.perf_counter()
     results = {}
-    with tempfile.TemporaryDirectory() as directory:
-        blend = accuracy.build_scene(directory)
-        for label in args.motions:
-            bpy.ops.wm.open_mainfile(filepath=blend)
-            garment, body = bpy.data.objects["Kimono"], bpy.data.objects["Body"]
-            if label == "t_to_a":
-                demo_scene.animate(48)
-                start, end = 1, 48
-            elif label == "cmu_01_01":
-                motion.retarget_bvh(fidelity_motion.CLIP, 0.056, [garment], args.cmu_frames)
-                start, end = scene.frame_range(args.cmu_frames, bpy.context.scene)[:2]
-            else:
-                start, end = 1, animate_arm_range(garment.kimono.armature)
-            for obj in bpy.context.scene.objects:
-                if obj.type == "MESH" and obj not in (garment, body):
-                    obj.hide_viewport = True
-            began = time.perf_counter()
-            guard_anchors_blender.add(garment, body)
-            bind_s = time.perf_counter() - began
-            body_guard.add_body_guard(garment, body)  # the add-on's defaults
-            garment.kimono.enabled = True  # driven live, as it plays
-            results[label] = {} if args.no_depth else run(label, garment, body, start, end, args.depth_every)
-            results[label]["bind_seconds"] = round(bind_s, 1)
-            results[label]["frame_ms"] = {w: t * 1000.0 for w, t in frame_times(garment, start, end).items()}
-            results[label]["anchored_vertices"] = int(np.count_nonzero(
-                np.array([d.value for d in garment.data.attributes[guard_anchors_blender.ATTRIBUTE.format(0)].data]) >= 0))
+    for label, garment, body, start, end in each_motion(args.motions, args.cmu_frames):
+        began = time.perf_counter()
+        guard_anchors_blender.add(garment, body)
+        bind_s = time.perf_counter() - began
+        body_guard.add_body_guard(garment, body)  # the add-on's defaults
+        garment.kimono.enabled = True  # driven live, as it plays
+        results[label] = {} if args.no_depth else run(label, garment, body, start, end, args.depth_every)
+        results[label]["bind_seconds"] = round(bind_s, 1)
+        results[label]["frame_ms"] = {w: t * 1000.0 for w, t in frame_times(garment, start, end).items()}
+        results[label]["anchored_vertices"] = int(np.count_nonzero(
+            np.array([d.value for d in garment.data.attributes[guard_anchors_blender.ATTRIBUTE.format(0)].data]) >= 0))
     out = {"command": "python scripts/guard_check.py", "blender": bpy.app.version_string, "motions": results,
            "seconds": round(time.perf_counter() - started, 1)}
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
