@@ -9,8 +9,10 @@ lookups, no search over the posed body.
 Which blend is not known beforehand: it is the blend of the skin nearest the vertex, where the
 vertex is. So it is found by a fixed point: start from a blend (one bone's matrix, or the
 garment vertex's own weights), take the vertex back with it, find the nearest point of the rest
-body, read the body's weights there, and take the vertex back again with those; stop where the
-weights stay. The vertex is inside where the fixed point is behind the rest body's nearest face.
+body, read the body's weights there, move the weights part of the way to those (``DAMPING``) and
+take the vertex back again; stop where the weights stay. The vertex is inside where the fixed
+point is behind the rest body's nearest face, or where it has not settled but its last two steps
+were both behind it (swinging between two parts, inside each).
 Where the body meets itself (an arm pressed into the side) a vertex is inside two parts at once,
 and each start finds one: the vertex is inside if any start says so.
 
@@ -21,7 +23,10 @@ import numpy as np
 
 from kimono_addon.core import skinning
 
-ITERATIONS = 4
+ITERATIONS = 10
+# Each step goes this part of the way to the weights read at the nearest point. All the way, a
+# vertex between two parts can swing from one to the other and never settle.
+DAMPING = 0.5
 CONVERGED = 0.002  # metres: a further step moves the vertex in the rest pose less than this
 INSIDE = 0.001  # metres behind the rest body's nearest face before a vertex counts as inside
 
@@ -43,36 +48,43 @@ def barycentric_weights(vertices, triangles, vertex_weights, triangle_index, poi
             + w[:, None] * vertex_weights[corners[:, 2]])
 
 
-def fixed_point(points, start_weights, deform, nearest, weights_at, iterations=ITERATIONS):
+def fixed_point(points, start_weights, deform, nearest, weights_at, iterations=ITERATIONS, damping=DAMPING):
     """The blend fixed point of each posed point from ``start_weights (N, B)``.
 
     ``deform (B, 4, 4)``: each bone's rest-to-posed matrix (``skinning.deform_matrices``);
     ``nearest(rest_points)``: the rest body's nearest points, their face normals and face indices;
-    ``weights_at(face_index, nearest_points)``: the body's weights there.
-    Returns the signed distance behind the rest body's nearest face (negative inside), and
-    whether the fixed point was reached."""
+    ``weights_at(face_index, nearest_points)``: the body's weights there. Each step moves the
+    weights ``damping`` of the way to those read (1: all the way).
+    Returns the signed distance behind the rest body's nearest face (negative inside) at the
+    last step and at the one before, and whether the fixed point was reached."""
     weights = np.asarray(start_weights, dtype=float)
     rest = skinning.unskin(points, skinning.blend_matrices(weights, deform))
     step = np.full(len(rest), np.inf)
+    side = np.full(len(rest), np.inf)
     for _ in range(iterations):
         near, normal, face = nearest(rest)
-        weights = weights_at(face, near)
+        side = np.einsum("ij,ij->i", rest - near, normal)
+        weights = weights + damping * (weights_at(face, near) - weights)
         moved = skinning.unskin(points, skinning.blend_matrices(weights, deform))
         step = np.linalg.norm(moved - rest, axis=1)
         rest = moved
     near, normal, _ = nearest(rest)
-    return np.einsum("ij,ij->i", rest - near, normal), step < CONVERGED
+    return np.einsum("ij,ij->i", rest - near, normal), side, step < CONVERGED
 
 
-def inside(points, starts, deform, nearest, weights_at, iterations=ITERATIONS):
-    """Per point, whether any start's fixed point is inside the rest body; per start, the
-    points it finds inside; and per point, whether some start ended inside without settling
-    (its weights still changing: the vertex between two parts)."""
+def inside(points, starts, deform, nearest, weights_at, iterations=ITERATIONS, damping=DAMPING):
+    """Per point, whether any start finds it inside the rest body; per start, the points it
+    finds inside; and per point, whether some start ended inside without settling.
+
+    A start finds a point inside where its fixed point is inside, and also where it has not
+    settled but its last two steps were both inside: a vertex between two parts, inside one
+    and then the other."""
     hits, unsettled = [], np.zeros(len(points), dtype=bool)
     for start in starts:
-        side, converged = fixed_point(points, start, deform, nearest, weights_at, iterations)
-        hits.append(converged & (side < -INSIDE))
-        unsettled |= ~converged & (side < -INSIDE)
+        side, before, converged = fixed_point(points, start, deform, nearest, weights_at, iterations, damping)
+        behind = side < -INSIDE
+        hits.append(behind & (converged | (before < -INSIDE)))
+        unsettled |= behind & ~converged
     return np.logical_or.reduce(hits), hits, unsettled
 
 

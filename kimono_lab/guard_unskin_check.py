@@ -2,7 +2,7 @@
 finds, on the sample kimono: the what-if behind a guard bound to the bones.
 
     python scripts/guard_unskin_check.py [--out bench/guard_unskin.json] [--frames 4]
-                                         [--iterations 4]
+                                         [--iterations 10] [--damping 0.5]
                                          [--motions t_to_a cmu_01_01 arm_range]
 
 The motions are those of ``guard_check`` (T -> A, CMU 01_01, the arms across their range),
@@ -59,7 +59,8 @@ def nearest_of(tree):
     return nearest
 
 
-def measure_frame(garment, body, arm, bones, rest, starts_of, iterations=guard_unskin.ITERATIONS):
+def measure_frame(garment, body, arm, bones, rest, starts_of, iterations=guard_unskin.ITERATIONS,
+                  damping=guard_unskin.DAMPING):
     """One frame: the truth and what the test finds."""
     import bpy
 
@@ -87,7 +88,7 @@ def measure_frame(garment, body, arm, bones, rest, starts_of, iterations=guard_u
         return guard_unskin.barycentric_weights(vertices, triangles, body_weights, face, at)
 
     found, hits, unsettled = guard_unskin.inside(points[candidates], starts_of(candidates), deform, nearest_of(rest_tree),
-                                                 weights_at, iterations)
+                                                 weights_at, iterations, damping)
     missed = deep & ~found
     return {"deeper_than_2mm": int(deep.sum()), "found": int((found & deep).sum()),
             "found_by_own_weights": int((hits[0] & deep).sum()), "missed": int(missed.sum()),
@@ -113,6 +114,8 @@ def main(argv=None):
     parser.add_argument("--motions", nargs="+", default=list(guard_check.MOTIONS), choices=guard_check.MOTIONS)
     parser.add_argument("--frames", type=int, default=4, help="frames measured per motion, spread over it")
     parser.add_argument("--iterations", type=int, default=guard_unskin.ITERATIONS, help="steps of the fixed point")
+    parser.add_argument("--damping", type=float, default=guard_unskin.DAMPING,
+                        help="how far each step moves the weights to those read (1: all the way)")
     args = parser.parse_args(argv)
 
     import bpy
@@ -136,12 +139,13 @@ def main(argv=None):
         rows = {}
         for frame in frames:
             bpy.context.scene.frame_set(frame)
-            rows[frame] = measure_frame(garment, body, arm, bones, rest, starts_of, args.iterations)
+            rows[frame] = measure_frame(garment, body, arm, bones, rest, starts_of, args.iterations, args.damping)
             print(f"{label} frame {frame}: {rows[frame]}", file=sys.stderr, flush=True)
         results[label] = {"frames": rows, "starts": 1 + len(skin_bones)}
     words = sys.argv[1:] if argv is None else argv
     out = {"command": results_io.command("guard_unskin_check.py", words, drop=("--out",)),
-           "blender": bpy.app.version_string, "iterations": args.iterations, "motions": results,
+           "blender": bpy.app.version_string, "iterations": args.iterations, "damping": args.damping,
+           "motions": results,
            "seconds": round(time.perf_counter() - started, 1)}
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:

@@ -50,12 +50,12 @@ def test_a_vertex_inside_the_other_part_is_found_from_its_own_weights():
                        [0.5, 0.5, 0.0],     # outside both as posed
                        [-0.5, 0.0, 0.0]])   # inside bone 0's box
     own = np.array([[1.0, 0.0]] * 3)  # skinned to bone 0, as a sleeve hanging onto the hip is to the arm
-    side, converged = gu.fixed_point(points, own, deform, _nearest, _weights_at)
+    side, _, converged = gu.fixed_point(points, own, deform, _nearest, _weights_at)
     assert converged.all()
     assert side[0] < -0.02 and side[1] > 0.3 and side[2] < -0.05
     # Taken back with bone 0 alone and not iterated, the first vertex is outside every box at
     # rest: one step without the fixed point misses it.
-    side, converged = gu.fixed_point(points, own, deform, _nearest, _weights_at, iterations=0)
+    side, _, converged = gu.fixed_point(points, own, deform, _nearest, _weights_at, iterations=0)
     assert side[0] > 0.3 and not converged.any()
 
 
@@ -75,3 +75,26 @@ def test_the_weights_on_a_triangle_are_its_corners_interpolated():
     points = np.array([[0.0, 0, 0], [1.0, 0, 0], [1 / 3, 1 / 3, 0], [0.5, 0.5, 0]])
     got = gu.barycentric_weights(vertices, triangles, weights, np.zeros(4, dtype=int), points)
     assert np.allclose(got, [[1, 0, 0], [0, 1, 0], [1 / 3, 1 / 3, 1 / 3], [0, 0.5, 0.5]])
+
+
+def _swinging(depth_by_face):
+    """A rest body on which a vertex swings between two parts: right of x = 0 the nearest
+    face is bone 1's, left of it bone 0's; ``depth_by_face`` how far behind each face it is."""
+    def nearest(points):
+        face = (points[:, 0] >= 0).astype(int)
+        near = points + np.array([0.0, 0.0, 1.0]) * np.asarray(depth_by_face)[face][:, None]
+        return near, np.tile([0.0, 0.0, 1.0], (len(points), 1)), face
+    return nearest
+
+
+def test_a_vertex_swinging_between_two_parts_is_inside_only_when_inside_both():
+    shift = np.eye(4)
+    shift[0, 3] = 1.0  # bone 1 moves its skin 1 m along x: taken back by it, x = 0.5 goes to -0.5
+    deform = np.array([np.eye(4), shift])
+    point, start = np.array([[0.5, 0.0, 0.0]]), np.array([[1.0, 0.0]])
+    side, before, converged = gu.fixed_point(point, start, deform, _swinging([0.01, 0.01]), _weights_at, damping=1.0)
+    assert not converged.any() and side[0] < 0 and before[0] < 0
+    found, _, unsettled = gu.inside(point, [start], deform, _swinging([0.01, 0.01]), _weights_at, damping=1.0)
+    assert found.all() and unsettled.all()
+    found, _, _ = gu.inside(point, [start], deform, _swinging([0.01, -0.01]), _weights_at, damping=1.0)
+    assert not found.any()
