@@ -71,7 +71,11 @@ SAME_SHEET = 0.9998  # cosine between the two hits' normals: within about 1 degr
 
 def body_triangles(body, depsgraph):
     """The evaluated body's vertices ``(V, 3)`` and triangles ``(T, 3)``, in body space."""
-    mesh = body.evaluated_get(depsgraph).data
+    return mesh_triangles(body.evaluated_get(depsgraph).data)
+
+
+def mesh_triangles(mesh):
+    """A mesh's vertices ``(V, 3)`` and triangles ``(T, 3)``."""
     mesh.calc_loop_triangles()
     vertices = np.empty(len(mesh.vertices) * 3)
     mesh.vertices.foreach_get("co", vertices)
@@ -119,6 +123,20 @@ def signed_depths(tree, points):
             votes.append(_leaves_more_than_enters(tree, origin, away + Vector(RAY_SKEWS[2])))
         out[i] = -distance if sum(votes) * 2 > len(votes) else distance
     return out
+
+
+def deeper_than_goal(tree, triangles, points):
+    """Per point its signed depth (``signed_depths``), whether the rays put it deeper than
+    ``GOAL_DEPTH`` inside, and whether the exact winding number of ``triangles`` confirms it
+    (checked only for those: it is slow)."""
+    depth = signed_depths(tree, points)
+    by_rays = depth < -GOAL_DEPTH
+    confirmed = by_rays.copy()
+    if by_rays.any():
+        from .winding import winding_numbers
+
+        confirmed[by_rays] = winding_numbers(points[by_rays], *triangles) > 0.5
+    return depth, by_rays, confirmed
 
 
 def _leaves_more_than_enters(tree, origin, direction):

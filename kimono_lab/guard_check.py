@@ -186,7 +186,6 @@ def run(label, garment, body, start, end, stride=1):
 
     from kimono_addon.blender.examples import cloth
 
-    from .winding import winding_numbers
 
     rows = {w: {"frames": [], "deeper_than_2mm": [], "deeper_than_2mm_by_winding": [], "deepest_mm": [], "step_mm": []}
             for w in WAYS}
@@ -204,14 +203,13 @@ def run(label, garment, body, start, end, stride=1):
             if not measured:
                 continue
             triangles = fidelity_motion.body_triangles(body, depsgraph)
-            depth = fidelity_motion.signed_depths(fidelity_motion.surface_tree(*triangles), co)
-            deep = depth < -fidelity_motion.GOAL_DEPTH
-            inside = winding_numbers(co[deep], *triangles) > 0.5 if deep.any() else np.zeros(0, dtype=bool)
+            depth, deep, inside = fidelity_motion.deeper_than_goal(fidelity_motion.surface_tree(*triangles),
+                                                                   triangles, co)
             row = rows[way]
             row["frames"].append(frame)
             row["deeper_than_2mm"].append(int(deep.sum()))
             row["deeper_than_2mm_by_winding"].append(int(inside.sum()))
-            row["deepest_mm"].append(float(-depth[deep][inside].min() * 1000) if inside.any() else 0.0)
+            row["deepest_mm"].append(float(-depth[inside].min() * 1000) if inside.any() else 0.0)
         if measured:
             print(f"{label} frame {frame}/{end}: " + ", ".join(
                 f"{w} {rows[w]['deeper_than_2mm_by_winding'][-1]}" for w in WAYS), file=sys.stderr, flush=True)

@@ -33,14 +33,7 @@ def rest_body(body, bones):
     """The body at rest: vertices, triangles, weights per bone (normalised) and a BVH."""
     from kimono_addon.blender import scene_data
 
-    mesh = body.data
-    vertices = np.empty(len(mesh.vertices) * 3)
-    mesh.vertices.foreach_get("co", vertices)
-    vertices = vertices.reshape(-1, 3)
-    mesh.calc_loop_triangles()
-    triangles = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
-    mesh.loop_triangles.foreach_get("vertices", triangles)
-    triangles = triangles.reshape(-1, 3)
+    vertices, triangles = fidelity_motion.mesh_triangles(body.data)
     weights = scene_data.group_weights(body, bones)
     weights /= np.maximum(weights.sum(axis=1, keepdims=True), 1e-12)
     return vertices, triangles, weights, fidelity_motion.surface_tree(vertices, triangles)
@@ -59,15 +52,14 @@ def nearest_of(tree):
     return nearest
 
 
-def measure_frame(garment, body, arm, bones, rest, starts_of, iterations=guard_unskin.ITERATIONS,
+def measure_frame(garment, body, arm, bones, rest, own, starts_of, iterations=guard_unskin.ITERATIONS,
                   damping=guard_unskin.DAMPING):
-    """One frame: the truth and what the test finds."""
+    """One frame: the truth and what the test finds. ``own``: the garment's weights per bone."""
     import bpy
 
     from kimono_addon.blender.examples import cloth
     from kimono_addon.core import skinning
 
-    from .winding import winding_numbers
 
     vertices, triangles, body_weights, rest_tree = rest
     depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -77,9 +69,7 @@ def measure_frame(garment, body, arm, bones, rest, starts_of, iterations=guard_u
     tree = fidelity_motion.surface_tree(*posed)
     near, _, _ = nearest_of(tree)(points)
     candidates = np.flatnonzero(np.linalg.norm(points - near, axis=1) < REACH)
-    depth = fidelity_motion.signed_depths(tree, points[candidates])
-    deep = depth < -fidelity_motion.GOAL_DEPTH
-    deep[deep] = winding_numbers(points[candidates][deep], *posed) > 0.5
+    depth, _, deep = fidelity_motion.deeper_than_goal(tree, posed, points[candidates])
     rest_matrices = np.array([np.array(arm.data.bones[b].matrix_local) for b in bones])
     pose = np.array([np.array(arm.pose.bones[b].matrix) for b in bones])
     deform = skinning.deform_matrices(rest_matrices, pose, np.array(arm.matrix_world.inverted() @ body.matrix_world))
@@ -96,15 +86,12 @@ def measure_frame(garment, body, arm, bones, rest, starts_of, iterations=guard_u
             "missed_unsettled": int((missed & unsettled).sum()),
             "deepest_missed_mm": float(-depth[missed].min() * 1000) if missed.any() else 0.0,
             "found_outside": int((found & (depth > 0)).sum()),
-            "missed_by_garment_bone": _by_bone(missed, candidates, garment, bones)}
+            "missed_by_garment_bone": _by_bone(own[candidates[missed]], bones)}
 
 
-def _by_bone(mask, candidates, garment, bones):
-    """How many of the masked candidates each garment bone weighs most on."""
-    from kimono_addon.blender import scene_data
-
-    weights = scene_data.group_weights(garment, bones)[candidates[mask]]
-    names, counts = np.unique(np.array(bones)[weights.argmax(axis=1)], return_counts=True) if mask.any() else ([], [])
+def _by_bone(weights, bones):
+    """How many of the garment vertices whose ``weights`` are given each bone weighs most on."""
+    names, counts = np.unique(np.array(bones)[weights.argmax(axis=1)], return_counts=True) if len(weights) else ([], [])
     return {str(n): int(c) for n, c in zip(names, counts)}
 
 
@@ -139,7 +126,8 @@ def main(argv=None):
         rows = {}
         for frame in frames:
             bpy.context.scene.frame_set(frame)
-            rows[frame] = measure_frame(garment, body, arm, bones, rest, starts_of, args.iterations, args.damping)
+            rows[frame] = measure_frame(garment, body, arm, bones, rest, own, starts_of, args.iterations,
+                                       args.damping)
             print(f"{label} frame {frame}: {rows[frame]}", file=sys.stderr, flush=True)
         results[label] = {"frames": rows, "starts": 1 + len(skin_bones)}
     words = sys.argv[1:] if argv is None else argv
