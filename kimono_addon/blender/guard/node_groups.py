@@ -51,10 +51,10 @@ def vector_math(nodes, operation, a, b, c=None, output=0):
     return set_inputs(node, a, b, c).outputs[output]
 
 
-def math(nodes, operation, a, b=None):
+def math(nodes, operation, a, b=None, c=None):
     node = nodes.new("ShaderNodeMath")
     node.operation = operation
-    return set_inputs(node, a, b).outputs[0]
+    return set_inputs(node, a, b, c).outputs[0]
 
 
 def compare(nodes, value, operation, than):

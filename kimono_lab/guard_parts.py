@@ -1,0 +1,346 @@
+"""What-if for issue 20: the body guard as one search per part of the body, the part's skin
+deformed by its own bones, and only the garment vertices that can reach the part searched.
+
+The add-on's guard (``kimono_addon.blender.guard.body_guard``) searches the whole posed body,
+and Blender builds that search's tree again every frame: most of its cost. Here the body is cut
+into overlapping parts, one per bone (the skin it owns: ``part_points``), each a helper object
+holding that skin and the body's Armature modifier, so that it is posed exactly as the body is.
+A geometry nodes modifier after the garment's skinning takes, per part, the part's nearest
+vertex (or, with ``surface``, its nearest surface point: two searches) and moves a garment
+vertex behind its plane out along its normal (``_fits`` says when the plane answers). A part's
+search tree is small and cheap to rebuild; where two parts press into each other each is
+searched alone, so the buried skin of one does not hide the other.
+
+Which garment vertices are searched in a part is a boolean attribute per part on the garment
+(``candidates_attribute``): every vertex, the test's best case, or those near the part in poses
+sampled once (``find_candidates``). Not shipped: measured by ``guard_parts_check``.
+"""
+import math
+
+import bpy
+import numpy as np
+
+from kimono_addon.blender import compat, scene_data
+from kimono_addon.blender.guard import node_groups
+
+MODIFIER = "KimonoBodyParts"
+TREE = "KimonoBodyParts"
+FIND_TREE = "KimonoBodyPartsFind"
+TAG = "kimono_body_parts"  # on the node groups and the helpers: the body's name
+OWN = 0.35  # a bone owns the skin it weighs at least this much, and the skin it weighs most
+MIN_POINTS = 20  # a bone owning less skin has no part (its skin is in its neighbours')
+NEAR = 0.005  # metres: a garment vertex this close to a part (or inside it) in a sampled pose is its candidate
+# A point inside a part is about along the normal of the part's nearest point: off to the side
+# of it by at most ASIDE (the skin's vertices are about 1 cm apart) and ASIDE_SLOPE of its depth.
+# Measured with the whole garment searched in every part; not tuned further.
+ASIDE, ASIDE_SLOPE = 0.01, 0.5
+MAX_DEPTH = 0.12  # metres: half a body's depth; deeper behind a part is beyond it
+CANDIDATES = "kimono_guard_{}"  # the garment's boolean attribute of a part's candidates
+
+
+def part_points(body, armature):
+    """The body's parts: per deforming bone of ``armature`` owning at least ``MIN_POINTS`` of
+    the body's vertices (a weight of at least ``OWN``, or its largest), the bone's name and the
+    indices of its vertices. Parts overlap where the skin is shared."""
+    names = [g.name for g in body.vertex_groups]
+    weights = scene_data.group_weights(body, names)
+    if weights.size == 0:
+        return []
+    largest = weights.argmax(axis=1)
+    parts = []
+    for column, name in enumerate(names):
+        if name not in armature.data.bones or not armature.data.bones[name].use_deform:
+            continue
+        owned = (weights[:, column] >= OWN) | ((largest == column) & (weights[:, column] > 0))
+        if owned.sum() >= MIN_POINTS:
+            parts.append((name, np.flatnonzero(owned)))
+    return parts
+
+
+def part_helpers(body, armature):
+    """The helper objects of ``body``'s parts (made or remade): per part, a copy of the body's
+    mesh keeping the vertices the bone owns, deformed by the body's armature as the body is. Returns [(bone name, helper)]."""
+    import bmesh
+
+    remove_helpers(body)
+    skinning = next((m for m in body.modifiers if m.type == "ARMATURE" and m.object == armature), None)
+    if skinning is None:
+        raise ValueError(f"'{body.name}' has no Armature modifier of '{armature.name}': its parts follow that armature")
+    helpers = []
+    for name, indices in part_points(body, armature):
+        part = body.data.copy()
+        part.name = f"{body.name} Part {name}"
+        keep = np.zeros(len(part.vertices), dtype=bool)
+        keep[indices] = True
+        if part.shape_keys is not None:
+            part.shape_keys.user_clear()
+        mesh = bmesh.new()
+        mesh.from_mesh(part)
+        mesh.verts.ensure_lookup_table()
+        bmesh.ops.delete(mesh, geom=[v for v, k in zip(mesh.verts, keep) if not k], context="VERTS")
+        mesh.to_mesh(part)
+        mesh.free()
+        helper = bpy.data.objects.new(part.name, part)
+        for collection in body.users_collection:
+            collection.objects.link(helper)
+        helper.parent, helper.parent_type = body.parent, body.parent_type
+        helper.parent_bone = body.parent_bone
+        helper.matrix_parent_inverse = body.matrix_parent_inverse.copy()
+        helper.matrix_basis = body.matrix_basis.copy()
+        for group in body.vertex_groups:
+            helper.vertex_groups.new(name=group.name)
+        deform = helper.modifiers.new("Armature", "ARMATURE")
+        for setting in ("object", "use_deform_preserve_volume", "use_multi_modifier", "use_bone_envelopes",
+                        "use_vertex_groups"):
+            setattr(deform, setting, getattr(skinning, setting))
+        helper.hide_viewport = helper.hide_render = helper.hide_select = True
+        helper[TAG] = body.name
+        helpers.append((name, helper))
+    return helpers
+
+
+def remove_helpers(body):
+    for obj in [o for o in bpy.data.objects if o.get(TAG) == body.name and o.type == "MESH"]:
+        mesh = obj.data
+        bpy.data.objects.remove(obj)
+        if mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+
+
+def _part(nodes, helper):
+    """The part's posed skin, in the garment's space."""
+    info = nodes.new("GeometryNodeObjectInfo")
+    info.transform_space = "RELATIVE"
+    info.inputs["Object"].default_value = helper
+    return info.outputs["Geometry"]
+
+
+def _nearest(nodes, part, x, surface=False):
+    """``x``'s signed distance from the plane of the part's nearest vertex (below 0: behind
+    it), that vertex's normal, and whether the plane answers for ``x`` (``_fits``). With
+    ``surface``, the part's nearest surface point and the normal there instead: two searches."""
+    if surface:
+        return _nearest_surface(nodes, part, x)
+    link = nodes.id_data.links.new
+    nearest = nodes.new("GeometryNodeSampleNearest")
+    nearest.domain = "POINT"
+    link(part, nearest.inputs[0])
+    link(x, nearest.inputs["Sample Position"])
+    values = []
+    for field in (nodes.new("GeometryNodeInputPosition").outputs[0], nodes.new("GeometryNodeInputNormal").outputs[0]):
+        sample = nodes.new("GeometryNodeSampleIndex")
+        sample.data_type, sample.domain = "FLOAT_VECTOR", "POINT"
+        link(part, sample.inputs[0])
+        link(field, sample.inputs["Value"])
+        link(nearest.outputs[0], sample.inputs["Index"])
+        values.append(sample.outputs[0])
+    return _fits(nodes, x, *values)
+
+
+def _fits(nodes, x, point, normal):
+    """``x``'s signed distance from the plane through ``point`` with ``normal``, the normal, and
+    whether the plane answers for ``x``: a point inside a part is about along the normal of
+    its nearest point (off to its side by at most ``ASIDE`` and ``ASIDE_SLOPE`` of its depth);
+    one behind an open part's edge, or far behind a small part, is not; nor one deeper than
+    ``MAX_DEPTH``."""
+    m = node_groups.math
+    away = node_groups.vector_math(nodes, "SUBTRACT", x, point)
+    distance = node_groups.vector_math(nodes, "DOT_PRODUCT", away, normal, output=1)
+    aside = m(nodes, "SUBTRACT", node_groups.vector_math(nodes, "DOT_PRODUCT", away, away, output=1),
+              m(nodes, "MULTIPLY", distance, distance))
+    allowed = m(nodes, "MULTIPLY_ADD", m(nodes, "ABSOLUTE", distance), ASIDE_SLOPE, ASIDE)
+    fits = node_groups.boolean(nodes, "AND",
+                               node_groups.compare(nodes, aside, "LESS_THAN", m(nodes, "MULTIPLY", allowed, allowed)),
+                               node_groups.compare(nodes, distance, "GREATER_THAN", -MAX_DEPTH))
+    return distance, normal, fits
+
+
+def _nearest_surface(nodes, part, x):
+    link = nodes.id_data.links.new
+    nearest = node_groups.set_inputs(nodes.new("GeometryNodeProximity"), part)
+    nearest.target_element = "FACES"
+    link(x, nearest.inputs[1])
+    outward = nodes.new("GeometryNodeSampleNearestSurface")
+    outward.data_type = "FLOAT_VECTOR"
+    link(part, outward.inputs["Mesh"])
+    link(nodes.new("GeometryNodeInputNormal").outputs[0], outward.inputs["Value"])
+    link(x, outward.inputs["Sample Position"])
+    # Normalised: between the corners of a smooth face the interpolated normal is shorter.
+    return _fits(nodes, x, nearest.outputs["Position"], node_groups.vector_math(nodes, "NORMALIZE", outward.outputs[0], None))
+
+
+def _named(nodes, kind, name):
+    node = nodes.new("GeometryNodeInputNamedAttribute")
+    node.data_type = kind
+    node.inputs["Name"].default_value = name
+    return node.outputs[0]
+
+
+def candidates_attribute(name):
+    """The garment's boolean attribute of the candidates of bone ``name``'s part."""
+    return CANDIDATES.format(name)
+
+
+def _tree(name, body):
+    """The node group ``name`` (made when missing), emptied."""
+    tree = bpy.data.node_groups.get(name)
+    if tree is None or tree.get(TAG) != body.name:
+        tree = bpy.data.node_groups.new(name, "GeometryNodeTree")
+        tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+        tree.interface.new_socket("Offset", in_out="INPUT", socket_type="NodeSocketFloat")
+        tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+        tree[TAG] = body.name
+    tree.nodes.clear()
+    return tree
+
+
+def guard_tree(body, helpers, surface=False):
+    """The guard's node group for ``body``'s part ``helpers``: per part, its candidates; one
+    behind the plane of the part's nearest point (that answers for it) moves out along that
+    point's normal to ``Offset`` in front of it."""
+    tree = _tree(f"{TREE} {body.name}", body)
+    nodes, link = tree.nodes, tree.links.new
+    group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    geometry = group_in.outputs["Geometry"]
+    for name, helper in helpers:
+        position = nodes.new("GeometryNodeInputPosition").outputs[0]
+        distance, normal, fits = _nearest(nodes, _part(nodes, helper), position, surface)
+        inside = node_groups.boolean(nodes, "AND", node_groups.compare(nodes, distance, "LESS_THAN", 0.0),
+                                     fits)
+        scaled = node_groups.vector_math(nodes, "SCALE", normal, None)
+        link(node_groups.math(nodes, "SUBTRACT", group_in.outputs["Offset"], distance), scaled.node.inputs["Scale"])
+        moved = nodes.new("GeometryNodeSetPosition")
+        link(geometry, moved.inputs["Geometry"])
+        # Set Position evaluates its offset only where selected: the candidates alone are searched.
+        link(_named(nodes, "BOOLEAN", candidates_attribute(name)), moved.inputs["Selection"])
+        link(node_groups.switch(nodes, "VECTOR", inside, scaled, (0.0, 0.0, 0.0)), moved.inputs["Offset"])
+        geometry = moved.outputs[0]
+    link(geometry, group_out.inputs[0])
+    return tree
+
+
+def find_tree(body, helpers, surface=False):
+    """The node group that finds candidates: every garment vertex searched in every part, and
+    per part whether it is behind the plane of the part's nearest point or within ``NEAR`` of
+    it, stored in the part's candidates attribute (read back by ``find_candidates``)."""
+    tree = _tree(f"{FIND_TREE} {body.name}", body)
+    nodes, link = tree.nodes, tree.links.new
+    group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    geometry = group_in.outputs["Geometry"]
+    for name, helper in helpers:
+        position = nodes.new("GeometryNodeInputPosition").outputs[0]
+        distance, _normal, fits = _nearest(nodes, _part(nodes, helper), position, surface)
+        near = node_groups.boolean(nodes, "AND", node_groups.compare(nodes, distance, "LESS_THAN", NEAR),
+                                   fits)
+        store = nodes.new("GeometryNodeStoreNamedAttribute")
+        store.data_type, store.domain = "BOOLEAN", "POINT"
+        link(geometry, store.inputs["Geometry"])
+        store.inputs["Name"].default_value = candidates_attribute(name)
+        link(near, store.inputs["Value"])
+        geometry = store.outputs[0]
+    link(geometry, group_out.inputs[0])
+    return tree
+
+
+def _add_last(garment, name, tree):
+    modifier = garment.modifiers.get(name) or garment.modifiers.new(name, "NODES")
+    modifier.node_group = tree
+    if list(garment.modifiers).index(modifier) != len(garment.modifiers) - 1:
+        with bpy.context.temp_override(object=garment):
+            bpy.ops.object.modifier_move_to_index(modifier=modifier.name, index=len(garment.modifiers) - 1)
+    return modifier
+
+
+def sampled_poses(armature, count, seed=0, swing=math.radians(100.0)):
+    """``count`` poses of ``armature``'s deforming bones: each a random turn of up to
+    ``swing`` about a random axis from its rest (seeded). With a bone's limits unknown, wide
+    turns put every part near every garment vertex it can reach, and more."""
+    rng = np.random.default_rng(seed)
+    names = [b.name for b in armature.pose.bones if b.bone.use_deform]
+    poses = []
+    for _ in range(count):
+        axes = rng.normal(size=(len(names), 3))
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        angles = rng.uniform(0.0, swing, len(names)) * rng.uniform(0.0, 1.0, len(names)) ** 0.5
+        half = angles[:, None] / 2
+        poses.append(dict(zip(names, np.concatenate([np.cos(half), axes * np.sin(half)], axis=1))))
+    return poses
+
+
+def find_candidates(garment, body, helpers, poses, surface=False):
+    """Per part, the garment vertices that came near it (``NEAR``) in any of ``poses`` (bone
+    name -> quaternion; the current pose, too), the garment's keys driven for each: written as
+    the garment's boolean attributes (``candidates_attribute``). The armature's pose is put
+    back. Returns the number of candidates per part."""
+    from kimono_addon.blender.drive import runtime
+
+    armature = garment.kimono.armature
+    modifier = _add_last(garment, "KimonoBodyPartsFind", find_tree(body, helpers, surface))
+    saved = {b.name: (b.rotation_mode, tuple(b.rotation_quaternion)) for b in armature.pose.bones}
+    found = np.zeros((len(helpers), len(garment.data.vertices)), dtype=bool)
+    buffer = np.zeros(len(garment.data.vertices), dtype=bool)
+    try:
+        for pose in [{}, *poses]:
+            for name, rotation in pose.items():
+                bone = armature.pose.bones[name]
+                bone.rotation_mode = "QUATERNION"
+                bone.rotation_quaternion = rotation
+            depsgraph = bpy.context.evaluated_depsgraph_get()
+            depsgraph.update()
+            runtime.drive_from_pose(garment, depsgraph)
+            depsgraph.update()
+            mesh = garment.evaluated_get(depsgraph).data
+            for row, (name, _helper) in enumerate(helpers):
+                mesh.attributes[candidates_attribute(name)].data.foreach_get("value", buffer)
+                found[row] |= buffer
+    finally:
+        garment.modifiers.remove(modifier)
+        bpy.data.node_groups.remove(bpy.data.node_groups[f"{FIND_TREE} {body.name}"])
+        for name, (mode, quaternion) in saved.items():
+            bone = armature.pose.bones[name]
+            bone.rotation_mode, bone.rotation_quaternion = mode, quaternion
+        bpy.context.view_layer.update()
+    for row, (name, _helper) in enumerate(helpers):
+        attribute = garment.data.attributes.get(candidates_attribute(name))
+        if attribute is not None:
+            garment.data.attributes.remove(attribute)
+        garment.data.attributes.new(candidates_attribute(name), "BOOLEAN", "POINT").data.foreach_set("value", found[row])
+    return {name: int(found[row].sum()) for row, (name, _helper) in enumerate(helpers)}
+
+
+def add(garment, body, offset=0.003, surface=False, poses=None, seed=0):
+    """The what-if guard on ``garment`` against ``body``: the part helpers, the candidates
+    (every garment vertex in every part when ``poses`` is None, else those found in that many
+    sampled poses) and the modifier, last in the stack. Returns the modifier and the number
+    of candidates per part."""
+    armature = garment.kimono.armature
+    if armature is None:
+        raise ValueError("the garment has no armature: its parts follow the armature's bones")
+    helpers = part_helpers(body, armature)
+    if poses is None:
+        every = np.ones(len(garment.data.vertices), dtype=bool)
+        for name, _helper in helpers:
+            attribute = garment.data.attributes.get(candidates_attribute(name))
+            if attribute is not None:
+                garment.data.attributes.remove(attribute)
+            garment.data.attributes.new(candidates_attribute(name), "BOOLEAN", "POINT").data.foreach_set("value", every)
+        counts = {name: len(every) for name, _helper in helpers}
+    else:
+        counts = find_candidates(garment, body, helpers, sampled_poses(armature, poses, seed), surface)
+    modifier = _add_last(garment, MODIFIER, guard_tree(body, helpers, surface))
+    compat.set_modifier_input(modifier, node_groups.input_identifier(modifier.node_group, "Offset"), offset)
+    garment.update_tag()
+    return modifier, counts
+
+
+def remove(garment, body):
+    """The what-if guard off ``garment``: its modifier, node group, attributes and helpers."""
+    modifier = garment.modifiers.get(MODIFIER)
+    if modifier is not None:
+        garment.modifiers.remove(modifier)
+    tree = bpy.data.node_groups.get(f"{TREE} {body.name}")
+    if tree is not None:
+        bpy.data.node_groups.remove(tree)
+    for attribute in [a for a in garment.data.attributes if a.name.startswith(CANDIDATES.format(""))]:
+        garment.data.attributes.remove(attribute)
+    remove_helpers(body)
