@@ -1,15 +1,15 @@
 """The body guard searched part by part (``guard_parts``) on the sample kimono: how deep the
 garment still goes into the body, and what a frame costs.
 
-    python scripts/guard_parts_check.py [--out bench/guard_parts.json] [--frames 4] [--poses 32]
+    python scripts/guard_parts_check.py [--out bench/guard_parts.json] [--frames 4]
                                         [--motions t_to_a cmu_01_01 arm_range]
 
 The motions are those of ``guard_check`` (T -> A, CMU 01_01, the arms across their range),
-the garment driven live in mode ``paper``. Ways: ``none`` (no guard); ``points`` and
-``surface``, every garment vertex searched in every part, by the part's nearest vertex or its
-nearest surface point (the approach's best case); ``sampled``, by the nearest surface point
-for the candidates found in ``--poses`` random poses (``guard_parts.sampled_poses``, seeded),
-none of them the motions'. On ``--frames`` frames spread over each motion, the garment
+the garment driven live in mode ``paper``. Ways (``WAYS``): ``none`` (no guard);
+``every_vertex``, a part per bone and every garment vertex searched in every part once;
+``parts``, the parts merged where the skin is shared (``SHARED``) and kept where the garment
+covers them, a part's vertices searched only near its posed bounding box, all parts twice;
+``parts_one_pass``, the same once. On ``--frames`` frames spread over each motion, the garment
 vertices deeper than 2 mm inside the posed body (rays, then the exact winding number, as
 ``guard_check`` counts them) and the deepest. Then the median time of a frame (``frame_set``
 and the garment evaluated, the body shown) over the motion's first ``TIMED`` frames, one way
@@ -27,16 +27,20 @@ from . import fidelity_motion, guard_check, guard_parts
 from . import results as results_io
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-WAYS = ("none", "points", "surface", "sampled")
+SHARED = 0.19  # a bone sharing more of its skin with its parent is in its parent's part
+# Way -> guard_parts.add's settings (None: no guard).
+WAYS = {"none": None,
+        "every_vertex": {},
+        "parts": {"shared": SHARED, "covered_only": True, "boxed": True, "passes": 2},
+        "parts_one_pass": {"shared": SHARED, "covered_only": True, "boxed": True, "passes": 1}}
 TIMED = 24
 
 
-def setup(way, garment, body, poses):
+def setup(way, garment, body):
     """``way``'s guard on ``garment`` (none for ``none``); the candidates per part."""
-    if way == "none":
+    if WAYS[way] is None:
         return {}
-    _modifier, counts = guard_parts.add(garment, body, surface=way != "points",
-                                        poses=poses if way == "sampled" else None)
+    _modifier, counts = guard_parts.add(garment, body, **WAYS[way])
     return counts
 
 
@@ -78,7 +82,6 @@ def main(argv=None):
     parser.add_argument("--out", default=os.path.join(REPO, "bench", "guard_parts.json"))
     parser.add_argument("--motions", nargs="+", default=list(guard_check.MOTIONS), choices=guard_check.MOTIONS)
     parser.add_argument("--frames", type=int, default=4, help="frames measured per motion, spread over it")
-    parser.add_argument("--poses", type=int, default=32, help="sampled poses the candidates are found in")
     args = parser.parse_args(argv)
 
     import bpy
@@ -91,7 +94,7 @@ def main(argv=None):
         results[label] = {}
         for way in WAYS:
             began = time.perf_counter()
-            counts = setup(way, garment, body, args.poses)
+            counts = setup(way, garment, body)
             setup_s = time.perf_counter() - began
             rows = depths(garment, body, frames)
             results[label][way] = {"frames": rows, "candidates": int(sum(counts.values())), "parts": len(counts),
@@ -100,18 +103,18 @@ def main(argv=None):
             guard_parts.remove(garment, body)
     words = sys.argv[1:] if argv is None else argv
     out = {"command": results_io.command("guard_parts_check.py", words, drop=("--out",)),
-           "blender": bpy.app.version_string, "poses": args.poses, "motions": results,
+           "blender": bpy.app.version_string, "ways": WAYS, "motions": results,
            "seconds": round(time.perf_counter() - started, 1)}
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(out, f, indent=1)
-    print("| motion | way | vertex-frames deeper than 2 mm (frames with any) | deepest mm | candidates | ms a frame |")
+    print("| motion | way | vertex-frames deeper than 2 mm (frames with any) | deepest mm | parts | ms a frame |")
     print("| --- | --- | ---: | ---: | ---: | ---: |")
     for label, ways in results.items():
         for way, r in ways.items():
             deep = [row["deeper_than_2mm"] for row in r["frames"].values()]
             print(f"| {label} | {way} | {sum(deep):,} ({np.count_nonzero(deep)} of {len(deep)}) | "
-                  f"{max(row['deepest_mm'] for row in r['frames'].values()):.1f} | {r['candidates']:,} | "
+                  f"{max(row['deepest_mm'] for row in r['frames'].values()):.1f} | {r['parts']} | "
                   f"{r['frame_ms']:.1f} |")
     print(f"wrote {args.out} in {out['seconds']} s")
     return 0

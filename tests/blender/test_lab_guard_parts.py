@@ -32,8 +32,9 @@ def _positions(garment):
     return cloth.evaluated_positions(garment, bpy.context.evaluated_depsgraph_get())
 
 
-@pytest.mark.parametrize("surface", [False, True])
-def test_vertices_inside_the_posed_part_move_out_and_the_others_stay(dressed, surface):
+@pytest.mark.parametrize("settings", [{}, {"surface": True}, {"shared": 0.19, "boxed": True, "passes": 2},
+                                      {"rigid": True, "passes": 2}])
+def test_vertices_inside_the_posed_part_move_out_and_the_others_stay(dressed, settings):
     garment, body = dressed
     rig = garment.kimono.armature
     spine = rig.pose.bones["Spine"]
@@ -41,7 +42,7 @@ def test_vertices_inside_the_posed_part_move_out_and_the_others_stay(dressed, su
     spine.rotation_quaternion = (0.9659, 0.2588, 0.0, 0.0)  # 30 degrees: the part must follow its bone
     before = _positions(garment)
     objects = set(bpy.data.objects)
-    modifier, counts = guard_parts.add(garment, body, offset=0.003, surface=surface)
+    modifier, counts = guard_parts.add(garment, body, offset=0.003, **settings)
     assert set(counts) == {"Spine"}  # the one bone with skin
     after = _positions(garment)
     skin = body.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
