@@ -41,6 +41,7 @@ ASIDE, ASIDE_SLOPE = 0.015, 0.5
 BOX_MARGIN = 0.01  # metres: a boxed search takes the candidates this near the part's posed bounding box
 REFINE = 1  # searches again in a rigid part, from where the skin found is
 MAX_DEPTH = 0.12  # metres: half a body's depth; deeper behind a part is beyond it
+START = "kimono_guard_start"  # the positions before the first pass, for the passes after it
 CANDIDATES = "kimono_guard_{}"  # the garment's boolean attribute of a part's candidates
 
 
@@ -362,12 +363,22 @@ def guard_tree(body, helpers, surface=False, rigid=False, boxed=False, passes=1)
     ``boxed``, only those near the posed part's bounding box); one behind the plane of the
     part's nearest point (that answers for it) moves out along that point's normal to
     ``Offset`` in front of it. All parts ``passes`` times, one after the other: a vertex
-    pushed out of one part into the next comes out on the next pass."""
+    pushed out of one part into the next comes out on the next pass. A pass after the first
+    searches only the vertices the passes before it moved: the others are where they were,
+    and each part would find them outside again."""
     tree = _tree(f"{TREE} {body.name}", body)
     nodes, link = tree.nodes, tree.links.new
     group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
     geometry = group_in.outputs["Geometry"]
-    for name, search, part in _searches(nodes, body, helpers, surface, rigid) * passes:
+    if passes > 1:
+        start = nodes.new("GeometryNodeStoreNamedAttribute")
+        start.data_type, start.domain = "FLOAT_VECTOR", "POINT"
+        start.inputs["Name"].default_value = START
+        link(geometry, start.inputs["Geometry"])
+        link(nodes.new("GeometryNodeInputPosition").outputs[0], start.inputs["Value"])
+        geometry = start.outputs[0]
+    searches = _searches(nodes, body, helpers, surface, rigid)
+    for step, (name, search, part) in enumerate(searches * passes):
         distance, normal, fits = search(nodes.new("GeometryNodeInputPosition").outputs[0])
         inside = node_groups.boolean(nodes, "AND", node_groups.compare(nodes, distance, "LESS_THAN", 0.0),
                                      fits)
@@ -379,9 +390,19 @@ def guard_tree(body, helpers, surface=False, rigid=False, boxed=False, passes=1)
         selection = _named(nodes, "BOOLEAN", candidates_attribute(name))
         if boxed and part is not None:
             selection = node_groups.boolean(nodes, "AND", selection, _in_box(nodes, part))
+        if step >= len(searches):
+            gone = node_groups.vector_math(nodes, "DISTANCE", nodes.new("GeometryNodeInputPosition").outputs[0],
+                                           _named(nodes, "FLOAT_VECTOR", START), output=1)
+            selection = node_groups.boolean(nodes, "AND", node_groups.compare(nodes, gone, "GREATER_THAN", 0.0),
+                                            selection)
         link(selection, moved.inputs["Selection"])
         link(node_groups.switch(nodes, "VECTOR", inside, scaled, (0.0, 0.0, 0.0)), moved.inputs["Offset"])
         geometry = moved.outputs[0]
+    if passes > 1:
+        drop = nodes.new("GeometryNodeRemoveAttribute")
+        drop.inputs["Name"].default_value = START
+        link(geometry, drop.inputs["Geometry"])
+        geometry = drop.outputs[0]
     link(geometry, group_out.inputs[0])
     return tree
 
