@@ -12,8 +12,9 @@ covers them, a part's vertices searched only near its posed bounding box, all pa
 ``parts_one_pass``, the same once. On ``--frames`` frames spread over each motion, the garment
 vertices deeper than 2 mm inside the posed body (rays, then the exact winding number, as
 ``guard_check`` counts them) and the deepest. Then the median time of a frame (``frame_set``
-and the garment evaluated, the body shown) over the motion's first ``TIMED`` frames, one way
-after the other: a benchmark, so run it on an otherwise idle machine.
+and the garment evaluated, the body shown) over the motion's first ``TIMED`` frames, timed
+once per way in order and once in the reverse order: a benchmark, so run it on an otherwise
+idle machine.
 """
 import argparse
 import json
@@ -62,7 +63,8 @@ def depths(garment, body, frames):
     return rows
 
 
-def frame_ms(garment, start, end):
+def frame_seconds(garment, start, end):
+    """The seconds of each of the motion's first ``TIMED`` frames."""
     import bpy
 
     buffer = np.empty(len(garment.data.vertices) * 3)
@@ -74,7 +76,7 @@ def frame_ms(garment, start, end):
         bpy.context.scene.frame_set(frame)
         garment.evaluated_get(depsgraph).data.vertices.foreach_get("co", buffer)
         times.append(time.perf_counter() - began)
-    return float(np.median(times) * 1000)
+    return times
 
 
 def main(argv=None):
@@ -92,15 +94,25 @@ def main(argv=None):
         garment.kimono.enabled = True  # driven live, as it plays
         frames = [int(round(f)) for f in np.linspace(start, end, args.frames + 1)[1:]]
         results[label] = {}
+        times = {way: [] for way in WAYS}
         for way in WAYS:
             began = time.perf_counter()
             counts = setup(way, garment, body)
             setup_s = time.perf_counter() - began
             rows = depths(garment, body, frames)
+            times[way] += frame_seconds(garment, start, end)
             results[label][way] = {"frames": rows, "candidates": int(sum(counts.values())), "parts": len(counts),
-                                   "setup_seconds": round(setup_s, 1), "frame_ms": frame_ms(garment, start, end)}
+                                   "setup_seconds": round(setup_s, 1)}
             print(f"{label} {way}: {results[label][way]}", file=sys.stderr, flush=True)
             guard_parts.remove(garment, body)
+        # Timed again in the reverse order, so that a change in the machine's load over the
+        # run falls on every way alike.
+        for way in reversed(list(WAYS)):
+            setup(way, garment, body)
+            times[way] += frame_seconds(garment, start, end)
+            guard_parts.remove(garment, body)
+        for way in WAYS:
+            results[label][way]["frame_ms"] = float(np.median(times[way]) * 1000)
     words = sys.argv[1:] if argv is None else argv
     out = {"command": results_io.command("guard_parts_check.py", words, drop=("--out",)),
            "blender": bpy.app.version_string, "ways": WAYS, "motions": results,
