@@ -144,8 +144,7 @@ def add(garment, body, offset=0.003, progress=None):
     """Bind ``garment`` to ``body`` and put the modifier at the end of its stack; the modifier."""
     bind(garment, body, progress=progress)
     modifier = add_anchor_guard(garment, body, offset)
-    with bpy.context.temp_override(object=garment):
-        bpy.ops.object.modifier_move_to_index(modifier=modifier.name, index=len(garment.modifiers) - 1)
+    body_guard.to_last(garment, modifier)
     return modifier
 
 

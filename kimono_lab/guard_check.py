@@ -186,7 +186,6 @@ def run(label, garment, body, start, end, stride=1):
 
     from kimono_addon.blender.examples import cloth
 
-
     rows = {w: {"frames": [], "deeper_than_2mm": [], "deeper_than_2mm_by_winding": [], "deepest_mm": [], "step_mm": []}
             for w in WAYS}
     previous = {}

@@ -25,7 +25,7 @@ import bpy
 import numpy as np
 
 from kimono_addon.blender import compat, scene_data
-from kimono_addon.blender.guard import node_groups
+from kimono_addon.blender.guard import body_guard, node_groups
 
 MODIFIER = "KimonoBodyParts"
 TREE = "KimonoBodyParts"
@@ -61,18 +61,21 @@ def part_points(body, armature, shared=None):
     owned = {name: (weights[:, column] >= OWN) | ((largest == column) & (weights[:, column] > 0))
              for column, name in enumerate(names) if name in bones and bones[name].use_deform}
 
+    column_of = {name: column for column, name in enumerate(names)}
+
     def root(name):
         bone = bones[name]
         while shared is not None and bone.parent is not None and bone.parent.name in owned:
             mine = owned[bone.name]
-            if (mine & (weights[:, names.index(bone.parent.name)] >= 0.2)).sum() <= shared * max(mine.sum(), 1):
+            if (mine & (weights[:, column_of[bone.parent.name]] >= 0.2)).sum() <= shared * max(mine.sum(), 1):
                 break
             bone = bone.parent
         return bone.name
 
     merged = {}
     for name, mask in owned.items():
-        merged[root(name)] = merged.get(root(name), np.zeros(len(weights), dtype=bool)) | mask
+        top = root(name)
+        merged[top] = merged.get(top, np.zeros(len(weights), dtype=bool)) | mask
     return [(name, np.flatnonzero(mask)) for name, mask in merged.items() if mask.sum() >= MIN_POINTS]
 
 
@@ -99,7 +102,8 @@ def covered(body, garment, parts, reach=0.05, share=0.2):
 
 def part_helpers(body, armature, shared=None, garment=None):
     """The helper objects of ``body``'s parts (made or remade): per part, a copy of the body's
-    mesh keeping the vertices the bone owns, deformed by the body's armature as the body is. Returns [(bone name, helper)]."""
+    mesh keeping the vertices the bone owns, deformed by the body's armature as the body is.
+    Returns [(bone name, helper)]."""
     import bmesh
 
     remove_helpers(body)
@@ -121,9 +125,7 @@ def part_helpers(body, armature, shared=None, garment=None):
         bmesh.ops.delete(mesh, geom=[v for v, k in zip(mesh.verts, keep) if not k], context="VERTS")
         mesh.to_mesh(part)
         mesh.free()
-        helper = bpy.data.objects.new(part.name, part)
-        for collection in body.users_collection:
-            collection.objects.link(helper)
+        helper = _helper_object(body, part)
         helper.parent, helper.parent_type = body.parent, body.parent_type
         helper.parent_bone = body.parent_bone
         helper.matrix_parent_inverse = body.matrix_parent_inverse.copy()
@@ -134,8 +136,6 @@ def part_helpers(body, armature, shared=None, garment=None):
         for setting in ("object", "use_deform_preserve_volume", "use_multi_modifier", "use_bone_envelopes",
                         "use_vertex_groups"):
             setattr(deform, setting, getattr(skinning, setting))
-        helper.hide_viewport = helper.hide_render = helper.hide_select = True
-        helper[TAG] = body.name
         helpers.append((name, helper))
     return helpers
 
@@ -159,19 +159,25 @@ def rigid_helpers(body, armature, shared=None, garment=None):
         part.vertices.add(len(indices))
         part.vertices.foreach_set("co", co[indices].ravel())
         part.attributes.new("kimono_index", "INT", "POINT").data.foreach_set("value", indices.astype(np.int32))
-        helper = bpy.data.objects.new(part.name, part)
-        for collection in body.users_collection:
-            collection.objects.link(helper)
+        helper = _helper_object(body, part)
         bone = armature.data.bones[name]
         helper.parent, helper.parent_type, helper.parent_bone = armature, "BONE", name
         # A bone's child sits at the bone's tail; at rest the helper is where the body is.
         helper.matrix_parent_inverse = (Matrix.Translation((0.0, -bone.length, 0.0)) @ bone.matrix_local.inverted()
                                         @ to_body)
         helper.matrix_basis = Matrix.Identity(4)
-        helper.hide_viewport = helper.hide_render = helper.hide_select = True
-        helper[TAG] = body.name
         helpers.append((name, helper))
     return helpers
+
+
+def _helper_object(body, mesh):
+    """A hidden helper object of ``body`` holding ``mesh``, in the body's collections."""
+    helper = bpy.data.objects.new(mesh.name, mesh)
+    for collection in body.users_collection:
+        collection.objects.link(helper)
+    helper.hide_viewport = helper.hide_render = helper.hide_select = True
+    helper[TAG] = body.name
+    return helper
 
 
 def remove_helpers(body):
@@ -201,15 +207,9 @@ def _nearest(nodes, part, x, surface=False):
     nearest.domain = "POINT"
     link(part, nearest.inputs[0])
     link(x, nearest.inputs["Sample Position"])
-    values = []
-    for field in (nodes.new("GeometryNodeInputPosition").outputs[0], nodes.new("GeometryNodeInputNormal").outputs[0]):
-        sample = nodes.new("GeometryNodeSampleIndex")
-        sample.data_type, sample.domain = "FLOAT_VECTOR", "POINT"
-        link(part, sample.inputs[0])
-        link(field, sample.inputs["Value"])
-        link(nearest.outputs[0], sample.inputs["Index"])
-        values.append(sample.outputs[0])
-    return _fits(nodes, x, *values)
+    return _fits(nodes, x, *(_sample(nodes, part, "FLOAT_VECTOR", field, nearest.outputs[0])
+                             for field in (nodes.new("GeometryNodeInputPosition").outputs[0],
+                                           nodes.new("GeometryNodeInputNormal").outputs[0])))
 
 
 def _nearest_rigid(nodes, helper, body, self_transform, x):
@@ -432,9 +432,7 @@ def find_tree(body, helpers, surface=False, rigid=False):
 def _add_last(garment, name, tree):
     modifier = garment.modifiers.get(name) or garment.modifiers.new(name, "NODES")
     modifier.node_group = tree
-    if list(garment.modifiers).index(modifier) != len(garment.modifiers) - 1:
-        with bpy.context.temp_override(object=garment):
-            bpy.ops.object.modifier_move_to_index(modifier=modifier.name, index=len(garment.modifiers) - 1)
+    body_guard.to_last(garment, modifier)
     return modifier
 
 
@@ -488,11 +486,16 @@ def find_candidates(garment, body, helpers, poses, surface=False, rigid=False):
             bone.rotation_mode, bone.rotation_quaternion = mode, quaternion
         bpy.context.view_layer.update()
     for row, (name, _helper) in enumerate(helpers):
-        attribute = garment.data.attributes.get(candidates_attribute(name))
-        if attribute is not None:
-            garment.data.attributes.remove(attribute)
-        garment.data.attributes.new(candidates_attribute(name), "BOOLEAN", "POINT").data.foreach_set("value", found[row])
+        _write_candidates(garment, name, found[row])
     return {name: int(found[row].sum()) for row, (name, _helper) in enumerate(helpers)}
+
+
+def _write_candidates(garment, name, values):
+    """Part ``name``'s candidates attribute on the garment, made again with ``values``."""
+    attribute = garment.data.attributes.get(candidates_attribute(name))
+    if attribute is not None:
+        garment.data.attributes.remove(attribute)
+    garment.data.attributes.new(candidates_attribute(name), "BOOLEAN", "POINT").data.foreach_set("value", values)
 
 
 def add(garment, body, offset=0.003, surface=False, poses=None, seed=0, rigid=False, shared=None, covered_only=False,
@@ -509,10 +512,7 @@ def add(garment, body, offset=0.003, surface=False, poses=None, seed=0, rigid=Fa
     if poses is None:
         every = np.ones(len(garment.data.vertices), dtype=bool)
         for name, _helper in helpers:
-            attribute = garment.data.attributes.get(candidates_attribute(name))
-            if attribute is not None:
-                garment.data.attributes.remove(attribute)
-            garment.data.attributes.new(candidates_attribute(name), "BOOLEAN", "POINT").data.foreach_set("value", every)
+            _write_candidates(garment, name, every)
         counts = {name: len(every) for name, _helper in helpers}
     else:
         counts = find_candidates(garment, body, helpers, sampled_poses(armature, poses, seed), surface, rigid)

@@ -60,7 +60,6 @@ def measure_frame(garment, body, arm, bones, rest, own, starts_of, iterations=gu
     from kimono_addon.blender.examples import cloth
     from kimono_addon.core import skinning
 
-
     vertices, triangles, body_weights, rest_tree = rest
     depsgraph = bpy.context.evaluated_depsgraph_get()
     garment_to_body = np.array(body.matrix_world.inverted() @ garment.matrix_world)

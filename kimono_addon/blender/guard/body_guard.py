@@ -47,10 +47,15 @@ def add_body_guard(garment, body, offset=0.003, regions_only=False, exposed_only
         garment.modifiers.remove(garment.modifiers[rays.MODIFIER])
     # After the Armature modifier: the body is posed, so must the garment be.
     for guard in modifiers:
-        if list(garment.modifiers).index(guard) != len(garment.modifiers) - 1:
-            with bpy.context.temp_override(object=garment):
-                bpy.ops.object.modifier_move_to_index(modifier=guard.name, index=len(garment.modifiers) - 1)
+        to_last(garment, guard)
     return modifier
+
+
+def to_last(garment, modifier):
+    """Move ``modifier`` to the end of ``garment``'s stack (where it is, if it is there)."""
+    if list(garment.modifiers).index(modifier) != len(garment.modifiers) - 1:
+        with bpy.context.temp_override(object=garment):
+            bpy.ops.object.modifier_move_to_index(modifier=modifier.name, index=len(garment.modifiers) - 1)
 
 
 def switch_body_guard(garment, body, on=True, regions_only=False, exposed_only=True, ray_test=True):
