@@ -303,6 +303,8 @@ def test_ray_test_moves_out_what_is_inside_the_body_by_crossings(blank):
     # Outside, and inside but without weight: not moved.
     assert co[20:] == pytest.approx(np.array([v for c in centers[5:] for v in _patch(c)]))
     assert garment.modifiers["KimonoBodyGuardRays"].node_group.get("kimono_guard_rays") == guard_rays.VERSION
+    evaluated = garment.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    assert guard_rays.CROSSINGS_ATTRIBUTE not in evaluated.attributes  # the count is the modifier's own
 
 
 def test_ray_test_counts_skin_crossed_micrometres_apart_and_turns_from_the_body(blank):

@@ -15,8 +15,9 @@ from .. import compat
 from . import node_groups
 
 TREE = "KimonoBodyGuardRays"
-TAG, VERSION = "kimono_guard_rays", 3
+TAG, VERSION = "kimono_guard_rays", 4
 MODIFIER = "KimonoBodyGuardRays"
+CROSSINGS_ATTRIBUTE = "kimono_guard_crossings"  # while the modifier runs: the count where guarded
 # Casts a ray is followed through. Turned away from the body where it first meets it from
 # outside, a ray hardly ever crosses the skin more than 8 times; one that does is counted as far
 # as its 8th crossing.
@@ -58,15 +59,28 @@ def _build(tree):
     body = node_groups.object_geometry(nodes, group_in.outputs["Body"])
     target = node_groups.object_geometry(nodes, group_in.outputs["Target"])
     geometry, crossings = _crossings(nodes, group_in.outputs["Geometry"], body)
+    # The count stored where the weight is above 0 only: Store Named Attribute evaluates its
+    # value where selected, so the rays are cast from the guarded vertices alone (a field
+    # combined with the weight would cast them from every vertex).
+    count = nodes.new("GeometryNodeStoreNamedAttribute")
+    count.data_type, count.domain = "INT", "POINT"
+    count.inputs["Name"].default_value = CROSSINGS_ATTRIBUTE
+    link(geometry, count.inputs["Geometry"])
+    link(node_groups.compare(nodes, group_in.outputs["Weight"], "GREATER_THAN", 0.0), count.inputs["Selection"])
+    link(crossings, count.inputs["Value"])
+    stored = nodes.new("GeometryNodeInputNamedAttribute")
+    stored.data_type = "INT"
+    stored.inputs["Name"].default_value = CROSSINGS_ATTRIBUTE
     moved = nodes.new("GeometryNodeSetPosition")
-    link(geometry, moved.inputs["Geometry"])
-    link(node_groups.boolean(nodes, "AND", node_groups.compare(nodes, crossings, "GREATER_THAN", 0.5),
-                             node_groups.compare(nodes, group_in.outputs["Weight"], "GREATER_THAN", 0.0)),
-         moved.inputs["Selection"])
+    link(count.outputs[0], moved.inputs["Geometry"])
+    link(node_groups.compare(nodes, stored.outputs[0], "GREATER_THAN", 0.5), moved.inputs["Selection"])
     # Set Position evaluates the position only where selected: the searches behind it run for
     # the vertices inside alone.
     link(_out_past_target(nodes, body, target, group_in.outputs["Offset"]), moved.inputs["Position"])
-    link(moved.outputs[0], group_out.inputs[0])
+    drop = nodes.new("GeometryNodeRemoveAttribute")
+    drop.inputs["Name"].default_value = CROSSINGS_ATTRIBUTE
+    link(moved.outputs[0], drop.inputs["Geometry"])
+    link(drop.outputs[0], group_out.inputs[0])
 
 
 def _crossings(nodes, geometry, body):
