@@ -158,17 +158,17 @@ def show(garment, way):
     garment.modifiers[guard_anchors_blender.MODIFIER].show_viewport = way == "anchors"
 
 
-def frame_times(garment, start, end, block=8, repeats=2):
-    """Median seconds of a frame per way, interleaved in blocks so that a change of the machine's
-    load hits every way alike."""
+def frame_times(garment, start, end, block=8, repeats=2, ways=WAYS, show=show):
+    """Median seconds of a frame per way (``show(garment, way)`` switches to it), interleaved in
+    blocks so that a change of the machine's load hits every way alike."""
     import bpy
 
-    times = {w: [] for w in WAYS}
+    times = {w: [] for w in ways}
     buffer = np.empty(len(garment.data.vertices) * 3)
     depsgraph = bpy.context.evaluated_depsgraph_get()
     for _ in range(repeats):
         for first in range(start, end + 1, block):
-            for way in WAYS:
+            for way in ways:
                 show(garment, way)
                 bpy.context.scene.frame_set(max(start, first - 1))
                 for frame in range(first, min(end, first + block - 1) + 1):

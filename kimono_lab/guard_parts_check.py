@@ -11,7 +11,8 @@ the garment driven live in mode ``paper``. Ways (``WAYS``): ``none`` (no guard);
 covers them, a part's vertices searched only near its posed bounding box, all parts twice;
 ``parts_one_pass``, the same once. On ``--frames`` frames spread over each motion, the garment
 vertices deeper than 2 mm inside the posed body (rays, then the exact winding number, as
-``guard_check`` counts them) and the deepest. Then the median time of a frame (``frame_set``
+``guard_check`` counts them) and the deepest; on every frame, the largest vertex step from the
+previous frame (as ``guard_check``'s). Then the median time of a frame (``frame_set``
 and the garment evaluated, the body shown) over the motion's first ``TIMED`` frames, timed
 once per way in order and once in the reverse order: a benchmark, so run it on an otherwise
 idle machine.
@@ -63,6 +64,22 @@ def depths(garment, body, frames):
     return rows
 
 
+def largest_step(garment, start, end):
+    """The largest distance (mm) a garment vertex moves from one frame to the next."""
+    import bpy
+
+    from kimono_addon.blender.examples import cloth
+
+    largest, previous = 0.0, None
+    for frame in range(start, end + 1):
+        bpy.context.scene.frame_set(frame)
+        co = cloth.evaluated_positions(garment, bpy.context.evaluated_depsgraph_get())
+        if previous is not None:
+            largest = max(largest, float(np.linalg.norm(co - previous, axis=1).max() * 1000))
+        previous = co
+    return largest
+
+
 def frame_seconds(garment, start, end):
     """The seconds of each of the motion's first ``TIMED`` frames."""
     import bpy
@@ -100,9 +117,10 @@ def main(argv=None):
             counts = setup(way, garment, body)
             setup_s = time.perf_counter() - began
             rows = depths(garment, body, frames)
+            step = largest_step(garment, start, end)
             times[way] += frame_seconds(garment, start, end)
-            results[label][way] = {"frames": rows, "candidates": int(sum(counts.values())), "parts": len(counts),
-                                   "setup_seconds": round(setup_s, 1)}
+            results[label][way] = {"frames": rows, "max_vertex_step_mm": step, "candidates": int(sum(counts.values())),
+                                   "parts": len(counts), "setup_seconds": round(setup_s, 1)}
             print(f"{label} {way}: {results[label][way]}", file=sys.stderr, flush=True)
             guard_parts.remove(garment, body)
         # Timed again in the reverse order, so that a change in the machine's load over the
@@ -120,13 +138,15 @@ def main(argv=None):
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(out, f, indent=1)
-    print("| motion | way | vertex-frames deeper than 2 mm (frames with any) | deepest mm | parts | ms a frame |")
-    print("| --- | --- | ---: | ---: | ---: | ---: |")
+    print("| motion | way | vertex-frames deeper than 2 mm (frames with any) | deepest mm | largest vertex step mm "
+          "| parts | ms a frame |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: |")
     for label, ways in results.items():
         for way, r in ways.items():
             deep = [row["deeper_than_2mm"] for row in r["frames"].values()]
             print(f"| {label} | {way} | {sum(deep):,} ({np.count_nonzero(deep)} of {len(deep)}) | "
-                  f"{max(row['deepest_mm'] for row in r['frames'].values()):.1f} | {r['parts']} | "
+                  f"{max(row['deepest_mm'] for row in r['frames'].values()):.1f} | {r['max_vertex_step_mm']:.1f} | "
+                  f"{r['parts']} | "
                   f"{r['frame_ms']:.1f} |")
     print(f"wrote {args.out} in {out['seconds']} s")
     return 0
