@@ -1,5 +1,6 @@
 """The what-if guard searched part by part (kimono_lab.guard_parts): a garment vertex inside a
-posed part of the body moves out of it, one outside stays, and taking it off leaves nothing."""
+posed part of the body moves out of it, one outside stays, taking it off leaves nothing, and a
+file with it evaluates the same in plain Blender, without the add-on (a farm worker)."""
 import bpy
 import numpy as np
 import pytest
@@ -62,3 +63,33 @@ def test_vertices_inside_the_posed_part_move_out_and_the_others_stay(dressed, se
     assert set(bpy.data.objects) == objects and modifier.name not in garment.modifiers
     assert not [a for a in garment.data.attributes if a.name.startswith("kimono_guard_")]
     assert np.abs(_positions(garment) - before).max() < 1e-7
+
+
+def test_a_file_with_the_guard_evaluates_the_same_without_the_add_on(dressed, tmp_path):
+    # A farm worker opens the file with plain Blender: the helpers, their Armature modifiers and
+    # the geometry nodes must do all the guard's work.
+    from test_lifecycle import run_blender_python
+
+    garment, body = dressed
+    spine = garment.kimono.armature.pose.bones["Spine"]
+    spine.rotation_mode = "QUATERNION"
+    spine.rotation_quaternion = (0.9659, 0.2588, 0.0, 0.0)
+    unguarded = _positions(garment)
+    guard_parts.add(garment, body, offset=0.003, shared=0.19, covered_only=True, boxed=True, passes=2)
+    guarded = _positions(garment)
+    assert np.abs(guarded - unguarded).max() > 0.005  # the guard does move the garment here
+    path = tmp_path / "guarded.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True)
+    plain = run_blender_python(f"""
+        import json, bpy
+        import numpy as np
+        import addon_utils
+        assert not any(m.__name__.startswith("kimono") for m in addon_utils.modules() if addon_utils.check(m.__name__)[1])
+        bpy.ops.wm.open_mainfile(filepath={str(path)!r})
+        garment = bpy.data.objects[{garment.name!r}]
+        mesh = garment.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+        co = np.empty(len(mesh.vertices) * 3)
+        mesh.vertices.foreach_get("co", co)
+        print("RESULT " + json.dumps(co.tolist()))
+    """, tmp_path)
+    assert np.abs(np.array(plain).reshape(-1, 3) - guarded).max() < 1e-5
