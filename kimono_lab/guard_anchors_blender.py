@@ -21,6 +21,7 @@ from kimono_addon.blender.guard import body_guard, node_groups, rays
 from kimono_addon.core import example_poses
 
 from . import guard_anchors
+from .geometry_nodes import sample_index
 
 TREE = "KimonoBodyGuardAnchors"
 TAG, VERSION = "kimono_guard_anchors", 2
@@ -219,12 +220,8 @@ def _searching(garment, body):
     nearest = nodes.new("GeometryNodeSampleNearest")
     nearest.domain = "POINT"
     link(node_groups.object_geometry(nodes, group_in.outputs["Body"]), nearest.inputs["Geometry"])
-    store = nodes.new("GeometryNodeStoreNamedAttribute")
-    store.data_type, store.domain = "INT", "POINT"
-    store.inputs["Name"].default_value = NEAREST
-    link(group_in.outputs["Geometry"], store.inputs["Geometry"])
-    link(nearest.outputs["Index"], store.inputs["Value"])
-    link(store.outputs["Geometry"], group_out.inputs["Geometry"])
+    link(node_groups.store_attribute(nodes, group_in.outputs["Geometry"], "INT", NEAREST, nearest.outputs["Index"]),
+         group_out.inputs["Geometry"])
     hidden = [(m, m.show_viewport) for m in garment.modifiers if m.name in (MODIFIER, *OTHER_GUARDS)]
     modifier = None
     try:
@@ -263,12 +260,10 @@ def _build(tree):
     body_normal = nodes.new("GeometryNodeInputNormal").outputs[0]  # unit length, as Blender gives it
     best_gap = best_height = best_normal = candidate = None
     for slot in range(COUNT):
-        attribute = nodes.new("GeometryNodeInputNamedAttribute")
-        attribute.data_type = "INT"
-        attribute.inputs["Name"].default_value = ATTRIBUTE.format(slot)
-        index = attribute.outputs["Attribute"]
-        normal = _sample(nodes, body, body_normal, index)
-        away = node_groups.vector_math(nodes, "SUBTRACT", position, _sample(nodes, body, body_position, index))
+        index = node_groups.named_attribute(nodes, "INT", ATTRIBUTE.format(slot))
+        normal = sample_index(nodes, body, "FLOAT_VECTOR", body_normal, index)
+        skin = sample_index(nodes, body, "FLOAT_VECTOR", body_position, index)
+        away = node_groups.vector_math(nodes, "SUBTRACT", position, skin)
         height = node_groups.vector_math(nodes, "DOT_PRODUCT", away, normal, output=1)
         gap = node_groups.vector_math(nodes, "DOT_PRODUCT", away, away, output=1)  # squared: only compared
         if candidate is None:
@@ -297,14 +292,3 @@ def _build(tree):
     link(lift, push.node.inputs["Scale"])
     link(push, moved.inputs["Offset"])
     link(moved.outputs[0], group_out.inputs[0])
-
-
-def _sample(nodes, geometry, value, index):
-    """``value`` (a vector field on ``geometry``'s points) at point ``index``."""
-    node = nodes.new("GeometryNodeSampleIndex")
-    node.data_type, node.domain = "FLOAT_VECTOR", "POINT"
-    link = nodes.id_data.links.new
-    link(geometry, node.inputs["Geometry"])
-    link(value, node.inputs["Value"])
-    link(index, node.inputs["Index"])
-    return node.outputs[0]

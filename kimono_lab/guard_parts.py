@@ -27,6 +27,8 @@ import numpy as np
 from kimono_addon.blender import compat, scene_data
 from kimono_addon.blender.guard import body_guard, node_groups
 
+from .geometry_nodes import sample_index
+
 MODIFIER = "KimonoBodyParts"
 TREE = "KimonoBodyParts"
 FIND_TREE = "KimonoBodyPartsFind"
@@ -207,7 +209,7 @@ def _nearest(nodes, part, x, surface=False):
     nearest.domain = "POINT"
     link(part, nearest.inputs[0])
     link(x, nearest.inputs["Sample Position"])
-    return _fits(nodes, x, *(_sample(nodes, part, "FLOAT_VECTOR", field, nearest.outputs[0])
+    return _fits(nodes, x, *(sample_index(nodes, part, "FLOAT_VECTOR", field, nearest.outputs[0])
                              for field in (nodes.new("GeometryNodeInputPosition").outputs[0],
                                            nodes.new("GeometryNodeInputNormal").outputs[0])))
 
@@ -238,16 +240,17 @@ def _nearest_rigid(nodes, helper, body, self_transform, x):
         nearest.domain = "POINT"
         link(points, nearest.inputs[0])
         link(there.outputs[0], nearest.inputs["Sample Position"])
-        vertex = _sample(nodes, points, "INT", _named(nodes, "INT", "kimono_index"), nearest.outputs[0])
-        posed = _sample(nodes, body, "FLOAT_VECTOR", position, vertex)
+        vertex = sample_index(nodes, points, "INT", node_groups.named_attribute(nodes, "INT", "kimono_index"), nearest.outputs[0])
+        posed = sample_index(nodes, body, "FLOAT_VECTOR", position, vertex)
         if step < REFINE:
             # How far the skin there is from where the bone alone would carry it: search again
             # from the vertex taken back by that much.
             carried = nodes.new("FunctionNodeTransformPoint")
-            link(_sample(nodes, points, "FLOAT_VECTOR", position, nearest.outputs[0]), carried.inputs[0])
+            link(sample_index(nodes, points, "FLOAT_VECTOR", position, nearest.outputs[0]), carried.inputs[0])
             link(back.outputs[0], carried.inputs[1])
             shift = node_groups.vector_math(nodes, "SUBTRACT", posed, carried.outputs[0])
-    return _fits(nodes, x, posed, _sample(nodes, body, "FLOAT_VECTOR", nodes.new("GeometryNodeInputNormal").outputs[0], vertex))
+    normal = sample_index(nodes, body, "FLOAT_VECTOR", nodes.new("GeometryNodeInputNormal").outputs[0], vertex)
+    return _fits(nodes, x, posed, normal)
 
 
 def _in_box(nodes, part):
@@ -268,16 +271,6 @@ def _in_box(nodes, part):
     least = node_groups.math(nodes, "MINIMUM", axes.outputs[2],
                              node_groups.math(nodes, "MINIMUM", axes.outputs[0], axes.outputs[1]))
     return node_groups.compare(nodes, least, "GREATER_EQUAL", 0.0)
-
-
-def _sample(nodes, geometry, kind, field, index):
-    link = nodes.id_data.links.new
-    sample = nodes.new("GeometryNodeSampleIndex")
-    sample.data_type, sample.domain = kind, "POINT"
-    link(geometry, sample.inputs[0])
-    link(field, sample.inputs["Value"])
-    link(index, sample.inputs["Index"])
-    return sample.outputs[0]
 
 
 def _self_transform(nodes):
@@ -333,12 +326,6 @@ def _nearest_surface(nodes, part, x):
     return _fits(nodes, x, nearest.outputs["Position"], node_groups.vector_math(nodes, "NORMALIZE", outward.outputs[0], None))
 
 
-def _named(nodes, kind, name):
-    node = nodes.new("GeometryNodeInputNamedAttribute")
-    node.data_type = kind
-    node.inputs["Name"].default_value = name
-    return node.outputs[0]
-
 
 def candidates_attribute(name):
     """The garment's boolean attribute of the candidates of bone ``name``'s part."""
@@ -371,12 +358,8 @@ def guard_tree(body, helpers, surface=False, rigid=False, boxed=False, passes=1)
     group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
     geometry = group_in.outputs["Geometry"]
     if passes > 1:
-        start = nodes.new("GeometryNodeStoreNamedAttribute")
-        start.data_type, start.domain = "FLOAT_VECTOR", "POINT"
-        start.inputs["Name"].default_value = START
-        link(geometry, start.inputs["Geometry"])
-        link(nodes.new("GeometryNodeInputPosition").outputs[0], start.inputs["Value"])
-        geometry = start.outputs[0]
+        geometry = node_groups.store_attribute(nodes, geometry, "FLOAT_VECTOR", START,
+                                               nodes.new("GeometryNodeInputPosition").outputs[0])
     searches = _searches(nodes, body, helpers, surface, rigid)
     for step, (name, search, part) in enumerate(searches * passes):
         distance, normal, fits = search(nodes.new("GeometryNodeInputPosition").outputs[0])
@@ -387,22 +370,19 @@ def guard_tree(body, helpers, surface=False, rigid=False, boxed=False, passes=1)
         moved = nodes.new("GeometryNodeSetPosition")
         link(geometry, moved.inputs["Geometry"])
         # Set Position evaluates its offset only where selected: the candidates alone are searched.
-        selection = _named(nodes, "BOOLEAN", candidates_attribute(name))
+        selection = node_groups.named_attribute(nodes, "BOOLEAN", candidates_attribute(name))
         if boxed and part is not None:
             selection = node_groups.boolean(nodes, "AND", selection, _in_box(nodes, part))
         if step >= len(searches):
             gone = node_groups.vector_math(nodes, "DISTANCE", nodes.new("GeometryNodeInputPosition").outputs[0],
-                                           _named(nodes, "FLOAT_VECTOR", START), output=1)
+                                           node_groups.named_attribute(nodes, "FLOAT_VECTOR", START), output=1)
             selection = node_groups.boolean(nodes, "AND", node_groups.compare(nodes, gone, "GREATER_THAN", 0.0),
                                             selection)
         link(selection, moved.inputs["Selection"])
         link(node_groups.switch(nodes, "VECTOR", inside, scaled, (0.0, 0.0, 0.0)), moved.inputs["Offset"])
         geometry = moved.outputs[0]
     if passes > 1:
-        drop = nodes.new("GeometryNodeRemoveAttribute")
-        drop.inputs["Name"].default_value = START
-        link(geometry, drop.inputs["Geometry"])
-        geometry = drop.outputs[0]
+        geometry = node_groups.remove_attribute(nodes, geometry, START)
     link(geometry, group_out.inputs[0])
     return tree
 
@@ -419,12 +399,7 @@ def find_tree(body, helpers, surface=False, rigid=False):
         distance, _normal, fits = search(nodes.new("GeometryNodeInputPosition").outputs[0])
         near = node_groups.boolean(nodes, "AND", node_groups.compare(nodes, distance, "LESS_THAN", NEAR),
                                    fits)
-        store = nodes.new("GeometryNodeStoreNamedAttribute")
-        store.data_type, store.domain = "BOOLEAN", "POINT"
-        link(geometry, store.inputs["Geometry"])
-        store.inputs["Name"].default_value = candidates_attribute(name)
-        link(near, store.inputs["Value"])
-        geometry = store.outputs[0]
+        geometry = node_groups.store_attribute(nodes, geometry, "BOOLEAN", candidates_attribute(name), near)
     link(geometry, group_out.inputs[0])
     return tree
 

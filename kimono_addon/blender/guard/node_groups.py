@@ -83,3 +83,34 @@ def object_geometry(nodes, obj_socket):
     info.transform_space = "RELATIVE"
     nodes.id_data.links.new(obj_socket, info.inputs["Object"])
     return info.outputs["Geometry"]
+
+
+def named_attribute(nodes, kind, name):
+    """A Named Attribute node reading ``name`` as ``kind`` (``"INT"``, ``"BOOLEAN"``...); its value."""
+    node = nodes.new("GeometryNodeInputNamedAttribute")
+    node.data_type = kind
+    node.inputs["Name"].default_value = name
+    return node.outputs[0]
+
+
+def store_attribute(nodes, geometry, kind, name, value, selection=None):
+    """A Store Named Attribute node writing ``value`` into the points' attribute ``name`` of
+    ``kind`` (only where ``selection``, when given: the value is evaluated there alone); the
+    geometry out."""
+    node = nodes.new("GeometryNodeStoreNamedAttribute")
+    node.data_type, node.domain = kind, "POINT"
+    node.inputs["Name"].default_value = name
+    link = nodes.id_data.links.new
+    link(geometry, node.inputs["Geometry"])
+    if selection is not None:
+        link(selection, node.inputs["Selection"])
+    link(value, node.inputs["Value"])
+    return node.outputs[0]
+
+
+def remove_attribute(nodes, geometry, name):
+    """A Remove Named Attribute node taking ``name`` off ``geometry``; the geometry out."""
+    node = nodes.new("GeometryNodeRemoveAttribute")
+    node.inputs["Name"].default_value = name
+    nodes.id_data.links.new(geometry, node.inputs["Geometry"])
+    return node.outputs[0]

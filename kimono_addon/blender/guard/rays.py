@@ -62,25 +62,16 @@ def _build(tree):
     # The count stored where the weight is above 0 only: Store Named Attribute evaluates its
     # value where selected, so the rays are cast from the guarded vertices alone (a field
     # combined with the weight would cast them from every vertex).
-    count = nodes.new("GeometryNodeStoreNamedAttribute")
-    count.data_type, count.domain = "INT", "POINT"
-    count.inputs["Name"].default_value = CROSSINGS_ATTRIBUTE
-    link(geometry, count.inputs["Geometry"])
-    link(node_groups.compare(nodes, group_in.outputs["Weight"], "GREATER_THAN", 0.0), count.inputs["Selection"])
-    link(crossings, count.inputs["Value"])
-    stored = nodes.new("GeometryNodeInputNamedAttribute")
-    stored.data_type = "INT"
-    stored.inputs["Name"].default_value = CROSSINGS_ATTRIBUTE
+    counted = node_groups.store_attribute(nodes, geometry, "INT", CROSSINGS_ATTRIBUTE, crossings,
+                                          node_groups.compare(nodes, group_in.outputs["Weight"], "GREATER_THAN", 0.0))
     moved = nodes.new("GeometryNodeSetPosition")
-    link(count.outputs[0], moved.inputs["Geometry"])
-    link(node_groups.compare(nodes, stored.outputs[0], "GREATER_THAN", 0.5), moved.inputs["Selection"])
+    link(counted, moved.inputs["Geometry"])
+    link(node_groups.compare(nodes, node_groups.named_attribute(nodes, "INT", CROSSINGS_ATTRIBUTE), "GREATER_THAN", 0.5),
+         moved.inputs["Selection"])
     # Set Position evaluates the position only where selected: the searches behind it run for
     # the vertices inside alone.
     link(_out_past_target(nodes, body, target, group_in.outputs["Offset"]), moved.inputs["Position"])
-    drop = nodes.new("GeometryNodeRemoveAttribute")
-    drop.inputs["Name"].default_value = CROSSINGS_ATTRIBUTE
-    link(moved.outputs[0], drop.inputs["Geometry"])
-    link(drop.outputs[0], group_out.inputs[0])
+    link(node_groups.remove_attribute(nodes, moved.outputs[0], CROSSINGS_ATTRIBUTE), group_out.inputs[0])
 
 
 def _crossings(nodes, geometry, body):
