@@ -35,7 +35,7 @@ WAYS = {"none": None, "body_few": ("body", True), "body_all": ("body", False), "
 
 def cage(body, ratio):
     """A copy of ``body`` decimated (collapse) to ``ratio`` of its triangles at rest, keeping its
-    Armature modifiers (the decimated vertices keep blended weights), hidden."""
+    Armature modifiers (the decimated vertices keep blended weights), left out of renders."""
     import bpy
 
     copy = body.copy()

@@ -326,7 +326,6 @@ def _nearest_surface(nodes, part, x):
     return _fits(nodes, x, nearest.outputs["Position"], node_groups.vector_math(nodes, "NORMALIZE", outward.outputs[0], None))
 
 
-
 def candidates_attribute(name):
     """The garment's boolean attribute of the candidates of bone ``name``'s part."""
     return CANDIDATES.format(name)
