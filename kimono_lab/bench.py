@@ -21,11 +21,12 @@ Every scene runs in a fresh process (the bpy wheel), so peak memory is per scene
                median-frame-time / baked median-frame-time in the same repeat);
   body guard   on the sample kimono, the handler backend with the body guard
                (``kimono.add_body_guard``) against the baked run, both with the body shown,
-               which the guard needs evaluated: the operator's default (a Shrinkwrap against the
-               body's exposed skin on the whole garment, then the ray test: ``guard_all``), the
-               same limited to the joints' regions (``guard``), the Shrinkwrap alone
-               (``guard_no_rays``), and a Shrinkwrap alone against the whole body surface
-               (``guard_body``).
+               which the guard needs evaluated: the operator's default in the viewport (the fast
+               guard on the whole garment, the body searched part by part: ``guard_all``), the
+               exact guard (a Shrinkwrap against the body's exposed skin on the whole garment,
+               then the ray test: ``guard_exact_all``), the same limited to the joints' regions
+               (``guard``), the Shrinkwrap alone (``guard_no_rays``), and a Shrinkwrap alone
+               against the whole body surface (``guard_body``).
 
 Scenes: the sample kimono (assets/kimono, driven by CMU 01_01 retargeted) when its assets are
 complete, and a synthetic garment that scales in targets (18 -> 180), joints (4 -> 16) and
@@ -56,9 +57,10 @@ LIMIT = 1.25
 # Scenes (inside a worker process)
 
 # The body guard's settings measured: label -> body_guard.switch_body_guard's (regions only,
-# against the exposed skin only, with the ray test).
-GUARDS = {"guard_all": (False, True, True), "guard": (True, True, True), "guard_no_rays": (False, True, False),
-          "guard_body": (False, False, False)}
+# against the exposed skin only, with the ray test) for the exact guard, FAST for the fast one.
+FAST = "FAST"
+GUARDS = {"guard_all": FAST, "guard_exact_all": (False, True, True), "guard": (True, True, True),
+          "guard_no_rays": (False, True, False), "guard_body": (False, False, False)}
 
 
 def build_synthetic(vertices=15000, joints=4, targets=18, frames=48):
@@ -302,7 +304,10 @@ def measure(config):
     if body is not None:
         from kimono_addon.blender.guard import body_guard
 
-        guard = body_guard.add_body_guard(garment, body, regions_only=True)
+        from kimono_addon.blender.guard import parts
+
+        guard = body_guard.add_body_guard(garment, body, regions_only=True)  # the regions' group, for ``guard``
+        body_guard.to_last(garment, parts.add_parts_guard(garment, body))  # the fast guard as by default: everywhere
         for label in GUARDS:
             objects[label] = garment
         objects["baked_body"] = copies["baked"]
@@ -314,7 +319,11 @@ def measure(config):
         # The handler runs on every driven garment, hidden or not: drive only while it is measured.
         garment.kimono.enabled = label == "handler" or label in GUARDS
         if guard is not None:
-            body_guard.switch_body_guard(garment, body, label in GUARDS, *GUARDS.get(label, (False, True, True)))
+            exact = GUARDS.get(label, (False, True, True))
+            body_guard.switch_body_guard(garment, body, label in GUARDS and exact != FAST,
+                                         *(exact if exact != FAST else (False, True, True)))
+            if exact == FAST:
+                body_guard.set_ways(garment, FAST)
             body.hide_viewport = label not in GUARDS and label != "baked_body"
         writing["mode"] = label if label.startswith("write_") else None
         bpy.context.view_layer.update()
@@ -405,8 +414,9 @@ def _worker(config):
           f"tagged write x{result['write_tagged_ratio_vs_baked']:.2f}, "
           f"evaluated write x{result['write_evaluated_ratio_vs_baked']:.2f}"
           + (f", cloth x{result['cloth_ratio_vs_baked']:.0f}" if "cloth_ratio_vs_baked" in result else "")
-          + (f", body guard x{result['guard_all_ratio_vs_baked_body']:.2f} (default) / "
-             f"x{result['guard_ratio_vs_baked_body']:.2f} (regions) / x{result['guard_no_rays_ratio_vs_baked_body']:.2f} "
+          + (f", body guard x{result['guard_all_ratio_vs_baked_body']:.2f} (default: fast) / "
+             f"x{result['guard_exact_all_ratio_vs_baked_body']:.2f} (exact) / "
+             f"x{result['guard_ratio_vs_baked_body']:.2f} (exact, regions) / x{result['guard_no_rays_ratio_vs_baked_body']:.2f} "
              f"(no ray test) / x{result['guard_body_ratio_vs_baked_body']:.2f} "
              f"(Shrinkwrap on the whole body surface) of baked with the body"
              if "guard_ratio_vs_baked_body" in result else ""),

@@ -19,10 +19,14 @@ KIMONO_ROWS = (
      "write_tagged_ms_median", "write_tagged_ratio_spread"),
     ("the same values written into the evaluated Key only", "write_evaluated_ratio_vs_baked",
      "write_evaluated_ms_median", "write_evaluated_ratio_spread"),
-    ("handler backend with the body guard (the operator's default: the whole garment, a Shrinkwrap against the "
-     "body's exposed skin, then the ray test), body shown (vs baked with the body shown, {baked_body_ms_median:.1f} ms)",
+    ("handler backend with the body guard as by default in the viewport (the fast guard: the body searched part by "
+     "part, the whole garment), body shown (vs baked with the body shown, {baked_body_ms_median:.1f} ms)",
      "guard_all_ratio_vs_baked_body", "guard_all_ms_median", "guard_all_ratio_spread"),
-    ("the same, guard on the joints' regions only", "guard_ratio_vs_baked_body", "guard_ms_median", "guard_ratio_spread"),
+    ("the same with the exact guard (as by default in renders: a Shrinkwrap against the body's exposed skin, then "
+     "the ray test, the whole garment)", "guard_exact_all_ratio_vs_baked_body", "guard_exact_all_ms_median",
+     "guard_exact_all_ratio_spread"),
+    ("the same, the exact guard on the joints' regions only", "guard_ratio_vs_baked_body", "guard_ms_median",
+     "guard_ratio_spread"),
     ("the same, the Shrinkwrap alone (*Ray Test* off)", "guard_no_rays_ratio_vs_baked_body", "guard_no_rays_ms_median",
      "guard_no_rays_ratio_spread"),
     ("the same, a Shrinkwrap alone against the whole body surface (*Exposed Skin Only* and *Ray Test* off)",

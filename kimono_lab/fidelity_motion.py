@@ -444,7 +444,8 @@ def main(argv=None):
             if not args.no_guard:
                 from kimono_addon.blender.guard import body_guard
 
-                body_guard.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset, regions_only=True)
+                body_guard.add_body_guard(scene_obj.garment, bpy.data.objects["Body"], args.guard_offset, regions_only=True,
+                                          viewport="EXACT")
             if body is not None:
                 for obj in bpy.context.scene.objects:
                     if obj.type == "MESH" and obj is not body and obj is not scene_obj.garment:

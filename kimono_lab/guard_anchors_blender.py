@@ -21,7 +21,6 @@ from kimono_addon.blender.guard import body_guard, node_groups, rays
 from kimono_addon.core import example_poses
 
 from . import guard_anchors
-from .geometry_nodes import sample_index
 
 TREE = "KimonoBodyGuardAnchors"
 TAG, VERSION = "kimono_guard_anchors", 2
@@ -261,8 +260,8 @@ def _build(tree):
     best_gap = best_height = best_normal = candidate = None
     for slot in range(COUNT):
         index = node_groups.named_attribute(nodes, "INT", ATTRIBUTE.format(slot))
-        normal = sample_index(nodes, body, "FLOAT_VECTOR", body_normal, index)
-        skin = sample_index(nodes, body, "FLOAT_VECTOR", body_position, index)
+        normal = node_groups.sample_index(nodes, body, "FLOAT_VECTOR", body_normal, index)
+        skin = node_groups.sample_index(nodes, body, "FLOAT_VECTOR", body_position, index)
         away = node_groups.vector_math(nodes, "SUBTRACT", position, skin)
         height = node_groups.vector_math(nodes, "DOT_PRODUCT", away, normal, output=1)
         gap = node_groups.vector_math(nodes, "DOT_PRODUCT", away, away, output=1)  # squared: only compared

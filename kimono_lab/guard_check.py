@@ -1,9 +1,11 @@
-"""The add-on's body guard beside the what-if guard bound to the skin (``guard_anchors``) on the
+"""The add-on's body guards beside the what-if guard bound to the skin (``guard_anchors``) on the
 sample kimono: how deep the garment goes into the body, how far a vertex jumps between frames,
-and what a frame costs; without a guard, with the anchors and with the add-on's guard (its
-defaults: the whole garment, a Shrinkwrap against the exposed skin, then the ray test).
+and what a frame costs. Ways (``WAYS``): ``none``, ``anchors``, ``exact`` (the add-on's exact
+guard on the whole garment: a Shrinkwrap against the exposed skin, then the ray test) and
+``fast`` (its fast guard: the body searched part by part).
 
     python scripts/guard_check.py [--out bench/guard.json] [--motions t_to_a cmu_01_01 arm_range]
+                                  [--ways none anchors exact fast]
 
 Motions: the demo's T-pose -> A-pose, CMU clip 01_01 retargeted (frames 2-121), and
 ``arm_range``: the arms through poses across their whole range (overhead, reaching forward,
@@ -27,9 +29,10 @@ import time
 import numpy as np
 
 from . import accuracy, fidelity_motion
+from . import results as results_io
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-WAYS = ("none", "anchors", "guard")
+WAYS = ("none", "anchors", "exact", "fast")
 MOTIONS = ("t_to_a", "cmu_01_01", "arm_range")
 STEP_FRAMES = 8  # frames from one arm_range pose to the next
 # World directions (front = -Y, up = +Z) of the left upper arm and forearm; the right arm mirrors
@@ -153,9 +156,10 @@ def show(garment, way):
 
     from . import guard_anchors_blender
 
-    for modifier in body_guard.guard_modifiers(garment):
-        modifier.show_viewport = way == "guard"
-    garment.modifiers[guard_anchors_blender.MODIFIER].show_viewport = way == "anchors"
+    body_guard.set_ways(garment, way.upper() if way in ("exact", "fast") else "OFF")
+    anchors = garment.modifiers.get(guard_anchors_blender.MODIFIER)
+    if anchors is not None:
+        anchors.show_viewport = way == "anchors"
 
 
 def frame_times(garment, start, end, block=8, repeats=2, ways=WAYS, show=show):
@@ -179,19 +183,19 @@ def frame_times(garment, start, end, block=8, repeats=2, ways=WAYS, show=show):
     return {w: float(np.median(t)) for w, t in times.items()}
 
 
-def run(label, garment, body, start, end, stride=1):
-    """Per frame and way the largest vertex step; on every ``stride``-th frame the vertices
-    deeper than 2 mm, by rays and then by winding."""
+def run(label, garment, body, start, end, stride=1, ways=WAYS):
+    """Per frame and way of ``ways`` the largest vertex step; on every ``stride``-th frame the
+    vertices deeper than 2 mm, by rays and then by winding."""
     import bpy
 
     from kimono_addon.blender.examples import cloth
 
     rows = {w: {"frames": [], "deeper_than_2mm": [], "deeper_than_2mm_by_winding": [], "deepest_mm": [], "step_mm": []}
-            for w in WAYS}
+            for w in ways}
     previous = {}
     for frame in range(start, end + 1):
         measured = (frame - start) % stride == 0
-        for way in WAYS:
+        for way in ways:
             show(garment, way)
             bpy.context.scene.frame_set(frame)
             depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -211,7 +215,7 @@ def run(label, garment, body, start, end, stride=1):
             row["deepest_mm"].append(float(-depth[inside].min() * 1000) if inside.any() else 0.0)
         if measured:
             print(f"{label} frame {frame}/{end}: " + ", ".join(
-                f"{w} {rows[w]['deeper_than_2mm_by_winding'][-1]}" for w in WAYS), file=sys.stderr, flush=True)
+                f"{w} {rows[w]['deeper_than_2mm_by_winding'][-1]}" for w in ways), file=sys.stderr, flush=True)
     summary = {}
     for way, r in rows.items():
         summary[way] = {"vertex_frames_deeper_than_2mm": int(sum(r["deeper_than_2mm_by_winding"])),
@@ -228,6 +232,7 @@ def main(argv=None):
     parser.add_argument("--cmu-frames", default="2:121")
     parser.add_argument("--no-depth", action="store_true", help="the frame times only")
     parser.add_argument("--depth-every", type=int, default=4, help="measure the depth on every N-th frame (steps: all)")
+    parser.add_argument("--ways", nargs="+", default=list(WAYS), choices=WAYS)
     args = parser.parse_args(argv)
 
     import bpy
@@ -240,17 +245,20 @@ def main(argv=None):
     results = {}
     for label, garment, body, start, end in each_motion(args.motions, args.cmu_frames):
         began = time.perf_counter()
-        guard_anchors_blender.add(garment, body)
+        if "anchors" in args.ways:
+            guard_anchors_blender.add(garment, body)
         bind_s = time.perf_counter() - began
-        body_guard.add_body_guard(garment, body)  # the add-on's defaults
+        body_guard.add_body_guard(garment, body)  # the add-on's defaults: both guards, on the whole garment
         garment.kimono.enabled = True  # driven live, as it plays
-        results[label] = {} if args.no_depth else run(label, garment, body, start, end, args.depth_every)
+        results[label] = {} if args.no_depth else run(label, garment, body, start, end, args.depth_every, args.ways)
         results[label]["bind_seconds"] = round(bind_s, 1)
-        results[label]["frame_ms"] = {w: t * 1000.0 for w, t in frame_times(garment, start, end).items()}
-        results[label]["anchored_vertices"] = int(np.count_nonzero(
-            np.array([d.value for d in garment.data.attributes[guard_anchors_blender.ATTRIBUTE.format(0)].data]) >= 0))
-    out = {"command": "python scripts/guard_check.py", "blender": bpy.app.version_string, "motions": results,
-           "seconds": round(time.perf_counter() - started, 1)}
+        results[label]["frame_ms"] = {w: t * 1000.0 for w, t in frame_times(garment, start, end, ways=args.ways).items()}
+        if "anchors" in args.ways:
+            results[label]["anchored_vertices"] = int(np.count_nonzero(np.array(
+                [d.value for d in garment.data.attributes[guard_anchors_blender.ATTRIBUTE.format(0)].data]) >= 0))
+    words = sys.argv[1:] if argv is None else argv
+    out = {"command": results_io.command("guard_check.py", words, drop=("--out",)), "blender": bpy.app.version_string,
+           "motions": results, "seconds": round(time.perf_counter() - started, 1)}
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(out, f, indent=1)
@@ -263,6 +271,7 @@ def main(argv=None):
                   f"({s['frames_with_any']} of {s['frames_measured']}) | "
                   f"{s['deepest_mm']:.1f} | {s['max_vertex_step_mm']:.1f} |")
         print(f"{label}: ms a frame " + ", ".join(f"{w} {t:.2f}" for w, t in res["frame_ms"].items())
-              + f"; {res['anchored_vertices']} vertices anchored in {res['bind_seconds']} s")
+              + (f"; {res['anchored_vertices']} vertices anchored in {res['bind_seconds']} s"
+                 if "anchored_vertices" in res else ""))
     print(f"wrote {args.out} in {out['seconds']} s")
     return 0

@@ -73,7 +73,7 @@ def setup(garment, body, few, ratio):
         modifier.wrap_method, modifier.wrap_mode = "NEAREST_SURFACEPOINT", "OUTSIDE"
         modifier.offset = 0.003
         modifier.vertex_group = FEW_GROUP if only_few else ""
-    body_guard.add_body_guard(garment, body)
+    body_guard.add_body_guard(garment, body, viewport="EXACT")
     return coarse
 
 
@@ -84,8 +84,7 @@ def show(garment, way):
     for name, spec in WAYS.items():
         if spec is not None:
             garment.modifiers[name].show_viewport = name == way
-    for modifier in body_guard.guard_modifiers(garment):
-        modifier.show_viewport = way == "guard"
+    body_guard.set_ways(garment, "EXACT" if way == "guard" else "OFF")
 
 
 def main(argv=None):

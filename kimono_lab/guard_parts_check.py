@@ -4,18 +4,18 @@ garment still goes into the body, and what a frame costs.
     python scripts/guard_parts_check.py [--out bench/guard_parts.json] [--frames 4]
                                         [--motions t_to_a cmu_01_01 arm_range]
 
-The motions are those of ``guard_check`` (T -> A, CMU 01_01, the arms across their range),
-the garment driven live in mode ``paper``. Ways (``WAYS``): ``none`` (no guard);
-``every_vertex``, a part per bone and every garment vertex searched in every part once;
-``parts``, the parts merged where the skin is shared (``SHARED``) and kept where the garment
-covers them, a part's vertices searched only near its posed bounding box, all parts twice;
-``parts_one_pass``, the same once. On ``--frames`` frames spread over each motion, the garment
-vertices deeper than 2 mm inside the posed body (rays, then the exact winding number, as
-``guard_check`` counts them) and the deepest; on every frame, the largest vertex step from the
-previous frame (as ``guard_check``'s). Then the median time of a frame (``frame_set``
-and the garment evaluated, the body shown) over the motion's first ``TIMED`` frames, timed
-once per way in order and once in the reverse order: a benchmark, so run it on an otherwise
-idle machine.
+The motions are those of ``guard_check`` (T -> A, CMU 01_01, the arms across their range), the
+garment driven live in mode ``paper``. Ways (``WAYS``): ``none`` (no guard); ``every_vertex``,
+a part per bone and every garment vertex searched in every part once; ``parts``, the add-on's
+fast guard (``kimono_addon.blender.guard.parts``: the parts merged where the skin is shared and
+kept where the garment covers them, a part's vertices searched only near its posed bounding
+box, all parts twice); ``parts_one_pass``, the same once. On ``--frames`` frames spread over
+each motion, the garment vertices deeper than 2 mm inside the posed body (rays, then the exact
+winding number, as ``guard_check`` counts them) and the deepest; on every frame, the largest
+vertex step from the previous frame (as ``guard_check``'s). Then the median time of a frame
+(``frame_set`` and the garment evaluated, the body shown) over the motion's first ``TIMED``
+frames, timed once per way in order and once in the reverse order: a benchmark, so run it on an
+otherwise idle machine.
 """
 import argparse
 import json
@@ -25,25 +25,40 @@ import time
 
 import numpy as np
 
+from kimono_addon.core.body_parts import SHARED
+
 from . import fidelity_motion, guard_check, guard_parts
 from . import results as results_io
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SHARED = 0.19  # a bone sharing more of its skin with its parent is in its parent's part
+ADD_ON = "the add-on's fast guard"
 # Way -> guard_parts.add's settings (None: no guard).
 WAYS = {"none": None,
         "every_vertex": {},
-        "parts": {"shared": SHARED, "covered_only": True, "boxed": True, "passes": 2},
+        "parts": ADD_ON,
         "parts_one_pass": {"shared": SHARED, "covered_only": True, "boxed": True, "passes": 1}}
 TIMED = 24
 
 
 def setup(way, garment, body):
     """``way``'s guard on ``garment`` (none for ``none``); the candidates per part."""
+    from kimono_addon.blender.guard import body_guard, parts
+
     if WAYS[way] is None:
         return {}
+    if WAYS[way] == ADD_ON:
+        modifier = parts.add_parts_guard(garment, body)
+        body_guard.to_last(garment, modifier)
+        return {name: len(garment.data.vertices) for name, _indices in parts.parts(garment, body)}
     _modifier, counts = guard_parts.add(garment, body, **WAYS[way])
     return counts
+
+
+def teardown(garment):
+    from kimono_addon.blender.guard import parts
+
+    guard_parts.remove(garment)
+    parts.remove_parts_guard(garment)
 
 
 def depths(garment, body, frames):
@@ -122,13 +137,13 @@ def main(argv=None):
             results[label][way] = {"frames": rows, "max_vertex_step_mm": step, "candidates": int(sum(counts.values())),
                                    "parts": len(counts), "setup_seconds": round(setup_s, 1)}
             print(f"{label} {way}: {results[label][way]}", file=sys.stderr, flush=True)
-            guard_parts.remove(garment, body)
+            teardown(garment)
         # Timed again in the reverse order, so that a change in the machine's load over the
         # run falls on every way alike.
         for way in reversed(list(WAYS)):
             setup(way, garment, body)
             times[way] += frame_seconds(garment, start, end)
-            guard_parts.remove(garment, body)
+            teardown(garment)
         for way in WAYS:
             results[label][way]["frame_ms"] = float(np.median(times[way]) * 1000)
     words = sys.argv[1:] if argv is None else argv

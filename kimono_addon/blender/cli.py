@@ -103,7 +103,10 @@ def cmd_build(args):
     build_step.build(args.garment, args.manifest, args.armature, args.out, armature_object=args.armature_object,
                      bvh_scale=args.bvh_scale, overwrite=args.overwrite, auto_regions=args.auto_regions,
                      auto_thresholds=args.auto_thresholds, auto_powers=args.auto_powers, body_guard=args.body_guard,
-                     body_guard_regions_only=args.body_guard_regions_only)
+                     body_guard_regions_only=args.body_guard_regions_only,
+                     body_guard_ways=(None if args.body_guard_viewport is None and args.body_guard_render is None else
+                                      ((args.body_guard_viewport or "fast").upper(),
+                                       (args.body_guard_render or "exact").upper())))
 
 
 def cmd_evaluate(args):
@@ -255,6 +258,11 @@ def parser(prog="kimono"):
     build.add_argument("--body-guard-regions-only", action="store_true",
                        help="with --body-guard: guard the joints' regions only, leaving the rest (the skirt) to the "
                             "skinning (see docs/fidelity.md)")
+    build.add_argument("--body-guard-viewport", choices=("fast", "exact", "off"),
+                       help="with --body-guard: the guard evaluated in the viewport and in playback (default fast: "
+                            "the body searched part by part)")
+    build.add_argument("--body-guard-render", choices=("fast", "exact", "off"),
+                       help="with --body-guard: the guard applied in renders, also on a farm (default exact)")
     build.set_defaults(handler=cmd_build)
 
     evaluate = commands.add_parser("evaluate", help="write per-frame rotations, distances, ratios and key values (JSON lines)")

@@ -77,11 +77,11 @@ class KIMONO_PT_garment(bpy.types.Panel):
         row.operator("kimono.auto_regions", text="Auto Regions", icon="GROUP_VERTEX")
         row.operator("kimono.add_body_guard", text="Body Guard", icon="MOD_SHRINKWRAP")
         if body_guard.guard_modifiers(garment):
-            row = layout.row(align=True)
-            row.label(text="Body Guard in")
-            row.prop(settings, "guard_in_viewport", text="Viewport", toggle=True)
-            row.prop(settings, "guard_in_render", text="Renders", toggle=True)
+            column = layout.column(align=True)
+            row = column.row(align=True)
+            row.prop(settings, "guard_viewport", text="Guard in Viewport")
             row.operator("kimono.remove_body_guard", text="", icon="X")
+            column.prop(settings, "guard_render", text="Guard in Renders")
         self._draw_joints(layout, garment, settings)
         if settings.targets:
             ui = context.window_manager.kimono_ui

@@ -38,16 +38,19 @@ def _is_armature(self, obj):
     return obj.type == "ARMATURE"
 
 
-def _guard_flag(flag):
-    """Get and set for a switch of the body guard's modifiers: the state is theirs (also when
-    switched in the modifier stack), on when every one of them is on."""
+def _guard_way(index):
+    """Get and set for which body guard is evaluated in the viewport (``index`` 0) or in renders
+    (1): the state is the guard modifiers' own switches (also when switched in the stack)."""
+    names = [item[0] for item in body_guard.WAY_ITEMS]
+
     def get(settings):
-        guard = body_guard.guard_modifiers(settings.id_data)
-        return bool(guard) and all(getattr(m, flag) for m in guard)
+        return names.index(body_guard.ways(settings.id_data)[index])
 
     def set(settings, value):
-        for modifier in body_guard.guard_modifiers(settings.id_data):
-            setattr(modifier, flag, value)
+        wanted = list(body_guard.ways(settings.id_data))
+        wanted[index] = names[value]
+        if body_guard.guard_modifiers(settings.id_data):
+            body_guard.set_ways(settings.id_data, *wanted)
 
     return {"get": get, "set": set}
 
@@ -128,13 +131,13 @@ class KimonoSettings(bpy.types.PropertyGroup):
                                       "plays without the add-on")],
         default="handler", update=_backend_changed,
     )
-    guard_in_viewport: BoolProperty(
-        name="Guard in Viewport", **_guard_flag("show_viewport"),
-        description="Evaluate the body guard in the viewport: it costs far more per frame than the keys; "
-                    "switched off, playback is as fast as without it and renders still apply it",
+    guard_viewport: EnumProperty(
+        name="Guard in Viewport", items=body_guard.WAY_ITEMS, **_guard_way(0),
+        description="The body guard evaluated in the viewport and in playback (Fast by default; Off plays as "
+                    "fast as without a guard)",
     )
-    guard_in_render: BoolProperty(name="Guard in Renders", **_guard_flag("show_render"),
-                                  description="Apply the body guard in renders")
+    guard_render: EnumProperty(name="Guard in Renders", items=body_guard.WAY_ITEMS, **_guard_way(1),
+                               description="The body guard applied in renders (Exact by default)")
     joints: CollectionProperty(type=KimonoJoint)
     targets: CollectionProperty(type=KimonoTarget)
 

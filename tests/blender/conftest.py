@@ -5,6 +5,7 @@ import shutil
 import sys
 
 import bpy
+import numpy as np
 import pytest
 
 import kimono_addon
@@ -73,3 +74,26 @@ class Example:
 
     def key_values(self):
         return {k.name: k.value for k in self.garment.data.shape_keys.key_blocks}
+
+
+SPHERE_RADIUS = 0.12
+
+
+@pytest.fixture
+def dressed(example):
+    """The example garment with its targets and a body: a sphere on the garment (so that some of
+    the garment is inside it), skinned to the spine by an Armature modifier (so that it moves)."""
+    from mathutils import Vector
+
+    assert example.import_targets() == {"FINISHED"}
+    rig, garment = example.rig, example.garment
+    co = np.array([v.co[:] for v in garment.data.vertices])
+    centre = garment.matrix_world @ Vector(co[np.argmin(np.linalg.norm(co - co.mean(axis=0), axis=1))])
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=SPHERE_RADIUS, location=centre, segments=48, ring_count=24)
+    body = bpy.context.active_object
+    body.name = "Body"
+    group = body.vertex_groups.new(name="Spine")
+    group.add(list(range(len(body.data.vertices))), 1.0, "REPLACE")
+    body.modifiers.new("Armature", "ARMATURE").object = rig
+    bpy.context.view_layer.objects.active = garment
+    return garment, body

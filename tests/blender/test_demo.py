@@ -33,7 +33,7 @@ def test_the_demo_runs_every_step_on_the_sample_kimono(tmp_path):
     # The scene it built carries the guard, on the whole garment; the cloth copy has it switched off.
     bpy.ops.wm.open_mainfile(filepath=str(out / "scene.blend"))
     guard = body_guard.guard_modifiers(bpy.data.objects["Kimono"])
-    assert len(guard) == 2 and guard[0].vertex_group == "" and all(m.show_render for m in guard)
+    assert len(guard) == 3 and guard[0].vertex_group == "" and body_guard.ways(guard[0].id_data) == ("FAST", "EXACT")
     bpy.ops.wm.open_mainfile(filepath=str(out / "cloth.blend"))
     garment = bpy.data.objects["Kimono"]
     assert not any(m.show_render for m in body_guard.guard_modifiers(garment))

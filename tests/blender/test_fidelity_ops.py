@@ -129,7 +129,7 @@ def test_cli_build_with_auto_thresholds_and_powers(tmp_path):
     # render --skinning-only (and the demo's cloth) compare with the garment as if without the add-on.
     render.skinning_only([garment])
     switched = body_guard.guard_modifiers(garment)
-    assert [m.type for m in switched] == ["SHRINKWRAP", "NODES"]
+    assert [m.type for m in switched] == ["SHRINKWRAP", "NODES", "NODES"]  # the exact guard's two, the fast one
     assert not any(m.show_render or m.show_viewport for m in switched)
     assert not garment.kimono.enabled and all(garment.data.shape_keys.key_blocks[t.name].value == 0.0
                                               for t in garment.kimono.targets)
@@ -153,10 +153,11 @@ def test_cli_build_guards_the_regions_only_when_asked(tmp_path):
     assert not out.exists()
     done = subprocess.run(base + ["--body-guard", "Body"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert "body guard: the joints' regions of 'Kimono' kept outside 'Body'" in done.stdout
+    assert "body guard: the joints' regions of 'Kimono' kept outside 'Body': fast in the viewport, exact in renders" \
+        in done.stdout
     bpy.ops.wm.open_mainfile(filepath=str(out))
     garment = bpy.data.objects["Kimono"]
-    shrinkwrap, rays = body_guard.guard_modifiers(garment)
+    shrinkwrap, rays, _fast = body_guard.guard_modifiers(garment)
     assert shrinkwrap.vertex_group == body_guard.GUARD
     weight = guard_rays.node_groups.input_identifier(rays.node_group, "Weight")
     assert compat.modifier_input_attribute(rays, weight) == body_guard.GUARD
@@ -189,20 +190,25 @@ def test_body_guard_keeps_the_garment_outside_the_body(tmp_path):
     count, _ = _inside(garment, body)
     assert count > 100  # the blend alone leaves sleeve vertices inside the body
     bpy.context.view_layer.objects.active = garment
-    assert bpy.ops.kimono.add_body_guard(body="Body", offset=0.003, regions_only=True) == {"FINISHED"}
-    modifier, rays = garment.modifiers[-2:]
+    assert bpy.ops.kimono.add_body_guard(body="Body", offset=0.003, regions_only=True, viewport="EXACT") == {"FINISHED"}
+    modifier, rays, fast = garment.modifiers[-3:]
+    assert fast.name == "KimonoBodyGuardParts" and not fast.show_viewport
     assert modifier.type == "SHRINKWRAP" and modifier.wrap_mode == "OUTSIDE" and modifier.vertex_group == "KimonoBodyGuard"
     assert rays.type == "NODES" and rays.node_group.get("kimono_guard_rays") is not None
     assert garment.modifiers[0].type == "ARMATURE"
     bpy.context.view_layer.update()
     count, deepest = _inside(garment, body)
     assert deepest < 0.002, (count, deepest)
-    assert bpy.ops.kimono.add_body_guard(body="Body") == {"FINISHED"}  # default: the whole garment
-    assert list(garment.modifiers[-2:]) == [modifier, rays] and modifier.vertex_group == ""
+    assert bpy.ops.kimono.add_body_guard(body="Body", viewport="EXACT") == {"FINISHED"}  # the whole garment
+    assert list(garment.modifiers[-3:-1]) == [modifier, rays] and modifier.vertex_group == ""
     assert "KimonoBodyGuard" not in garment.vertex_groups  # the regions' group goes with them
     bpy.context.view_layer.update()
     count, deepest = _inside(garment, body, sleeves_only=False)
     assert deepest < 0.002, (count, deepest)
+    body_guard.set_ways(garment, "FAST")  # the default in the viewport
+    bpy.context.view_layer.update()
+    count, deepest = _inside(garment, body, sleeves_only=False)
+    assert count <= 10 and deepest < 0.005, (count, deepest)  # an approximation: a few stay, shallow
     with pytest.raises(RuntimeError, match="another object"):
         bpy.ops.kimono.add_body_guard(body="Kimono")
 
@@ -369,33 +375,34 @@ def test_body_guard_pushes_cloth_out_of_a_part_another_is_buried_in(blank):
     assert helper.modifiers[0].node_group == tree and len(tree.nodes) > 5  # rebuilt in place
 
 
-def test_the_guard_switches_for_viewport_and_renders_are_its_modifiers(example):
+def test_without_a_skinned_body_the_exact_guard_stands_in_for_the_fast_one(example):
     example.import_targets()
     garment, settings = example.garment, example.garment.kimono
-    assert not settings.guard_in_viewport and not settings.guard_in_render  # no guard yet
-    settings.guard_in_viewport = False  # nothing to switch: no error, nothing made
-    assert body_guard.guard_modifiers(garment) == []
     from test_panel import draw
 
     def shown():
         return [args[1] for name, args, kwargs in draw(bpy.context) if name == "prop" and len(args) > 1]
 
-    assert "guard_in_viewport" not in shown()
-    body = bpy.data.objects.new("Body", bpy.data.meshes.new("Body"))
+    assert "guard_viewport" not in shown()
+    body = bpy.data.objects.new("Body", bpy.data.meshes.new("Body"))  # no Armature modifier: no parts
     bpy.context.scene.collection.objects.link(body)
     body_guard.add_body_guard(garment, body)
     guard = body_guard.guard_modifiers(garment)
-    assert settings.guard_in_viewport and settings.guard_in_render
-    settings.guard_in_viewport = False
+    assert [m.name for m in guard] == ["KimonoBodyGuard", "KimonoBodyGuardRays"]
+    assert (settings.guard_viewport, settings.guard_render) == ("EXACT", "EXACT")
+    settings.guard_viewport = "OFF"
     assert not any(m.show_viewport for m in guard) and all(m.show_render for m in guard)
-    assert not settings.guard_in_viewport and settings.guard_in_render
     guard[0].show_viewport = True  # switched in the modifier stack: one on is not the guard on
-    assert not settings.guard_in_viewport
-    settings.guard_in_viewport = True
+    assert settings.guard_viewport == "OFF"
+    settings.guard_viewport = "FAST"  # there is none: the exact one
     assert all(m.show_viewport for m in guard)
-    settings.guard_in_render = False
+    settings.guard_render = "OFF"
     assert not any(m.show_render for m in guard)
-    assert {"guard_in_viewport", "guard_in_render"} <= set(shown())  # the tab shows them with a guard
+    assert {"guard_viewport", "guard_render"} <= set(shown())  # the tab shows them with a guard
+    garment.select_set(True)
+    bpy.context.view_layer.objects.active = garment
+    assert bpy.ops.kimono.add_body_guard(body="Body") == {"FINISHED"}  # warns: the exact guard only
+    assert body_guard.ways(garment) == ("EXACT", "EXACT")
 
 
 def test_removing_the_guard_takes_off_all_it_added_and_leaves_a_shared_helper(blank):

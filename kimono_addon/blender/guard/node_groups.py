@@ -114,3 +114,15 @@ def remove_attribute(nodes, geometry, name):
     node.inputs["Name"].default_value = name
     nodes.id_data.links.new(geometry, node.inputs["Geometry"])
     return node.outputs[0]
+
+
+def sample_index(nodes, geometry, kind, field, index):
+    """A Sample Index node: ``field`` (of ``kind``: ``"FLOAT_VECTOR"``, ``"INT"``...) on
+    ``geometry``'s points, at point ``index``; its value."""
+    link = nodes.id_data.links.new
+    node = nodes.new("GeometryNodeSampleIndex")
+    node.data_type, node.domain = kind, "POINT"
+    link(geometry, node.inputs["Geometry"])
+    link(field, node.inputs["Value"])
+    link(index, node.inputs["Index"])
+    return node.outputs[0]

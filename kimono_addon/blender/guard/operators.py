@@ -2,12 +2,14 @@
 import bpy
 
 from ..scene_data import garment_with_targets
-from .body_guard import add_body_guard, guard_modifiers, remove_body_guard, selected_body
+from . import parts
+from .body_guard import RENDER, VIEWPORT, WAY_ITEMS, add_body_guard, guard_modifiers, remove_body_guard, selected_body
 
 
 class KIMONO_OT_add_body_guard(bpy.types.Operator):
-    """Keep the garment out of the body: a Shrinkwrap modifier (outside mode) against the body's
-    exposed skin after the skinning, then a ray test for what is still inside"""
+    """Keep the garment out of the body after the skinning: a fast guard searching the body part by
+    part for the viewport, and an exact one (a Shrinkwrap against the body's exposed skin and a
+    ray test) for renders"""
 
     bl_idname = "kimono.add_body_guard"
     bl_label = "Add Body Guard"
@@ -29,6 +31,10 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
                                                  "ray from each garment vertex across the body's skin: catches cloth "
                                                  "in creases and where the body meets itself; a ray walk per garment "
                                                  "vertex each frame")
+    viewport: bpy.props.EnumProperty(name="Viewport", items=WAY_ITEMS, default=VIEWPORT,
+                                     description="The guard evaluated in the viewport and in playback")
+    render: bpy.props.EnumProperty(name="Renders", items=WAY_ITEMS, default=RENDER,
+                                   description="The guard applied in renders")
 
     @classmethod
     def poll(cls, context):
@@ -43,8 +49,11 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
     def draw(self, context):
         layout = self.layout
         layout.prop_search(self, "body", context.scene, "objects")
-        for name in ("offset", "regions_only", "exposed_only", "ray_test"):
+        for name in ("viewport", "render", "offset", "regions_only"):
             layout.prop(self, name)
+        column = layout.column(heading="Exact Guard")
+        for name in ("exposed_only", "ray_test"):
+            column.prop(self, name)
 
     def execute(self, context):
         garment = context.object
@@ -56,14 +65,20 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
             self.report({"ERROR"}, f"no object named {self.body!r}")
             return {"CANCELLED"}
         try:
-            add_body_guard(garment, body, self.offset, self.regions_only, self.exposed_only, self.ray_test)
+            add_body_guard(garment, body, self.offset, self.regions_only, self.exposed_only, self.ray_test,
+                           self.viewport, self.render)
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        self.report({"INFO"}, f"{garment.name!r} kept {self.offset * 1000:.1f} mm outside {body.name!r}"
-                              + (" in the joints' regions" if self.regions_only else "")
-                              + "; it costs far more per frame than the shape keys: for fast playback switch "
-                                "Body Guard in Viewport off (renders still apply it)")
+        where = " in the joints' regions" if self.regions_only else ""
+        if "FAST" in (self.viewport, self.render) and parts.MODIFIER not in garment.modifiers:
+            self.report({"WARNING"}, f"{garment.name!r} kept outside {body.name!r}{where} by the exact guard only: "
+                                     f"the fast guard needs a body skinned by an Armature modifier, under the "
+                                     f"garment")
+            return {"FINISHED"}
+        viewport, render = (dict((k, n) for k, n, _ in WAY_ITEMS)[w] for w in (self.viewport, self.render))
+        self.report({"INFO"}, f"{garment.name!r} kept {self.offset * 1000:.1f} mm outside {body.name!r}{where}: "
+                              f"{viewport.lower()} guard in the viewport, {render.lower()} in renders")
         return {"FINISHED"}
 
 

@@ -1,6 +1,7 @@
 """A driven scene from a garment, a target manifest and an armature: what ``build`` writes."""
 import math
 import os
+import sys
 
 import bpy
 
@@ -57,18 +58,24 @@ def load_garment(garment, manifest_path, armature_path=""):
     return found
 
 
-def add_body_guard(garment, body_name, regions_only=False):
-    """The body guard on ``garment`` against the object ``body_name``, with the tab's defaults."""
+def add_body_guard(garment, body_name, regions_only=False, viewport=body_guard.VIEWPORT, render=body_guard.RENDER):
+    """The body guard on ``garment`` against the object ``body_name``, as the tab's: ``viewport``
+    and ``render`` the ways (``"FAST"``, ``"EXACT"``, ``"OFF"``) evaluated there."""
     body = bpy.data.objects.get(body_name)
     if body is None:
         meshes = sorted(o.name for o in bpy.data.objects if o.type == "MESH" and o != garment)
         raise PipelineError(f"--body-guard: no object named {body_name!r} (meshes: {', '.join(meshes) or 'none'})")
     try:
-        body_guard.add_body_guard(garment, body, regions_only=regions_only)
+        body_guard.add_body_guard(garment, body, regions_only=regions_only, viewport=viewport, render=render)
     except ValueError as error:
         raise PipelineError(f"--body-guard: {error}") from None
     where = "the joints' regions of " if regions_only else ""
-    print(f"body guard: {where}{garment.name!r} kept outside {body.name!r}'s exposed skin")
+    shown, rendered = (way.lower() for way in body_guard.ways(garment))
+    print(f"body guard: {where}{garment.name!r} kept outside {body.name!r}: {shown} in the viewport, "
+          f"{rendered} in renders")
+    if "FAST" in (viewport, render) and "FAST" not in body_guard.ways(garment):
+        print(f"warning: --body-guard: no fast guard, the exact one instead: {body.name!r} is not skinned by an "
+              "Armature modifier, or the garment covers none of it", file=sys.stderr)
 
 
 def frame_range_from_action(scene, armature):
@@ -79,11 +86,15 @@ def frame_range_from_action(scene, armature):
 
 
 def build(garment, manifest, armature, out, armature_object=None, bvh_scale=1.0, overwrite=False,
-          auto_regions=False, auto_thresholds=False, auto_powers=False, body_guard=None, body_guard_regions_only=False):
+          auto_regions=False, auto_thresholds=False, auto_powers=False, body_guard=None, body_guard_regions_only=False,
+          body_guard_ways=None):
     """A new scene with the armature and the garment, the manifest's targets imported (and the
-    automatic fits and the body guard, when asked), saved to ``out``. The garment object."""
+    automatic fits and the body guard, when asked; ``body_guard_ways`` its (viewport, render)
+    ways), saved to ``out``. The garment object."""
     if body_guard_regions_only and not body_guard:
         raise PipelineError("--body-guard-regions-only needs --body-guard BODY")
+    if body_guard_ways is not None and not body_guard:
+        raise PipelineError("--body-guard-viewport and --body-guard-render need --body-guard BODY")
     check_writable(out, overwrite)
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     ensure_registered()  # a factory start-up drops add-ons loaded before it
@@ -103,7 +114,7 @@ def build(garment, manifest, armature, out, armature_object=None, bvh_scale=1.0,
     if auto_powers:
         print("automatic powers: " + choose.describe(choose.choose_powers(mesh)))
     if body_guard:
-        add_body_guard(mesh, body_guard, body_guard_regions_only)
+        add_body_guard(mesh, body_guard, body_guard_regions_only, *(body_guard_ways or ()))
     frame_range_from_action(bpy.context.scene, rig)
     save_blend(out)
     print(f"wrote {out}: garment {mesh.name!r} with {len(mesh.kimono.targets)} targets, "

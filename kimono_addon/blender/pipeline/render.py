@@ -53,7 +53,8 @@ def skinning_only(garments):
     off (what the garment does without this add-on)."""
     for garment in garments:
         settings = garment.kimono
-        settings.enabled = settings.guard_in_viewport = settings.guard_in_render = False
+        settings.enabled = False
+        settings.guard_viewport = settings.guard_render = "OFF"
         for target in settings.targets:
             garment.data.shape_keys.key_blocks[target.name].value = 0.0
 

@@ -1,0 +1,263 @@
+"""The fast body guard: the body searched part by part, each part's skin posed by the body's bones.
+
+The exact guard (``body_guard``: a Shrinkwrap and a ray test) searches the whole posed body, and
+Blender builds that search's tree again every frame: most of its cost. Here the body is cut
+into overlapping parts by its weights (``kimono_addon.core.body_parts``), and only the parts the
+garment covers are kept. Each part is a hidden helper object holding that skin and a copy of the
+body's Armature modifier, so that it is posed as the body is. A geometry nodes modifier after the
+garment's skinning takes, per part and for the garment vertices near the posed part's bounding
+box, the part's nearest vertex, and moves a vertex behind that vertex's tangent plane out along
+its normal to ``Offset`` in front of it, where the plane answers for it (``_fits``). All the
+parts twice: a vertex pushed out of one part into the next comes out on the second pass.
+
+It is an approximation: on extreme poses a few vertices stay inside, and a few are pushed that
+were not (measured in docs/fidelity.md). Blender evaluates it every frame, in C; a file with it
+needs no add-on.
+"""
+import bmesh
+import bpy
+import numpy as np
+
+from ...core import body_parts
+from .. import compat, scene_data
+from . import node_groups
+
+MODIFIER = "KimonoBodyGuardParts"
+TREE = "KimonoBodyGuardParts"
+OWNER = "kimono_guard_parts_of"  # on the node group and the helpers: the garment they guard
+PASSES = 2
+# A point inside a part is about along the normal of the part's nearest point: off to the side
+# of it by at most ASIDE (the skin's vertices are about 1 cm apart) and ASIDE_SLOPE of its depth.
+# 1 cm left more inside, 2.5 cm pushed more out that was not (CMU 01_01, every vertex searched).
+ASIDE, ASIDE_SLOPE = 0.015, 0.5
+BOX_MARGIN = 0.01  # metres: a part searches the garment vertices this near its posed bounding box
+MAX_DEPTH = 0.12  # metres: half a body's depth; deeper behind a part is beyond it
+START = "kimono_guard_start"  # the positions before the first pass, for the second
+
+
+def body_armature(body):
+    """The body's first Armature modifier with an armature: the parts are posed by it."""
+    return next((m for m in body.modifiers if m.type == "ARMATURE" and m.object is not None), None)
+
+
+def parts(garment, body, shared=body_parts.SHARED):
+    """The parts of ``body`` the garment covers (``body_parts``): [(bone name, vertex indices)]."""
+    skinning = body_armature(body)
+    if skinning is None:
+        raise ValueError(f"'{body.name}' has no Armature modifier: the fast guard's parts follow its bones")
+    bones = skinning.object.data.bones
+    parents = {b.name: (b.parent.name if b.parent else None) for b in bones if b.use_deform}
+    names = [g.name for g in body.vertex_groups]
+    found = body_parts.part_points(scene_data.group_weights(body, names), names, parents, shared)
+    to_body = np.array(body.matrix_world.inverted() @ garment.matrix_world)
+    cloth = scene_data.vertex_positions(garment.data) @ to_body[:3, :3].T + to_body[:3, 3]
+    kept = body_parts.covered(found, scene_data.vertex_positions(body.data), cloth)
+    if not kept:
+        raise ValueError(f"the garment covers no part of '{body.name}' (its bones' skin at rest): "
+                         "is it dressed on that body?")
+    return kept
+
+
+def make_helpers(garment, body, kept):
+    """Per part of ``kept``, a hidden helper object (made again): the body's mesh keeping the
+    part's vertices, a child of the body deformed by the body's armature as the body is.
+    Returns [(bone name, helper)]."""
+    remove_helpers(garment)
+    skinning = body_armature(body)
+    helpers = []
+    for name, indices in kept:
+        mesh = body.data.copy()
+        mesh.name = f"{body.name} Part {name}"
+        if mesh.shape_keys is not None:  # the part is posed by the bones alone
+            mesh.shape_keys.user_clear()
+        drop = np.ones(len(mesh.vertices), dtype=bool)
+        drop[indices] = False
+        editable = bmesh.new()
+        editable.from_mesh(mesh)
+        editable.verts.ensure_lookup_table()
+        bmesh.ops.delete(editable, geom=[editable.verts[i] for i in np.flatnonzero(drop).tolist()], context="VERTS")
+        editable.to_mesh(mesh)
+        editable.free()
+        helper = bpy.data.objects.new(mesh.name, mesh)
+        for collection in body.users_collection:
+            collection.objects.link(helper)
+        helper.hide_viewport = helper.hide_render = helper.hide_select = True
+        helper[OWNER] = garment
+        # A child of the body at its origin: the helper stands where the body does, however it moves.
+        helper.parent = body
+        helper.matrix_parent_inverse.identity()
+        helper.matrix_basis.identity()
+        for group in body.vertex_groups:
+            helper.vertex_groups.new(name=group.name)
+        deform = helper.modifiers.new("Armature", "ARMATURE")
+        for setting in ("object", "use_deform_preserve_volume", "use_multi_modifier", "use_bone_envelopes",
+                        "use_vertex_groups"):
+            setattr(deform, setting, getattr(skinning, setting))
+        helpers.append((name, helper))
+    return helpers
+
+
+def helpers_of(garment):
+    return [obj for obj in bpy.data.objects if obj.get(OWNER) == garment]
+
+
+def remove_helpers(garment):
+    for obj in helpers_of(garment):
+        mesh = obj.data
+        bpy.data.objects.remove(obj)
+        if mesh is not None and mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+
+
+def part_geometry(nodes, helper):
+    """The part's posed skin, in the garment's space."""
+    info = nodes.new("GeometryNodeObjectInfo")
+    info.transform_space = "RELATIVE"
+    info.inputs["Object"].default_value = helper
+    return info.outputs["Geometry"]
+
+
+def nearest_vertex(nodes, part, x):
+    """``x``'s signed distance from the tangent plane of the part's nearest vertex (below 0:
+    behind it), that vertex's normal, and whether the plane answers for ``x`` (``fits``)."""
+    link = nodes.id_data.links.new
+    nearest = nodes.new("GeometryNodeSampleNearest")
+    nearest.domain = "POINT"
+    link(part, nearest.inputs[0])
+    link(x, nearest.inputs["Sample Position"])
+    return fits(nodes, x, *(node_groups.sample_index(nodes, part, "FLOAT_VECTOR", field, nearest.outputs[0])
+                            for field in (nodes.new("GeometryNodeInputPosition").outputs[0],
+                                          nodes.new("GeometryNodeInputNormal").outputs[0])))
+
+
+def fits(nodes, x, point, normal):
+    """``x``'s signed distance from the plane through ``point`` with ``normal``, the normal, and
+    whether the plane answers for ``x``: a point inside a part is about along the normal of
+    its nearest point (off to its side by at most ``ASIDE`` and ``ASIDE_SLOPE`` of its depth);
+    one behind an open part's edge, or far behind a small part, is not; nor one deeper than
+    ``MAX_DEPTH``."""
+    m = node_groups.math
+    away = node_groups.vector_math(nodes, "SUBTRACT", x, point)
+    distance = node_groups.vector_math(nodes, "DOT_PRODUCT", away, normal, output=1)
+    aside = m(nodes, "SUBTRACT", node_groups.vector_math(nodes, "DOT_PRODUCT", away, away, output=1),
+              m(nodes, "MULTIPLY", distance, distance))
+    allowed = m(nodes, "MULTIPLY_ADD", m(nodes, "ABSOLUTE", distance), ASIDE_SLOPE, ASIDE)
+    answers = node_groups.boolean(nodes, "AND",
+                                  node_groups.compare(nodes, aside, "LESS_THAN", m(nodes, "MULTIPLY", allowed, allowed)),
+                                  node_groups.compare(nodes, distance, "GREATER_THAN", -MAX_DEPTH))
+    return distance, normal, answers
+
+
+def in_box(nodes, part):
+    """Whether a garment vertex is within ``BOX_MARGIN`` of the posed part's bounding box: the
+    only ones its search can move (a vertex deeper than the margin inside a part is inside
+    its box)."""
+    link = nodes.id_data.links.new
+    box = nodes.new("GeometryNodeBoundBox")
+    link(part, box.inputs[0])
+    position = nodes.new("GeometryNodeInputPosition").outputs[0]
+    low = node_groups.vector_math(nodes, "SUBTRACT", box.outputs["Min"], (BOX_MARGIN,) * 3)
+    high = node_groups.vector_math(nodes, "ADD", box.outputs["Max"], (BOX_MARGIN,) * 3)
+    # Inside on every axis: the smallest of (p - low) and (high - p) is not negative.
+    gap = node_groups.vector_math(nodes, "MINIMUM", node_groups.vector_math(nodes, "SUBTRACT", position, low),
+                                  node_groups.vector_math(nodes, "SUBTRACT", high, position))
+    axes = nodes.new("ShaderNodeSeparateXYZ")
+    link(gap, axes.inputs[0])
+    least = node_groups.math(nodes, "MINIMUM", axes.outputs[2],
+                             node_groups.math(nodes, "MINIMUM", axes.outputs[0], axes.outputs[1]))
+    return node_groups.compare(nodes, least, "GREATER_EQUAL", 0.0)
+
+
+def push_out(tree, searches, passes=PASSES, selection=None):
+    """Fill ``tree`` (emptied but for the searches' nodes; inputs Geometry and Offset): per
+    search of ``searches`` (name, function of ``x`` giving ``nearest_vertex``'s three fields,
+    the part's posed geometry or None), the
+    vertices its part can move (near its posed bounding box; and where ``selection(name)``
+    is true, when given) behind the plane that answers for them move out along its normal
+    to ``Offset`` in front of it. All of them ``passes`` times, one after the other; a pass
+    after the first searches only the vertices the passes before it moved: the others are
+    where they were, and each part would find them outside again."""
+    nodes, link = tree.nodes, tree.links.new
+    group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    geometry = group_in.outputs["Geometry"]
+
+    def position():
+        return nodes.new("GeometryNodeInputPosition").outputs[0]
+
+    if passes > 1:
+        geometry = node_groups.store_attribute(nodes, geometry, "FLOAT_VECTOR", START, position())
+    for step, (name, search, part) in enumerate(list(searches) * passes):
+        distance, normal, answers = search(position())
+        inside = node_groups.boolean(nodes, "AND", node_groups.compare(nodes, distance, "LESS_THAN", 0.0), answers)
+        scaled = node_groups.vector_math(nodes, "SCALE", normal, None)
+        link(node_groups.math(nodes, "SUBTRACT", group_in.outputs["Offset"], distance), scaled.node.inputs["Scale"])
+        moved = nodes.new("GeometryNodeSetPosition")
+        link(geometry, moved.inputs["Geometry"])
+        # Set Position evaluates its offset only where selected: only those vertices are searched.
+        chosen = [] if part is None else [in_box(nodes, part)]
+        if selection is not None:
+            chosen.append(selection(name))
+        if step >= len(searches):
+            gone = node_groups.vector_math(nodes, "DISTANCE", position(),
+                                           node_groups.named_attribute(nodes, "FLOAT_VECTOR", START), output=1)
+            chosen.append(node_groups.compare(nodes, gone, "GREATER_THAN", 0.0))
+        if chosen:
+            both = chosen[0]
+            for more in chosen[1:]:
+                both = node_groups.boolean(nodes, "AND", both, more)
+            link(both, moved.inputs["Selection"])
+        link(node_groups.switch(nodes, "VECTOR", inside, scaled, (0.0, 0.0, 0.0)), moved.inputs["Offset"])
+        geometry = moved.outputs[0]
+    if passes > 1:
+        geometry = node_groups.remove_attribute(nodes, geometry, START)
+    link(geometry, group_out.inputs[0])
+    return tree
+
+
+def node_tree(garment):
+    """The garment's own guard node group (made when missing), emptied: its nodes name its
+    helpers."""
+    tree = next((t for t in bpy.data.node_groups if t.get(OWNER) == garment), None)
+    if tree is None:
+        tree = bpy.data.node_groups.new(f"{TREE} {garment.name}", "GeometryNodeTree")
+        tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+        tree.interface.new_socket("Offset", in_out="INPUT", socket_type="NodeSocketFloat")
+        tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+        tree[OWNER] = garment
+    tree.nodes.clear()
+    return tree
+
+
+def add_parts_guard(garment, body, offset=0.003, vertex_group="", kept=None):
+    """The fast guard on ``garment`` against ``body`` (made again when it has one): the helpers
+    of the parts it covers (``kept``, else found by ``parts``) and the geometry nodes modifier,
+    which the caller puts after the skinning. With ``vertex_group``, only the vertices where it
+    is above 0 are guarded. Returns the modifier."""
+    if kept is None:
+        kept = parts(garment, body)
+    helpers = make_helpers(garment, body, kept)
+    tree = node_tree(garment)
+    nodes = tree.nodes
+    searches = [(name, lambda x, part=part: nearest_vertex(nodes, part, x), part)
+                for name, part in ((name, part_geometry(nodes, helper)) for name, helper in helpers)]
+    guarded = None
+    if vertex_group:  # one field for every part
+        guarded = node_groups.compare(nodes, node_groups.named_attribute(nodes, "FLOAT", vertex_group),
+                                      "GREATER_THAN", 0.0)
+    push_out(tree, searches, PASSES, None if guarded is None else (lambda _name: guarded))
+    modifier = garment.modifiers.get(MODIFIER) or garment.modifiers.new(MODIFIER, "NODES")
+    modifier.node_group = tree
+    modifier.show_viewport = modifier.show_render = True
+    compat.set_modifier_input(modifier, node_groups.input_identifier(tree, "Offset"), offset)
+    garment.update_tag()
+    return modifier
+
+
+def remove_parts_guard(garment):
+    """The fast guard off ``garment``: its modifier, node group and helpers."""
+    modifier = garment.modifiers.get(MODIFIER)
+    if modifier is not None:
+        garment.modifiers.remove(modifier)
+    for tree in [t for t in bpy.data.node_groups if t.get(OWNER) == garment]:
+        bpy.data.node_groups.remove(tree)
+    remove_helpers(garment)
