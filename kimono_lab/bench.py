@@ -302,9 +302,7 @@ def measure(config):
     body = bpy.data.objects.get("Body") if config["scene"] == "kimono" else None
     guard = None
     if body is not None:
-        from kimono_addon.blender.guard import body_guard
-
-        from kimono_addon.blender.guard import parts
+        from kimono_addon.blender.guard import body_guard, parts
 
         guard = body_guard.add_body_guard(garment, body, regions_only=True)  # the regions' group, for ``guard``
         body_guard.to_last(garment, parts.add_parts_guard(garment, body))  # the fast guard as by default: everywhere

@@ -150,13 +150,17 @@ def test_cli_build_guards_the_regions_only_when_asked(tmp_path):
             "--armature", os.path.join(KIMONO, "base.blend"), "--out", str(out), "--body-guard-regions-only"]
     refused = subprocess.run(base, capture_output=True, text=True, timeout=120)
     assert refused.returncode == 2 and "--body-guard-regions-only needs --body-guard BODY" in refused.stderr
+    refused = subprocess.run(base[:-1] + ["--body-guard-render", "fast"], capture_output=True, text=True, timeout=120)
+    assert refused.returncode == 2 and "--body-guard-render need --body-guard BODY" in refused.stderr
     assert not out.exists()
-    done = subprocess.run(base + ["--body-guard", "Body"], capture_output=True, text=True, timeout=120)
+    done = subprocess.run(base + ["--body-guard", "Body", "--body-guard-viewport", "exact"], capture_output=True,
+                          text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert "body guard: the joints' regions of 'Kimono' kept outside 'Body': fast in the viewport, exact in renders" \
+    assert "body guard: the joints' regions of 'Kimono' kept outside 'Body': exact in the viewport, exact in renders" \
         in done.stdout
     bpy.ops.wm.open_mainfile(filepath=str(out))
     garment = bpy.data.objects["Kimono"]
+    assert body_guard.ways(garment) == ("EXACT", "EXACT")
     shrinkwrap, rays, _fast = body_guard.guard_modifiers(garment)
     assert shrinkwrap.vertex_group == body_guard.GUARD
     weight = guard_rays.node_groups.input_identifier(rays.node_group, "Weight")
