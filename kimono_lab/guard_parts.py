@@ -21,6 +21,9 @@ from kimono_addon.core import body_parts
 
 MODIFIER = "KimonoBodyParts"
 FIND_TREE = "KimonoBodyPartsFind"
+# On the what-if's node groups: the garment (the add-on's fast guard's are tagged parts.OWNER).
+# The helpers are the add-on's (parts.make_helpers): a garment has the what-if or the fast guard.
+TREE_TAG, FIND_TAG = "kimono_lab_parts_of", "kimono_lab_parts_find_of"
 NEAR = 0.005  # metres: a garment vertex this close to a part (or inside it) in a sampled pose is its candidate
 REFINE = 1  # searches again in a rigid part, from where the skin found is
 CANDIDATES = "kimono_guard_{}"  # the garment's boolean attribute of a part's candidates
@@ -155,26 +158,11 @@ def candidates_attribute(name):
     return CANDIDATES.format(name)
 
 
-
-
-def _tree(name, garment):
-    """A node group of the garment's what-if (made when missing; inputs Geometry and Offset), emptied."""
-    tree = bpy.data.node_groups.get(name)
-    if tree is None or tree.get(parts.OWNER) != garment:
-        tree = bpy.data.node_groups.new(name, "GeometryNodeTree")
-        tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-        tree.interface.new_socket("Offset", in_out="INPUT", socket_type="NodeSocketFloat")
-        tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
-        tree[parts.OWNER] = garment
-    tree.nodes.clear()
-    return tree
-
-
 def guard_tree(garment, body, helpers, surface=False, rigid=False, boxed=False, passes=1):
     """The what-if's node group (``parts.push_out``) on the part ``helpers``: a part searches
     its candidates (``candidates_attribute``), with ``boxed`` only those near its posed
     bounding box, ``passes`` times."""
-    tree = _tree(f"{MODIFIER} {garment.name}", garment)
+    tree = parts.node_tree(garment, f"{MODIFIER} {garment.name}", TREE_TAG)
     nodes = tree.nodes
     searches = _searches(nodes, body, helpers, surface, rigid)
     if not boxed:
@@ -187,7 +175,7 @@ def find_tree(garment, body, helpers, surface=False, rigid=False):
     """The node group that finds candidates: every garment vertex searched in every part, and
     per part whether it is behind the plane of the part's nearest point or within ``NEAR`` of
     it, stored in the part's candidates attribute (read back by ``find_candidates``)."""
-    tree = _tree(f"{FIND_TREE} {garment.name}", garment)
+    tree = parts.node_tree(garment, f"{FIND_TREE} {garment.name}", FIND_TAG)
     nodes, link = tree.nodes, tree.links.new
     group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
     geometry = group_in.outputs["Geometry"]
@@ -231,7 +219,8 @@ def find_candidates(garment, body, helpers, poses, surface=False, rigid=False):
     from kimono_addon.blender.drive import runtime
 
     armature = garment.kimono.armature
-    modifier = _add_last(garment, "KimonoBodyPartsFind", find_tree(garment, body, helpers, surface, rigid))
+    finder = find_tree(garment, body, helpers, surface, rigid)
+    modifier = _add_last(garment, FIND_TREE, finder)
     saved = {b.name: (b.rotation_mode, tuple(b.rotation_quaternion)) for b in armature.pose.bones}
     found = np.zeros((len(helpers), len(garment.data.vertices)), dtype=bool)
     buffer = np.zeros(len(garment.data.vertices), dtype=bool)
@@ -251,7 +240,7 @@ def find_candidates(garment, body, helpers, poses, surface=False, rigid=False):
                 found[row] |= buffer
     finally:
         garment.modifiers.remove(modifier)
-        bpy.data.node_groups.remove(bpy.data.node_groups[f"{FIND_TREE} {garment.name}"])
+        bpy.data.node_groups.remove(finder)
         for name, (mode, quaternion) in saved.items():
             bone = armature.pose.bones[name]
             bone.rotation_mode, bone.rotation_quaternion = mode, quaternion
@@ -299,8 +288,7 @@ def remove(garment):
     modifier = garment.modifiers.get(MODIFIER)
     if modifier is not None:
         garment.modifiers.remove(modifier)
-    tree = bpy.data.node_groups.get(f"{MODIFIER} {garment.name}")
-    if tree is not None and tree.get(parts.OWNER) == garment:
+    for tree in [t for t in bpy.data.node_groups if t.get(TREE_TAG) == garment]:
         bpy.data.node_groups.remove(tree)
     for attribute in [a for a in garment.data.attributes if a.name.startswith(CANDIDATES.format(""))]:
         garment.data.attributes.remove(attribute)

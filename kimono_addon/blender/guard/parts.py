@@ -214,16 +214,16 @@ def push_out(tree, searches, passes=PASSES, selection=None):
     return tree
 
 
-def node_tree(garment):
-    """The garment's own guard node group (made when missing), emptied: its nodes name its
-    helpers."""
-    tree = next((t for t in bpy.data.node_groups if t.get(OWNER) == garment), None)
+def node_tree(garment, name=None, tag=OWNER):
+    """The node group whose ``tag`` is ``garment`` (made when missing, named ``name`` or after
+    the garment; inputs Geometry and Offset), emptied: its nodes name the garment's helpers."""
+    tree = next((t for t in bpy.data.node_groups if t.get(tag) == garment), None)
     if tree is None:
-        tree = bpy.data.node_groups.new(f"{TREE} {garment.name}", "GeometryNodeTree")
+        tree = bpy.data.node_groups.new(name or f"{TREE} {garment.name}", "GeometryNodeTree")
         tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
         tree.interface.new_socket("Offset", in_out="INPUT", socket_type="NodeSocketFloat")
         tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
-        tree[OWNER] = garment
+        tree[tag] = garment
     tree.nodes.clear()
     return tree
 
