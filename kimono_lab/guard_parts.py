@@ -17,7 +17,6 @@ import numpy as np
 
 from kimono_addon.blender import compat, scene_data
 from kimono_addon.blender.guard import body_guard, node_groups, parts
-from kimono_addon.core import body_parts
 
 MODIFIER = "KimonoBodyParts"
 FIND_TREE = "KimonoBodyPartsFind"
@@ -27,21 +26,6 @@ TREE_TAG, FIND_TAG = "kimono_lab_parts_of", "kimono_lab_parts_find_of"
 NEAR = 0.005  # metres: a garment vertex this close to a part (or inside it) in a sampled pose is its candidate
 REFINE = 1  # searches again in a rigid part, from where the skin found is
 CANDIDATES = "kimono_guard_{}"  # the garment's boolean attribute of a part's candidates
-
-
-def part_list(garment, body, shared=None, covered_only=False):
-    """The body's parts (``kimono_addon.core.body_parts``): merged by ``shared`` (None: one per
-    bone), all of them or, with ``covered_only``, those the garment covers."""
-    if not covered_only:
-        skinning = parts.body_armature(body)
-        if skinning is None:
-            raise ValueError(f"'{body.name}' has no Armature modifier")
-        bones = skinning.object.data.bones
-        names = [g.name for g in body.vertex_groups]
-        return body_parts.part_points(scene_data.group_weights(body, names), names,
-                                      {b.name: (b.parent.name if b.parent else None) for b in bones if b.use_deform},
-                                      shared)
-    return parts.parts(garment, body, shared)
 
 
 def rigid_helpers(garment, body, kept):
@@ -268,7 +252,7 @@ def add(garment, body, offset=0.003, surface=False, poses=None, seed=0, rigid=Fa
     armature = garment.kimono.armature
     if armature is None:
         raise ValueError("the garment has no armature: its parts follow the armature's bones")
-    kept = part_list(garment, body, shared, covered_only)
+    kept = parts.parts(garment, body, shared, covered_only)
     helpers = (rigid_helpers if rigid else parts.make_helpers)(garment, body, kept)
     if poses is None:
         every = np.ones(len(garment.data.vertices), dtype=bool)

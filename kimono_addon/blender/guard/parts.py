@@ -40,8 +40,9 @@ def body_armature(body):
     return next((m for m in body.modifiers if m.type == "ARMATURE" and m.object is not None), None)
 
 
-def parts(garment, body, shared=body_parts.SHARED):
-    """The parts of ``body`` the garment covers (``body_parts``): [(bone name, vertex indices)]."""
+def parts(garment, body, shared=body_parts.SHARED, covered_only=True):
+    """The parts of ``body`` the garment covers (``body_parts``; with ``covered_only`` False,
+    all of them): [(bone name, vertex indices)]."""
     skinning = body_armature(body)
     if skinning is None:
         raise ValueError(f"'{body.name}' has no Armature modifier: the fast guard's parts follow its bones")
@@ -49,6 +50,8 @@ def parts(garment, body, shared=body_parts.SHARED):
     parents = {b.name: (b.parent.name if b.parent else None) for b in bones if b.use_deform}
     names = [g.name for g in body.vertex_groups]
     found = body_parts.part_points(scene_data.group_weights(body, names), names, parents, shared)
+    if not covered_only:
+        return found
     to_body = np.array(body.matrix_world.inverted() @ garment.matrix_world)
     cloth = scene_data.vertex_positions(garment.data) @ to_body[:3, :3].T + to_body[:3, 3]
     kept = body_parts.covered(found, scene_data.vertex_positions(body.data), cloth)
