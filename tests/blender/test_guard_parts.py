@@ -73,6 +73,21 @@ def test_by_default_the_fast_guard_plays_and_moves_out_what_is_inside_the_posed_
     assert np.abs(_positions(garment) - before).max() < 1e-7
 
 
+def test_a_copy_of_the_garment_keeps_its_guard_when_the_original_loses_its_own(dressed):
+    garment, body = dressed
+    _turn_spine(garment)
+    body_guard.add_body_guard(garment, body, 0.003)
+    guarded = _positions(garment)
+    copy = garment.copy()  # as Duplicate does: the same node group, the same helpers
+    copy.data = garment.data.copy()
+    bpy.context.scene.collection.objects.link(copy)
+    body_guard.remove_body_guard(garment)
+    assert parts.helpers_of(garment) and copy.modifiers[parts.MODIFIER].node_group is not None
+    np.testing.assert_allclose(_positions(copy), guarded, atol=1e-6)
+    body_guard.remove_body_guard(copy)  # the last user: all of it goes
+    assert not parts.helpers_of(garment) and not [t for t in bpy.data.node_groups if t.get(parts.OWNER)]
+
+
 def test_regions_only_limits_the_fast_guard_too(dressed):
     garment, body = dressed
     # The sphere moved onto the edge of the joints' regions, so that it takes in both kinds.

@@ -257,10 +257,19 @@ def add_parts_guard(garment, body, offset=0.003, vertex_group="", kept=None):
 
 
 def remove_parts_guard(garment):
-    """The fast guard off ``garment``: its modifier, node group and helpers."""
+    """The fast guard off ``garment``: its modifier, and its node group with the helpers the
+    group names once no object's modifier uses that group (a copy of the garment made with the
+    guard shares them)."""
     modifier = garment.modifiers.get(MODIFIER)
+    trees = {t for t in bpy.data.node_groups if t.get(OWNER) == garment}
     if modifier is not None:
+        if modifier.node_group is not None and modifier.node_group.get(OWNER) is not None:
+            trees.add(modifier.node_group)
         garment.modifiers.remove(modifier)
-    for tree in [t for t in bpy.data.node_groups if t.get(OWNER) == garment]:
+    for tree in trees:
+        if tree.users:
+            continue
+        owner = tree.get(OWNER)
         bpy.data.node_groups.remove(tree)
-    remove_helpers(garment)
+        if owner is not None and not any(t.get(OWNER) == owner for t in bpy.data.node_groups):
+            remove_helpers(owner)
