@@ -73,8 +73,8 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
         where = " in the joints' regions" if self.regions_only else ""
         if "FAST" in (self.viewport, self.render) and parts.MODIFIER not in garment.modifiers:
             self.report({"WARNING"}, f"{garment.name!r} kept outside {body.name!r}{where} by the exact guard only: "
-                                     f"the fast guard needs a body skinned by an Armature modifier, under the "
-                                     f"garment")
+                                     "the fast guard needs a body skinned by an Armature modifier and dressed in "
+                                     "the garment")
             return {"FINISHED"}
         viewport, render = (dict((k, n) for k, n, _ in WAY_ITEMS)[w] for w in (self.viewport, self.render))
         self.report({"INFO"}, f"{garment.name!r} kept {self.offset * 1000:.1f} mm outside {body.name!r}{where}: "
