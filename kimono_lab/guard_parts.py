@@ -107,12 +107,20 @@ def _self_transform(nodes):
     return info.outputs["Transform"]
 
 
+def _part_geometry(nodes, helper):
+    """The part's posed skin, in the garment's space."""
+    info = nodes.new("GeometryNodeObjectInfo")
+    info.transform_space = "RELATIVE"
+    info.inputs["Object"].default_value = helper
+    return info.outputs["Geometry"]
+
+
 def _searches(nodes, body, helpers, surface, rigid):
     """Per part, (name, function of ``x`` giving ``parts.nearest_vertex``'s three fields, the
     part's posed skin or None): ``parts.push_out``'s searches."""
     if not rigid:
         search = _nearest_surface if surface else parts.nearest_vertex
-        geometry = [(name, parts.part_geometry(nodes, helper)) for name, helper in helpers]
+        geometry = [(name, _part_geometry(nodes, helper)) for name, helper in helpers]
         return [(name, lambda x, part=part: search(nodes, part, x), part) for name, part in geometry]
     posed = nodes.new("GeometryNodeObjectInfo")
     posed.transform_space = "RELATIVE"
@@ -148,10 +156,13 @@ def guard_tree(garment, body, helpers, surface=False, rigid=False, boxed=False, 
     bounding box, ``passes`` times."""
     tree = parts.node_tree(garment, f"{MODIFIER} {garment.name}", TREE_TAG)
     nodes = tree.nodes
-    searches = _searches(nodes, body, helpers, surface, rigid)
-    if not boxed:
-        searches = [(name, search, None) for name, search, _part in searches]
-    return parts.push_out(tree, searches, passes,
+
+    def step(search, part):
+        return lambda nodes, geometry, offset, selection: parts.push(nodes, geometry, offset, search, part, selection)
+
+    steps = [(name, step(search, part if boxed else None))
+             for name, search, part in _searches(nodes, body, helpers, surface, rigid)]
+    return parts.push_out(tree, steps, passes,
                           lambda name: node_groups.named_attribute(nodes, "BOOLEAN", candidates_attribute(name)))
 
 

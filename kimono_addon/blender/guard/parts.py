@@ -112,14 +112,6 @@ def remove_helpers(garment):
             bpy.data.meshes.remove(mesh)
 
 
-def part_geometry(nodes, helper):
-    """The part's posed skin, in the garment's space."""
-    info = nodes.new("GeometryNodeObjectInfo")
-    info.transform_space = "RELATIVE"
-    info.inputs["Object"].default_value = helper
-    return info.outputs["Geometry"]
-
-
 def nearest_vertex(nodes, part, x):
     """``x``'s signed distance from the tangent plane of the part's nearest vertex (below 0:
     behind it), that vertex's normal, and whether the plane answers for ``x`` (``fits``)."""
@@ -171,15 +163,66 @@ def in_box(nodes, part):
     return node_groups.compare(nodes, least, "GREATER_EQUAL", 0.0)
 
 
-def push_out(tree, searches, passes=PASSES, selection=None):
-    """Fill ``tree`` (emptied but for the searches' nodes; inputs Geometry and Offset): per
-    search of ``searches`` (name, function of ``x`` giving ``nearest_vertex``'s three fields,
-    the part's posed geometry or None), the
-    vertices its part can move (near its posed bounding box; and where ``selection(name)``
-    is true, when given) behind the plane that answers for them move out along its normal
-    to ``Offset`` in front of it. All of them ``passes`` times, one after the other; a pass
-    after the first searches only the vertices the passes before it moved: the others are
-    where they were, and each part would find them outside again."""
+def push(nodes, geometry, offset, search, part=None, selection=None):
+    """One part's push on ``geometry``: the vertices its part can move (near the posed part's
+    bounding box when ``part`` is given, and where ``selection`` is true) that are behind the
+    plane ``search(x)`` finds (``nearest_vertex``'s three fields) and that answers for them
+    move out along its normal to ``offset`` in front of it. The geometry out."""
+    link = nodes.id_data.links.new
+    distance, normal, answers = search(nodes.new("GeometryNodeInputPosition").outputs[0])
+    inside = node_groups.boolean(nodes, "AND", node_groups.compare(nodes, distance, "LESS_THAN", 0.0), answers)
+    scaled = node_groups.vector_math(nodes, "SCALE", normal, None)
+    link(node_groups.math(nodes, "SUBTRACT", offset, distance), scaled.node.inputs["Scale"])
+    moved = nodes.new("GeometryNodeSetPosition")
+    link(geometry, moved.inputs["Geometry"])
+    # Set Position evaluates its offset only where selected: only those vertices are searched.
+    chosen = [field for field in ((None if part is None else in_box(nodes, part)), selection) if field is not None]
+    if chosen:
+        link(chosen[0] if len(chosen) == 1 else node_groups.boolean(nodes, "AND", *chosen), moved.inputs["Selection"])
+    link(node_groups.switch(nodes, "VECTOR", inside, scaled, (0.0, 0.0, 0.0)), moved.inputs["Offset"])
+    return moved.outputs[0]
+
+
+PART_TREE = "KimonoBodyGuardPart"  # one part's push, a node group every garment's guard shares
+PART_TAG, PART_VERSION = "kimono_guard_part", 1
+PART_INPUTS = [("Geometry", "NodeSocketGeometry"), ("Part", "NodeSocketObject"), ("Offset", "NodeSocketFloat"),
+               ("Selection", "NodeSocketBool")]
+
+
+def _build_part(tree):
+    nodes = tree.nodes
+    group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    tree.interface.items_tree["Selection"].default_value = True
+    part = node_groups.object_geometry(nodes, group_in.outputs["Part"])
+    pushed = push(nodes, group_in.outputs["Geometry"], group_in.outputs["Offset"],
+                  lambda x: nearest_vertex(nodes, part, x), part, group_in.outputs["Selection"])
+    tree.links.new(pushed, group_out.inputs[0])
+
+
+def part_step(helper):
+    """``push_out``'s step for the part held by ``helper``: a node of the shared group
+    ``PART_TREE``, the helper its Part."""
+    def step(nodes, geometry, offset, selection):
+        node = nodes.new("GeometryNodeGroup")
+        node.node_tree = node_groups.tagged_tree(PART_TREE, PART_TAG, PART_VERSION, PART_INPUTS, _build_part)
+        link = nodes.id_data.links.new
+        link(geometry, node.inputs["Geometry"])
+        node.inputs["Part"].default_value = helper
+        link(offset, node.inputs["Offset"])
+        if selection is not None:
+            link(selection, node.inputs["Selection"])
+        return node.outputs[0]
+
+    return step
+
+
+def push_out(tree, steps, passes=PASSES, selection=None):
+    """Fill ``tree`` (emptied but for the steps' own nodes; inputs Geometry and Offset): the
+    ``steps`` (name, ``step(nodes, geometry, offset, selection)`` giving the geometry pushed out
+    of that part: ``part_step``, or ``push`` with a search of one's own), one after the other,
+    each limited to ``selection(name)`` when given. All of them ``passes`` times; a pass after
+    the first searches only the vertices the passes before it moved: the others are where they
+    were, and each part would find them outside again."""
     nodes, link = tree.nodes, tree.links.new
     group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
     geometry = group_in.outputs["Geometry"]
@@ -189,28 +232,15 @@ def push_out(tree, searches, passes=PASSES, selection=None):
 
     if passes > 1:
         geometry = node_groups.store_attribute(nodes, geometry, "FLOAT_VECTOR", START, position())
-    for step, (name, search, part) in enumerate(list(searches) * passes):
-        distance, normal, answers = search(position())
-        inside = node_groups.boolean(nodes, "AND", node_groups.compare(nodes, distance, "LESS_THAN", 0.0), answers)
-        scaled = node_groups.vector_math(nodes, "SCALE", normal, None)
-        link(node_groups.math(nodes, "SUBTRACT", group_in.outputs["Offset"], distance), scaled.node.inputs["Scale"])
-        moved = nodes.new("GeometryNodeSetPosition")
-        link(geometry, moved.inputs["Geometry"])
-        # Set Position evaluates its offset only where selected: only those vertices are searched.
-        chosen = [] if part is None else [in_box(nodes, part)]
-        if selection is not None:
-            chosen.append(selection(name))
-        if step >= len(searches):
-            gone = node_groups.vector_math(nodes, "DISTANCE", position(),
-                                           node_groups.named_attribute(nodes, "FLOAT_VECTOR", START), output=1)
-            chosen.append(node_groups.compare(nodes, gone, "GREATER_THAN", 0.0))
-        if chosen:
-            both = chosen[0]
-            for more in chosen[1:]:
-                both = node_groups.boolean(nodes, "AND", both, more)
-            link(both, moved.inputs["Selection"])
-        link(node_groups.switch(nodes, "VECTOR", inside, scaled, (0.0, 0.0, 0.0)), moved.inputs["Offset"])
-        geometry = moved.outputs[0]
+        gone = node_groups.vector_math(nodes, "DISTANCE", position(),
+                                       node_groups.named_attribute(nodes, "FLOAT_VECTOR", START), output=1)
+        moved = node_groups.compare(nodes, gone, "GREATER_THAN", 0.0)
+    for index, (name, step) in enumerate(list(steps) * passes):
+        chosen = [] if selection is None else [selection(name)]
+        if index >= len(steps):
+            chosen.append(moved)
+        both = chosen[0] if len(chosen) == 1 else (node_groups.boolean(nodes, "AND", *chosen) if chosen else None)
+        geometry = step(nodes, geometry, group_in.outputs["Offset"], both)
     if passes > 1:
         geometry = node_groups.remove_attribute(nodes, geometry, START)
     link(geometry, group_out.inputs[0])
@@ -240,14 +270,12 @@ def add_parts_guard(garment, body, offset=0.003, vertex_group="", kept=None):
         kept = parts(garment, body)
     helpers = make_helpers(garment, body, kept)
     tree = node_tree(garment)
-    nodes = tree.nodes
-    searches = [(name, lambda x, part=part: nearest_vertex(nodes, part, x), part)
-                for name, part in ((name, part_geometry(nodes, helper)) for name, helper in helpers)]
     guarded = None
     if vertex_group:  # one field for every part
-        guarded = node_groups.compare(nodes, node_groups.named_attribute(nodes, "FLOAT", vertex_group),
+        guarded = node_groups.compare(tree.nodes, node_groups.named_attribute(tree.nodes, "FLOAT", vertex_group),
                                       "GREATER_THAN", 0.0)
-    push_out(tree, searches, PASSES, None if guarded is None else (lambda _name: guarded))
+    push_out(tree, [(name, part_step(helper)) for name, helper in helpers], PASSES,
+             None if guarded is None else (lambda _name: guarded))
     modifier = garment.modifiers.get(MODIFIER) or garment.modifiers.new(MODIFIER, "NODES")
     modifier.node_group = tree
     modifier.show_viewport = modifier.show_render = True
