@@ -88,6 +88,24 @@ def test_a_copy_of_the_garment_keeps_its_guard_when_the_original_loses_its_own(d
     assert not parts.helpers_of(garment) and not [t for t in bpy.data.node_groups if t.get(parts.OWNER)]
 
 
+def test_the_helpers_leave_the_body_and_its_shape_keys_as_they_were(dressed):
+    garment, body = dressed
+    body.shape_key_add(name="Basis")
+    key = body.shape_key_add(name="Breathe")
+    key.value = 0.5
+    before = scene_data.vertex_positions(body.data)
+    body_guard.add_body_guard(garment, body, 0.003)
+    helpers = parts.helpers_of(garment)
+    assert helpers and all(h.data.shape_keys is None and h.data is not body.data for h in helpers)
+    assert [k.name for k in body.data.shape_keys.key_blocks] == ["Basis", "Breathe"] and key.value == 0.5
+    np.testing.assert_array_equal(scene_data.vertex_positions(body.data), before)
+    # The helper's vertices are the part's skin: as many as the part holds, at the body's rest.
+    (name, indices), = parts.parts(garment, body)
+    assert len(helpers[0].data.vertices) == len(indices)
+    np.testing.assert_allclose(np.sort(scene_data.vertex_positions(helpers[0].data), axis=0),
+                               np.sort(before[indices], axis=0))
+
+
 def test_regions_only_limits_the_fast_guard_too(dressed):
     garment, body = dressed
     # The sphere moved onto the edge of the joints' regions, so that it takes in both kinds.

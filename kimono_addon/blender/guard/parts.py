@@ -71,8 +71,9 @@ def make_helpers(garment, body, kept):
     for name, indices in kept:
         mesh = body.data.copy()
         mesh.name = f"{body.name} Part {name}"
-        if mesh.shape_keys is not None:  # the part is posed by the bones alone
-            mesh.shape_keys.user_clear()
+        helper = bpy.data.objects.new(mesh.name, mesh)
+        if mesh.shape_keys is not None:  # the part is posed by the bones alone, from the basis
+            helper.shape_key_clear()
         drop = np.ones(len(mesh.vertices), dtype=bool)
         drop[indices] = False
         editable = bmesh.new()
@@ -81,7 +82,6 @@ def make_helpers(garment, body, kept):
         bmesh.ops.delete(editable, geom=[editable.verts[i] for i in np.flatnonzero(drop).tolist()], context="VERTS")
         editable.to_mesh(mesh)
         editable.free()
-        helper = bpy.data.objects.new(mesh.name, mesh)
         for collection in body.users_collection:
             collection.objects.link(helper)
         helper.hide_viewport = helper.hide_render = helper.hide_select = True
