@@ -16,6 +16,7 @@ PARENT_SHARE = 0.2  # skin its parent weighs at least this much is shared with t
 MIN_POINTS = 20
 SHARED = 0.19  # the guard's default: a bone sharing more of its skin than this is in its parent's part
 REACH, SHARE = 0.05, 0.2  # a part is covered when this share of its skin is within REACH metres of the garment
+PAIRS = 1 << 20  # point pairs compared at once by near_any (about 50 MB of work arrays)
 
 
 def part_points(weights, names, parents, shared=SHARED):
@@ -79,14 +80,22 @@ def near_any(points, others, reach, chunk=4096):
             rows = np.flatnonzero(ok)
             keys = code(cell[rows])
             start, end = np.searchsorted(codes, keys, "left"), np.searchsorted(codes, keys, "right")
-            counts = end - start
-            if counts.sum() == 0:
-                continue
-            pair_rows = np.repeat(rows, counts)
-            first = np.repeat(start - np.cumsum(counts) + counts, counts)
-            pair_cols = np.arange(counts.sum()) + first
-            close = np.einsum("ij,ij->i", *(2 * [block[pair_rows] - others[pair_cols]])) <= reach * reach
-            found[pair_rows[close]] = True
+            # In pieces of at most PAIRS point pairs, so that dense cells cannot exhaust memory.
+            total = np.cumsum(end - start)
+            piece_start = 0
+            while piece_start < len(rows):
+                below = total[piece_start - 1] if piece_start else 0
+                piece_end = max(piece_start + 1, int(np.searchsorted(total, below + PAIRS, "right")))
+                piece = slice(piece_start, piece_end)
+                counts = end[piece] - start[piece]
+                piece_start = piece_end
+                if counts.sum() == 0:
+                    continue
+                pair_rows = np.repeat(rows[piece], counts)
+                first = np.repeat(start[piece] - np.cumsum(counts) + counts, counts)
+                pair_cols = np.arange(counts.sum()) + first
+                close = np.einsum("ij,ij->i", *(2 * [block[pair_rows] - others[pair_cols]])) <= reach * reach
+                found[pair_rows[close]] = True
         near[begin:begin + chunk] = found
     return near
 

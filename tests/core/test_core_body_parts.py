@@ -16,6 +16,16 @@ def test_the_grid_search_agrees_with_every_pair_compared(points, others, reach, 
                                   body_parts.near_any_reference(a, b, reach))
 
 
+def test_a_dense_cell_is_compared_in_pieces_with_the_same_answer(monkeypatch):
+    rng = np.random.default_rng(1)
+    others = rng.uniform(0.0, 0.01, (3000, 3))  # all in one cell
+    points = rng.uniform(-0.02, 0.03, (500, 3))
+    expected = body_parts.near_any_reference(points, others, 0.005)
+    monkeypatch.setattr(body_parts, "PAIRS", 1000)  # a point's pairs alone are more than a piece
+    np.testing.assert_array_equal(body_parts.near_any(points, others, 0.005), expected)
+    assert expected.any() and not expected.all()
+
+
 def test_a_point_on_the_reach_or_in_the_next_cell_but_one_is_found_and_one_beyond_is_not():
     others = np.array([[0.0, 0.0, 0.0]])
     points = np.array([[0.1, 0.0, 0.0], [0.0999, 0.0, 0.0], [0.1001, 0.0, 0.0], [0.0, -0.07, -0.07]])
