@@ -26,6 +26,7 @@ import sys
 
 import bpy
 
+from .guard import body_guard
 from .pipeline import PipelineError
 from .pipeline import bake as bake_step
 from .pipeline import build as build_step
@@ -104,9 +105,7 @@ def cmd_build(args):
                      bvh_scale=args.bvh_scale, overwrite=args.overwrite, auto_regions=args.auto_regions,
                      auto_thresholds=args.auto_thresholds, auto_powers=args.auto_powers, body_guard=args.body_guard,
                      body_guard_regions_only=args.body_guard_regions_only,
-                     body_guard_ways=(None if args.body_guard_viewport is None and args.body_guard_render is None else
-                                      ((args.body_guard_viewport or "fast").upper(),
-                                       (args.body_guard_render or "exact").upper())))
+                     body_guard_viewport=args.body_guard_viewport, body_guard_render=args.body_guard_render)
 
 
 def cmd_evaluate(args):
@@ -258,11 +257,13 @@ def parser(prog="kimono"):
     build.add_argument("--body-guard-regions-only", action="store_true",
                        help="with --body-guard: guard the joints' regions only, leaving the rest (the skirt) to the "
                             "skinning (see docs/fidelity.md)")
-    build.add_argument("--body-guard-viewport", choices=("fast", "exact", "off"),
-                       help="with --body-guard: the guard evaluated in the viewport and in playback (default fast: "
-                            "the body searched part by part)")
-    build.add_argument("--body-guard-render", choices=("fast", "exact", "off"),
-                       help="with --body-guard: the guard applied in renders, also on a farm (default exact)")
+    ways = [way.lower() for way in body_guard.WAYS]
+    build.add_argument("--body-guard-viewport", choices=ways,
+                       help="with --body-guard: the guard evaluated in the viewport and in playback "
+                            f"(default {body_guard.VIEWPORT.lower()}; fast: the body searched part by part)")
+    build.add_argument("--body-guard-render", choices=ways,
+                       help=f"with --body-guard: the guard applied in renders, also on a farm (default "
+                            f"{body_guard.RENDER.lower()})")
     build.set_defaults(handler=cmd_build)
 
     evaluate = commands.add_parser("evaluate", help="write per-frame rotations, distances, ratios and key values (JSON lines)")

@@ -58,9 +58,12 @@ def load_garment(garment, manifest_path, armature_path=""):
     return found
 
 
-def add_body_guard(garment, body_name, regions_only=False, viewport=body_guard.VIEWPORT, render=body_guard.RENDER):
+def add_body_guard(garment, body_name, regions_only=False, viewport=None, render=None):
     """The body guard on ``garment`` against the object ``body_name``, as the tab's: ``viewport``
-    and ``render`` the ways (``"FAST"``, ``"EXACT"``, ``"OFF"``) evaluated there."""
+    and ``render`` the ways (``"fast"``, ``"exact"``, ``"off"``, either case; None: the tab's
+    default) evaluated there."""
+    viewport = (viewport or body_guard.VIEWPORT).upper()
+    render = (render or body_guard.RENDER).upper()
     body = bpy.data.objects.get(body_name)
     if body is None:
         meshes = sorted(o.name for o in bpy.data.objects if o.type == "MESH" and o != garment)
@@ -87,13 +90,13 @@ def frame_range_from_action(scene, armature):
 
 def build(garment, manifest, armature, out, armature_object=None, bvh_scale=1.0, overwrite=False,
           auto_regions=False, auto_thresholds=False, auto_powers=False, body_guard=None, body_guard_regions_only=False,
-          body_guard_ways=None):
+          body_guard_viewport=None, body_guard_render=None):
     """A new scene with the armature and the garment, the manifest's targets imported (and the
-    automatic fits and the body guard, when asked; ``body_guard_ways`` its (viewport, render)
-    ways), saved to ``out``. The garment object."""
+    automatic fits and the body guard, when asked; ``body_guard_viewport`` and
+    ``body_guard_render`` its ways, None for the defaults), saved to ``out``. The garment object."""
     if body_guard_regions_only and not body_guard:
         raise PipelineError("--body-guard-regions-only needs --body-guard BODY")
-    if body_guard_ways is not None and not body_guard:
+    if (body_guard_viewport or body_guard_render) and not body_guard:
         raise PipelineError("--body-guard-viewport and --body-guard-render need --body-guard BODY")
     check_writable(out, overwrite)
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
@@ -114,7 +117,7 @@ def build(garment, manifest, armature, out, armature_object=None, bvh_scale=1.0,
     if auto_powers:
         print("automatic powers: " + choose.describe(choose.choose_powers(mesh)))
     if body_guard:
-        add_body_guard(mesh, body_guard, body_guard_regions_only, *(body_guard_ways or ()))
+        add_body_guard(mesh, body_guard, body_guard_regions_only, body_guard_viewport, body_guard_render)
     frame_range_from_action(bpy.context.scene, rig)
     save_blend(out)
     print(f"wrote {out}: garment {mesh.name!r} with {len(mesh.kimono.targets)} targets, "
