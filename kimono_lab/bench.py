@@ -317,11 +317,11 @@ def measure(config):
         # The handler runs on every driven garment, hidden or not: drive only while it is measured.
         garment.kimono.enabled = label == "handler" or label in GUARDS
         if guard is not None:
-            exact = GUARDS.get(label, (False, True, True))
-            body_guard.switch_body_guard(garment, body, label in GUARDS and exact != FAST,
-                                         *(exact if exact != FAST else (False, True, True)))
-            if exact == FAST:
-                body_guard.set_ways(garment, FAST)
+            setting = GUARDS.get(label)
+            if setting == FAST:
+                body_guard.set_ways(garment, FAST)  # the exact guard off in the viewport
+            else:
+                body_guard.switch_body_guard(garment, body, setting is not None, *(setting or (False, True, True)))
             body.hide_viewport = label not in GUARDS and label != "baked_body"
         writing["mode"] = label if label.startswith("write_") else None
         bpy.context.view_layer.update()

@@ -210,10 +210,8 @@ def _in_space_of(positions, obj, other):
 def _searching(garment, body):
     """While binding: a modifier at the end of the garment's stack that stores, per vertex, the
     index of the nearest vertex of ``body`` (``NEAREST``); the garment's other guard modifiers off."""
-    tree = bpy.data.node_groups.new("KimonoBodyGuardNearest", "GeometryNodeTree")
-    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-    tree.interface.new_socket("Body", in_out="INPUT", socket_type="NodeSocketObject")
-    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    tree = node_groups.new_tree("KimonoBodyGuardNearest", [("Geometry", "NodeSocketGeometry"),
+                                                           ("Body", "NodeSocketObject")])
     nodes, link = tree.nodes, tree.links.new
     group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
     nearest = nodes.new("GeometryNodeSampleNearest")

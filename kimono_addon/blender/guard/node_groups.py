@@ -6,16 +6,22 @@ nodes are rebuilt when a file holds an older version of them.
 import bpy
 
 
+def new_tree(name, inputs):
+    """A new geometry node group ``name`` with the ``inputs`` sockets (name, socket type) and a
+    Geometry output."""
+    tree = bpy.data.node_groups.new(name, "GeometryNodeTree")
+    for socket_name, socket_type in inputs:
+        tree.interface.new_socket(socket_name, in_out="INPUT", socket_type=socket_type)
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    return tree
+
+
 def tagged_tree(name, tag, version, inputs, build):
-    """The geometry node group tagged ``tag``: made with the ``inputs`` sockets (name, socket
-    type) and a Geometry output when missing, its nodes built by ``build(tree)`` unless it
-    already holds ``version`` of them."""
+    """The geometry node group tagged ``tag``: made by ``new_tree`` when missing, its nodes
+    built by ``build(tree)`` unless it already holds ``version`` of them."""
     tree = next((t for t in bpy.data.node_groups if t.get(tag) is not None), None)
     if tree is None:
-        tree = bpy.data.node_groups.new(name, "GeometryNodeTree")
-        for socket_name, socket_type in inputs:
-            tree.interface.new_socket(socket_name, in_out="INPUT", socket_type=socket_type)
-        tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+        tree = new_tree(name, inputs)
     if tree.get(tag) != version:
         tree.nodes.clear()
         build(tree)
@@ -68,6 +74,17 @@ def boolean(nodes, operation, a, b):
     node = nodes.new("FunctionNodeBooleanMath")
     node.operation = operation
     return set_inputs(node, a, b).outputs[0]
+
+
+def all_of(nodes, fields):
+    """The boolean fields among ``fields`` (None left out) joined by AND; None when there are none."""
+    fields = [field for field in fields if field is not None]
+    if not fields:
+        return None
+    joined = fields[0]
+    for field in fields[1:]:
+        joined = boolean(nodes, "AND", joined, field)
+    return joined
 
 
 def switch(nodes, kind, condition, if_true, if_false):

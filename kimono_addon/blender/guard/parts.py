@@ -7,7 +7,7 @@ garment covers are kept. Each part is a hidden helper object holding that skin a
 body's Armature modifier, so that it is posed as the body is. A geometry nodes modifier after the
 garment's skinning takes, per part and for the garment vertices near the posed part's bounding
 box, the part's nearest vertex, and moves a vertex behind that vertex's tangent plane out along
-its normal to ``Offset`` in front of it, where the plane answers for it (``_fits``). All the
+its normal to ``Offset`` in front of it, where the plane answers for it (``fits``). All the
 parts twice: a vertex pushed out of one part into the next comes out on the second pass.
 
 It is an approximation: on extreme poses a few vertices stay inside, and a few are pushed that
@@ -176,9 +176,9 @@ def push(nodes, geometry, offset, search, part=None, selection=None):
     moved = nodes.new("GeometryNodeSetPosition")
     link(geometry, moved.inputs["Geometry"])
     # Set Position evaluates its offset only where selected: only those vertices are searched.
-    chosen = [field for field in ((None if part is None else in_box(nodes, part)), selection) if field is not None]
-    if chosen:
-        link(chosen[0] if len(chosen) == 1 else node_groups.boolean(nodes, "AND", *chosen), moved.inputs["Selection"])
+    chosen = node_groups.all_of(nodes, (None if part is None else in_box(nodes, part), selection))
+    if chosen is not None:
+        link(chosen, moved.inputs["Selection"])
     link(node_groups.switch(nodes, "VECTOR", inside, scaled, (0.0, 0.0, 0.0)), moved.inputs["Offset"])
     return moved.outputs[0]
 
@@ -236,11 +236,9 @@ def push_out(tree, steps, passes=PASSES, selection=None):
                                        node_groups.named_attribute(nodes, "FLOAT_VECTOR", START), output=1)
         moved = node_groups.compare(nodes, gone, "GREATER_THAN", 0.0)
     for index, (name, step) in enumerate(list(steps) * passes):
-        chosen = [] if selection is None else [selection(name)]
-        if index >= len(steps):
-            chosen.append(moved)
-        both = chosen[0] if len(chosen) == 1 else (node_groups.boolean(nodes, "AND", *chosen) if chosen else None)
-        geometry = step(nodes, geometry, group_in.outputs["Offset"], both)
+        chosen = node_groups.all_of(nodes, (None if selection is None else selection(name),
+                                            moved if index >= len(steps) else None))
+        geometry = step(nodes, geometry, group_in.outputs["Offset"], chosen)
     if passes > 1:
         geometry = node_groups.remove_attribute(nodes, geometry, START)
     link(geometry, group_out.inputs[0])
@@ -252,10 +250,8 @@ def node_tree(garment, name=None, tag=OWNER):
     the garment; inputs Geometry and Offset), emptied: its nodes name the garment's helpers."""
     tree = next((t for t in bpy.data.node_groups if t.get(tag) == garment), None)
     if tree is None:
-        tree = bpy.data.node_groups.new(name or f"{TREE} {garment.name}", "GeometryNodeTree")
-        tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-        tree.interface.new_socket("Offset", in_out="INPUT", socket_type="NodeSocketFloat")
-        tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+        tree = node_groups.new_tree(name or f"{TREE} {garment.name}",
+                                    [("Geometry", "NodeSocketGeometry"), ("Offset", "NodeSocketFloat")])
         tree[tag] = garment
     tree.nodes.clear()
     return tree
