@@ -27,7 +27,7 @@ import sys
 import bpy
 
 from .guard import body_guard
-from .pipeline import PipelineError
+from .pipeline import PipelineError, errors
 from .pipeline import bake as bake_step
 from .pipeline import build as build_step
 from .pipeline import evaluate as evaluate_step
@@ -49,11 +49,27 @@ def main(argv, prog="kimono"):
         scene_step.ensure_registered()
         return args.handler(args) or 0
     except PipelineError as error:
-        print(f"{prog}: error: {error}", file=sys.stderr)
-        return 2
+        return _refused(prog, error)
+    except OSError as error:  # a file the input names that cannot be read or written
+        return _refused(prog, errors.os_error_line(error))
+    except UnicodeError as error:  # a name that is not valid text (a lone surrogate)
+        return _refused(prog, f"a name or path is not valid text ({error.reason})")
+    except RecursionError:
+        return _refused(prog, "an input is nested too deeply to read")
+    except RuntimeError as error:
+        if not errors.is_blender_report(error):
+            raise
+        return _refused(prog, errors.blender_report(error))
     except (KeyboardInterrupt, render_step.Interrupted):
         print(f"{prog}: stopped", file=sys.stderr)
         return 130
+
+
+def _refused(prog, message):
+    # One line whatever the message holds: a bad input is one line on stderr and exit status 2.
+    line = " ".join(str(message).split())
+    print(f"{prog}: error: {line}", file=sys.stderr)
+    return 2
 
 
 def own_arguments(argv):
@@ -173,14 +189,18 @@ def cmd_simulate(args):
         request["frames"] = scene_step.frame_range(args.pose_frames, bpy.context.scene)
     if not args.margin >= 0.0:
         raise PipelineError(f"--margin must be 0 or more metres, not {args.margin:g}")
-    scene_step.check_writable(args.out, args.overwrite or os.path.abspath(args.out) == os.path.abspath(args.blend))
+    in_place = os.path.abspath(args.out) == os.path.abspath(args.blend)
+    if in_place and not args.overwrite:
+        raise PipelineError(f"--out {args.out} is the input scene: pass --overwrite to add the examples to it in place "
+                            "(as a rerun that goes on after Ctrl-C does), or give another --out")
+    scene_step.check_writable(args.out, args.overwrite)
     try:
         made = examples_step.simulate_examples(garment, args.joint, request, args.body, args.pin, args.quality,
                                                args.redo, args.out, args.from_nearest,
                                                None if args.whole_garment else args.margin)
     except KeyboardInterrupt:
-        print(f"stopped: the examples made so far are in {args.out}; run the same command on it to go on",
-              file=sys.stderr)
+        print(f"stopped: the examples made so far are in {args.out}; to go on, run the same command on it: "
+              f"simulate {args.out} ... --out {args.out} --overwrite", file=sys.stderr)
         return 130
     if not made:
         examples_step.save(args.out)
@@ -308,7 +328,8 @@ def parser(prog="kimono"):
     simulate.add_argument("--whole-garment", action="store_true",
                           help="simulate the whole garment as cloth, not the joint's region and --margin")
     simulate.add_argument("--out", required=True, help="the .blend to write (saved after every example)")
-    simulate.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    simulate.add_argument("--overwrite", action="store_true",
+                          help="replace an existing --out file; with --out the input scene itself, add to it in place")
     simulate.set_defaults(handler=cmd_simulate)
 
     export_db = commands.add_parser("export-database", help="write a garment's examples as a delivery (manifest + OBJ)")
@@ -317,7 +338,9 @@ def parser(prog="kimono"):
     export_db.add_argument("--out", required=True, help="a new or empty folder for manifest.json and targets/")
     export_db.add_argument("--space", choices=["posed", "rest"], default="posed",
                            help="shapes as the garment hangs at each pose (default) or in rest space")
-    export_db.add_argument("--overwrite", action="store_true", help="replace what the folder holds")
+    export_db.add_argument("--overwrite", action="store_true",
+                           help="replace the delivery's own files in a folder that has them (manifest.json and the "
+                                "files it names in targets/ and regions/); nothing else in the folder is touched")
     export_db.set_defaults(handler=cmd_export_database)
 
     bake = commands.add_parser("bake", help="keyframe the ratios so the file plays without the add-on")

@@ -5,7 +5,8 @@ from contextlib import contextmanager
 
 import bpy
 
-from .errors import PipelineError
+from ...core import paths
+from .errors import PipelineError, blender_report
 
 
 def ensure_registered():
@@ -23,7 +24,10 @@ def open_blend(path):
     if path:
         if not os.path.isfile(path):
             raise PipelineError(f"{path}: no such .blend file")
-        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(path))
+        try:
+            bpy.ops.wm.open_mainfile(filepath=os.path.abspath(path))
+        except RuntimeError as error:  # empty, truncated or not a .blend: Blender's report, one line
+            raise PipelineError(f"{path}: cannot be opened as a .blend ({blender_report(error)})") from None
     elif not bpy.data.filepath:
         raise PipelineError("give a .blend file (or open one: blender --background SCENE.blend --python ...)")
 
@@ -65,9 +69,12 @@ MAX_FRAMES = 100_000  # about an hour at 24 fps: a range longer than any clip is
 
 
 def check_writable(path, overwrite):
-    """``path`` may be written: it is no folder, it exists only with ``overwrite``, and its folder
-    (made if missing) takes new files. Checked before any work, so nothing runs for an output
-    that would be refused at the end."""
+    """``path`` may be written: it is no folder and no link, its name fits the file system, it
+    exists only with ``overwrite``, and its folder (made if missing) takes new files. Checked
+    before any work, so nothing runs for an output that would be refused at the end."""
+    problem = paths.output_problem(path)
+    if problem:
+        raise PipelineError(problem)
     path = os.path.abspath(path)
     if os.path.isdir(path):
         raise PipelineError(f"{path} is a folder: give a file name")
