@@ -12,6 +12,10 @@ OBJ_SCALE_RANGE = (1e-6, 1e6)
 TWIST_WEIGHT_RANGE = (0.0, 100.0)  # distance swing_twist's weight of the twist
 POWER_RANGE = (0.05, 100.0)  # mode fitted's Shepard power, as the garment's setting allows it
 MAX_THRESHOLD = 1e6
+# Rendering on a farm (farm-prepare, assemble; docs/farm.md, "Limits").
+RESOLUTION_RANGE = (4, 16384)  # pixels a side: Blender's least; 16K, past any delivery, before memory runs out
+SAMPLES_RANGE = (1, 65536)  # samples per pixel: 64K is far past any production render; more is a typo
+FARM_FRAME_RANGE = (0, 1_048_574)  # the frame numbers a scene's range takes in Blender (it clamps others to them)
 
 
 def read_text(path, error, what="file"):
