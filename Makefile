@@ -19,7 +19,11 @@ export CHROMIUM
 DEMO_ARGS ?=
 BENCH_ARGS ?=
 
-.PHONY: venv test test-core test-blender lint extension demo bench profile accuracy clean web
+# A quick way in: only what the command line and the demo need, the newest LTS's venv.
+setup: $(VENV_DIR)/bpy-$(BPY)/.ready
+	@echo "ready: $(PY) scripts/kimono_cli.py --help, or make demo"
+
+.PHONY: setup venv test test-core test-blender lint extension demo bench profile accuracy clean web
 venv: $(foreach v,$(BLENDER_VERSIONS),$(VENV_DIR)/bpy-$(v)/.ready) $(VENV_DIR)/lint/.installed $(VENV_DIR)/farm/.installed \
 	web/node_modules/.installed $(CHROMIUM)
 

@@ -2,8 +2,14 @@
 
 The work, and the options (``--help``), are in ``kimono_lab/accuracy.py``.
 """
-from kimono_addon.blender import cli
-from kimono_lab import accuracy
+import os
+import sys
+
+# The checkout's packages, for any Python that has bpy: a Blender binary, a bpy wheel's venv.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from kimono_addon.blender import cli  # noqa: E402
+from kimono_lab import accuracy  # noqa: E402
 
 if __name__ == "__main__":
     cli.exit_process(accuracy.main())

@@ -3,7 +3,13 @@ skinning alone and Blender's cloth simulation, and the same kimono driven by mot
 
 The work, and the options (``--help``), are in ``kimono_lab/demo.py``.
 """
-from kimono_lab import demo
+import os
+import sys
+
+# The checkout's packages, for any Python that has bpy: a Blender binary, a bpy wheel's venv.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from kimono_lab import demo  # noqa: E402
 
 if __name__ == "__main__":
     demo.main()

@@ -3,8 +3,14 @@ posed body a test in the body's rest pose finds.
 
 The work, and the options (``--help``), are in ``kimono_lab/guard_unskin_check.py``.
 """
-from kimono_addon.blender import cli
-from kimono_lab import guard_unskin_check
+import os
+import sys
+
+# The checkout's packages, for any Python that has bpy: a Blender binary, a bpy wheel's venv.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from kimono_addon.blender import cli  # noqa: E402
+from kimono_lab import guard_unskin_check  # noqa: E402
 
 if __name__ == "__main__":
     cli.exit_process(guard_unskin_check.main())

@@ -7,12 +7,11 @@ Where the extension is installed, Blender's own ``blender -c kimono COMMAND ARGS
 code (``kimono_addon.blender.cli``) without this repository. Commands: build, evaluate, render,
 bake; ``--help`` lists their arguments.
 """
-import importlib.util
 import os
 import sys
 
-if importlib.util.find_spec("kimono_addon") is None:  # a Blender binary running this file from a checkout
-    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+# The checkout's packages, for any Python that has bpy: a Blender binary, a bpy wheel's venv.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from kimono_addon.blender import cli  # noqa: E402
 
