@@ -37,7 +37,7 @@ test("a schema of another kind or version is refused", () => {
   const schema = cases[0].schema;
   assert.throws(() => new KimonoDatabase({ ...schema, schema: "other" }), /not a kimono-database/);
   assert.throws(() => new KimonoDatabase({ ...schema, version: 2 }), /version 2/);
-  assert.throws(() => new KimonoDatabase({ ...schema, mode: "magic" }), /mode magic/);
+  assert.throws(() => new KimonoDatabase({ ...schema, mode: "magic" }), /mode: one of paper, smooth, fitted is needed, got "magic"/);
 });
 
 test("node names as three.js's GLTFLoader gives them", () => {
