@@ -1,4 +1,5 @@
-"""The command line: build a driven scene, evaluate, render and bake.
+"""The command line: build a driven scene, evaluate, render and bake, make and export examples,
+and get a scene onto a render farm.
 
 Registered with Blender as the extension's command line, so wherever the extension is
 installed:
@@ -6,19 +7,9 @@ installed:
     blender -c kimono COMMAND ARGS
 
 and with the bpy wheel (or ``blender --background --python``) through ``scripts/kimono_cli.py``,
-which calls ``main`` here. Bad input is one line on stderr and exit status 2.
-
-Commands:
-    build     garment + manifest + armature (BVH or .blend) -> a driven scene (.blend)
-    evaluate  per-frame joint rotations, distances, ratios and key values as JSON lines
-    render    PNG frames (and an MP4) with Cycles (CPU), Workbench or EEVEE
-    bake      keyframe the ratios so the .blend plays without the add-on
-    simulate  make a joint's examples with Blender's cloth at the poses asked for (-> a .blend)
-    export-database  a garment's joints and examples as manifest.json and one .obj.gz each
-    export-gltf   the garment, armature, body and motion as .glb, weights sampled, database in extras
-    check-farm    what a farm worker without the add-on would render differently (exit 1 if anything)
-    farm-prepare  a scene such a worker renders the same: motion followed, ratios baked, files packed
-    assemble      rendered frames -> an MP4 and a contact sheet
+which calls ``main`` here. Bad input is one line on stderr and exit status 2. ``--help`` lists
+the commands (from the parser itself, so the list cannot drift), ``COMMAND --help`` their
+options.
 """
 import argparse
 import os
@@ -246,14 +237,33 @@ def _scene_arguments(sub):
                      help="with --kinect orientations: the table's frame (at the scene's rate) whose twist counts as rest")
     sub.add_argument("--retarget-mode", choices=["bake", "live"], default="bake",
                      help="bake the retargeted motion to an action (default) or keep it live with constraints")
-    sub.add_argument("--frames", help="frame range A:B (default: the scene's)")
+    sub.add_argument("--frames", metavar="A:B[:STEP]", help="frames A to B, every STEP-th (default: the scene's range)")
     sub.add_argument("--overwrite", action="store_true", help="replace existing output files")
     sub.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to BVH clips (CMU clips: 0.056 for metres)")
 
 
+class _HelpWithDefaults(argparse.RawDescriptionHelpFormatter):
+    """Every option's help ends with its default, unless the help says it already or there is none."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if "default" in text or default in (None, False, [], argparse.SUPPRESS) or not action.option_strings:
+            return text
+        if isinstance(default, tuple) and len(default) == 2:  # a resolution
+            default = f"{default[0]}x{default[1]}"
+        elif isinstance(default, float):
+            default = f"{default:g}"
+        return f"{text} (default {default})" if text else f"default {default}"
+
+
 def parser(prog="kimono"):
-    top = argparse.ArgumentParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    commands = top.add_subparsers(dest="command", required=True)
+    top = argparse.ArgumentParser(prog=prog, description="Kimono shape keys: shape keys of a garment driven by the "
+                                  "pose of its armature, from the command line.", formatter_class=_HelpWithDefaults,
+                                  epilog="COMMAND --help lists a command's options. See docs/cli.md.")
+    commands = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add = commands.add_parser
+    commands.add_parser = lambda *a, **k: _add(*a, formatter_class=_HelpWithDefaults, **k)
 
     build = commands.add_parser("build", help="make a driven scene from a garment, a manifest and an armature")
     build.add_argument("--garment", required=True, help="garment OBJ (unskinned), or a mesh object in the --armature .blend")
@@ -296,8 +306,9 @@ def parser(prog="kimono"):
     render.add_argument("--out-dir", required=True, help="folder for the PNG frames")
     render.add_argument("--prefix", default="frame_", help="file name prefix of the frames")
     render.add_argument("--mp4", help="also write this MP4")
-    render.add_argument("--engine", choices=list(render_step.ENGINES), default="CYCLES")
-    render.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
+    render.add_argument("--engine", choices=list(render_step.ENGINES), default="CYCLES",
+                        help="the render engine: Cycles on the CPU, EEVEE or Workbench")
+    render.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT")
     render.add_argument("--samples", type=int, default=16, help="samples per pixel (Cycles, EEVEE)")
     render.add_argument("--skinning-only", action="store_true",
                         help="render with the targets and the body guard off, for comparison")
@@ -318,13 +329,13 @@ def parser(prog="kimono"):
     simulate.add_argument("--body", required=True, help="the body mesh the cloth collides with")
     simulate.add_argument("--pin", action="append", default=[], metavar="GROUP",
                           help="a vertex group held in place (collar, obi); repeat for more")
-    simulate.add_argument("--quality", choices=["draft", "final"], default="draft")
+    simulate.add_argument("--quality", choices=["draft", "final"], default="draft",
+                          help="draft (about 2.5x faster, for trying poses) or final (what a database ships)")
     simulate.add_argument("--redo", action="store_true", help="simulate again the poses that have an example already")
     simulate.add_argument("--from-nearest", action="store_true",
                           help="start each simulation from the joint's nearest example instead of the rest drape")
     simulate.add_argument("--margin", type=float, default=examples_step.MARGIN, metavar="METRES",
-                          help="the cloth is the joint's region and this much of the garment around it "
-                               f"(default {examples_step.MARGIN:g})")
+                          help="the cloth is the joint's region and this much of the garment around it")
     simulate.add_argument("--whole-garment", action="store_true",
                           help="simulate the whole garment as cloth, not the joint's region and --margin")
     simulate.add_argument("--out", required=True, help="the .blend to write (saved after every example)")
@@ -364,8 +375,9 @@ def parser(prog="kimono"):
     _scene_arguments(prepare)
     prepare.add_argument("--drive", choices=["bake", "drivers"], default="bake",
                          help="keyframe the ratios (default) or compile them into drivers")
-    prepare.add_argument("--engine", choices=list(render_step.ENGINES), default="CYCLES")
-    prepare.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
+    prepare.add_argument("--engine", choices=list(render_step.ENGINES), default="CYCLES",
+                         help="the render engine the workers use")
+    prepare.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT")
     prepare.add_argument("--samples", type=int, default=16, help="samples per pixel (Cycles, EEVEE)")
     prepare.add_argument("--out", required=True, help="the prepared .blend to write")
     prepare.set_defaults(handler=cmd_farm_prepare)
@@ -375,7 +387,7 @@ def parser(prog="kimono"):
     assemble.add_argument("--prefix", default="frame_", help="file name prefix of the frames")
     assemble.add_argument("--mp4", help="the MP4 to write")
     assemble.add_argument("--sheet", help="the contact sheet (PNG) to write")
-    assemble.add_argument("--fps", type=float, default=24.0, help="frames per second of the MP4 (default 24)")
+    assemble.add_argument("--fps", type=float, default=24.0, help="frames per second of the MP4")
     assemble.add_argument("--overwrite", action="store_true", help="replace existing output files")
     assemble.set_defaults(handler=cmd_assemble)
     return top
