@@ -1,4 +1,5 @@
-"""What the pipeline's steps share: their one error type and a progress line."""
+"""What the pipeline's steps share: their one error type, the one line a Blender report or an
+OS error becomes, and a progress line."""
 import sys
 import time
 
@@ -8,15 +9,41 @@ class PipelineError(ValueError):
 
 
 class Progress:
-    """One line per step with the rate and the time left, to stderr."""
+    """A long step's progress on stderr, with the time left. On a terminal: one line, rewritten
+    in place (at most ten times a second) and ended when the step is. Into a file or a pipe (a
+    farm's log): a line every ``every`` seconds, and the last. Call it with the count done."""
 
-    def __init__(self, label, total):
-        self.label, self.total, self.start = label, total, time.perf_counter()
+    def __init__(self, label, total, stream=None, every=5.0):
+        self.label, self.total, self.every = label, total, every
+        self.stream = stream if stream is not None else sys.stderr
+        self.start = self.shown = time.perf_counter()
+        self.on_terminal = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.open_line = False
 
     def __call__(self, done, total=None, note=""):
-        elapsed = time.perf_counter() - self.start
+        if total is not None:
+            self.total = total
+        now = time.perf_counter()
+        last = done >= self.total
+        if not last and now - self.shown < (0.1 if self.on_terminal else self.every):
+            return
+        self.shown = now
+        elapsed = now - self.start
         left = elapsed / done * (self.total - done) if done else 0.0
-        print(f"{self.label} {done}/{self.total}  {elapsed:6.1f} s  ETA {left:6.1f} s {note}", file=sys.stderr, flush=True)
+        line = f"{self.label} {done}/{self.total}  {elapsed:6.1f} s  ETA {left:6.1f} s" + (f"  {note}" if note else "")
+        if self.on_terminal:
+            self.stream.write("\r" + line + "\x1b[K" + ("\n" if last else ""))
+            self.open_line = not last
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def end(self):
+        """End a line left open on a terminal (a step stopped before its last count)."""
+        if self.open_line:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.open_line = False
 
 
 def blender_report(error):

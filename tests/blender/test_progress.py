@@ -1,0 +1,48 @@
+"""The progress line of long steps: one updating line on a terminal, a line every few seconds in
+a log, and always the last count."""
+import io
+
+from kimono_addon.blender.pipeline.errors import Progress
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_a_log_gets_the_last_count_and_not_a_line_per_step():
+    log = io.StringIO()
+    progress = Progress("bake", 500, stream=log, every=3600.0)
+    for done in range(1, 501):
+        progress(done)
+    lines = log.getvalue().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("bake 500/500")
+
+
+def test_a_log_gets_a_line_whenever_the_interval_has_passed():
+    log = io.StringIO()
+    progress = Progress("bake", 3, stream=log, every=0.0)
+    for done in range(1, 4):
+        progress(done)
+    assert [line.split()[1] for line in log.getvalue().splitlines()] == ["1/3", "2/3", "3/3"]
+
+
+def test_a_terminal_gets_one_line_rewritten_in_place():
+    terminal = _Terminal()
+    progress = Progress("render frame", 4, stream=terminal)
+    progress.shown -= 1.0  # as if the last update was a second ago
+    progress(1)
+    progress.shown -= 1.0
+    progress(4)
+    text = terminal.getvalue()
+    assert text.count("\n") == 1 and text.endswith("\n") and text.count("\r") == 2
+    assert "ETA" in text and "4/4" in text.rsplit("\r", 1)[1]
+
+
+def test_a_stopped_step_ends_its_line():
+    terminal = _Terminal()
+    progress = Progress("evaluate frame", 10, stream=terminal)
+    progress.shown -= 1.0
+    progress(3)
+    progress.end()
+    assert terminal.getvalue().endswith("\n") and terminal.getvalue().count("\n") == 1
