@@ -1,5 +1,7 @@
 """Motion onto the garments' armatures: a BVH clip, another armature in a .blend, or a Kinect v2
 table, retargeted through the bone map stored on the armature or found from the presets."""
+import codecs
+import locale
 import math
 import os
 import sys
@@ -10,7 +12,7 @@ import bpy
 
 from ...core import bone_map_io, bvh_motion, kinect_table, limits
 from ..retarget import transfer
-from .errors import PipelineError, Progress
+from .errors import PipelineError, Progress, blender_report
 from .scene import frame_range
 
 
@@ -33,33 +35,41 @@ class MotionSource:
 
 def import_bvh(path, scale):
     """An armature with the clip's motion, by Blender's own BVH importer. The clip is checked
-    first (``core.bvh_motion``): one that cannot be played is one error, and values that are
-    not finite or absurdly large are held at their channel's last good value, with a warning."""
+    first, read as the importer reads it (``core.bvh_motion``): one it cannot play is one error;
+    where the file's counts or header disagree with what the importer reads, a warning says what
+    is used; values that are not finite or absurdly large are held at their channel's last good
+    value, with a warning. A mended clip (held values, a right Frames count, no byte-order mark)
+    is imported from a copy; the file itself is never changed."""
     import addon_utils
 
     text = _read_bvh(path)
     if not (scale > 0 and math.isfinite(scale) and scale <= 1e4):
         raise PipelineError(f"--bvh-scale must be a positive number up to 10000, got {scale}")
     try:
-        cleaned, held = bvh_motion.check_and_hold(text, path)
+        clip = bvh_motion.check(text, path)
     except bvh_motion.BvhError as error:
         raise PipelineError(str(error)) from None
+    encoding = locale.getpreferredencoding(False)
+    if not clip.text.isascii() and codecs.lookup(encoding).name != "utf-8":
+        # The importer opens the file in the system's encoding: UTF-8 names would be misread.
+        raise PipelineError(f"{path}: its names are not ASCII, and Blender's BVH importer reads files in this "
+                            f"system's {encoding} encoding: run with a UTF-8 locale (LANG=C.UTF-8)")
+    for warning in clip.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     addon_utils.enable("io_anim_bvh", default_set=False)
     before = set(bpy.data.objects)
     with tempfile.TemporaryDirectory() as folder:
         source = path
-        if held:
-            print(f"warning: {held}", file=sys.stderr)
-            source = os.path.join(folder, os.path.basename(path))  # the held copy; the armature keeps the clip's name
-            with open(source, "w", encoding="utf-8") as handle:
-                handle.write(cleaned)
+        if clip.changed:
+            source = os.path.join(folder, os.path.basename(path))  # the mended copy; the armature keeps the clip's name
+            with open(source, "w", encoding="utf-8", newline="\n") as handle:
+                handle.write(clip.text)
         try:
             bpy.ops.import_anim.bvh(filepath=os.path.abspath(source), global_scale=scale, use_fps_scale=True,
                                     update_scene_fps=False, update_scene_duration=True, rotate_mode="QUATERNION")
         except (RuntimeError, ValueError, IndexError, KeyError) as error:
-            # Blender's importer reports its own traceback: its last line says what went wrong.
-            last = [line for line in str(error).strip().splitlines() if line.strip()][-1:] or [type(error).__name__]
-            raise PipelineError(f"{path}: Blender's BVH importer could not read it ({last[0].strip()})") from None
+            # Not expected after the check: then the message line of Blender's report.
+            raise PipelineError(f"{path}: Blender's BVH importer could not read it ({blender_report(error)})") from None
     created = [o for o in bpy.data.objects if o not in before and o.type == "ARMATURE"]
     if not created:
         raise PipelineError(f"{path}: the BVH importer made no armature")
@@ -67,13 +77,13 @@ def import_bvh(path, scale):
 
 
 def _read_bvh(path):
-    """The clip's text: a regular UTF-8 text file within the size limit that starts with HIERARCHY."""
+    """The clip's text: a regular UTF-8 text file within the size limit, with its byte-order
+    mark if it has one (Blender's importer does not read a file that has one)."""
     if not os.path.isfile(path):
         raise PipelineError(f"{path}: no such BVH file")
     text = limits.read_text(path, PipelineError, "BVH file")
-    if not text.lstrip().upper().startswith("HIERARCHY"):
-        raise PipelineError(f"{path}: not a BVH file (it must start with HIERARCHY)")
-    return text
+    with open(path, "rb") as handle:
+        return ("\ufeff" + text) if handle.read(3) == codecs.BOM_UTF8 else text
 
 
 def read_bone_map(path):
