@@ -35,12 +35,35 @@ def test_the_size_comes_from_the_header(tmp_path):
     assert ph.read_whole(path) == ph.PngHeader(7, 5, 8, 6)
 
 
-def test_a_png_numpy_and_zlib_write_is_read(tmp_path):
-    # A header whose fields come from elsewhere than this file's own helper: numpy's big-endian ints.
-    fields = np.array([1920, 1080], dtype=">u4").tobytes() + bytes([16, 2, 0, 0, 0])
-    data = ph.SIGNATURE + chunk(b"IHDR", fields) + chunk(b"IDAT", zlib.compress(b"\0")) + chunk(b"IEND", b"")
-    (tmp_path / "f.png").write_bytes(data)
-    assert ph.read_whole(tmp_path / "f.png") == ph.PngHeader(1920, 1080, 16, 2)
+def test_a_png_with_every_row_filter_and_bit_depth_is_read(tmp_path, rng):
+    # Rows of random samples, each behind a random one of the five filters: what any writer may make.
+    for depth, colour, channels in ((16, 2, 3), (8, 6, 4), (1, 0, 1), (4, 3, 1)):
+        width, height = 37, 23
+        stride = (width * channels * depth + 7) // 8
+        rows = rng.integers(0, 256, (height, 1 + stride), dtype=np.uint8)
+        rows[:, 0] = rng.integers(0, 5, height)
+        fields = np.array([width, height], dtype=">u4").tobytes() + bytes([depth, colour, 0, 0, 0])
+        palette = [chunk(b"PLTE", bytes(3 * 16))] if colour == 3 else []
+        half = len(zlib.compress(rows.tobytes())) // 2
+        deflated = zlib.compress(rows.tobytes())
+        data = (ph.SIGNATURE + chunk(b"IHDR", fields) + b"".join(palette) + chunk(b"IDAT", deflated[:half])
+                + chunk(b"IDAT", deflated[half:]) + chunk(b"IEND", b""))  # the data split over two IDATs
+        (tmp_path / "f.png").write_bytes(data)
+        assert ph.read_whole(tmp_path / "f.png") == ph.PngHeader(width, height, depth, colour)
+
+
+def test_an_interlaced_png_inflates_to_its_seven_passes(tmp_path):
+    # 3x3 grey, 8 bits, Adam7 (counted by hand): passes 1, 4, 5, 6 and 7 hold 1x1, 1x1, 2x1, 1x2
+    # and 3x1 pixels, so 2 + 2 + 3 + 2*2 + 4 = 15 bytes with their filter bytes.
+    ihdr = chunk(b"IHDR", struct.pack(">IIBBBBB", 3, 3, 8, 0, 0, 0, 1))
+    for size, whole in ((15, True), (14, False), (16, False)):
+        (tmp_path / "i.png").write_bytes(ph.SIGNATURE + ihdr + chunk(b"IDAT", zlib.compress(bytes(size)))
+                                         + chunk(b"IEND", b""))
+        if whole:
+            assert ph.read_whole(tmp_path / "i.png") == ph.PngHeader(3, 3, 8, 0, True)
+        else:
+            with pytest.raises(ph.PngError, match="image data is"):
+                ph.read_whole(tmp_path / "i.png")
 
 
 def test_a_huge_claim_is_read_without_reading_pixels(tmp_path):
@@ -71,18 +94,44 @@ def test_what_is_not_a_png_header_is_refused(tmp_path, data, words):
         ph.read_header(path)
 
 
+HEAD = png(4, 4)[:33]  # the signature and IHDR of a 4x4 RGBA PNG: 4 rows of 1 + 16 bytes
+END = chunk(b"IEND", b"")
+
+
+def idat(data):
+    return chunk(b"IDAT", data)
+
+
 @pytest.mark.parametrize("data, words", [
     (png(4, 4)[:-5], "cut short"),
     (png(4, 4)[:-12], "ends before its IEND"),
     (png(4, 4) + b"tail", "4 bytes after its IEND"),
     (png(4, 4, pixels=False), "no image data"),
-    (png(4, 4)[:33] + chunk(b"IHDR", png(4, 4)[16:29]) + png(4, 4)[33:], "second IHDR"),
-    (png(4, 4)[:33] + b"\0\0\0\x01\0\0\0\0" + png(4, 4)[33:], "is not a chunk"),
+    (HEAD + chunk(b"IHDR", png(4, 4)[16:29]) + png(4, 4)[33:], "second IHDR"),
+    (HEAD + b"\0\0\0\x01\0\0\0\0" + png(4, 4)[33:], "is not a chunk"),
+    (HEAD + chunk(b"ABCD", b"") + png(4, 4)[33:], "critical chunk no reader knows"),
+    (HEAD + chunk(b"abCD", b"") + png(4, 4)[33:], None),  # an ancillary chunk a reader may skip
+    (HEAD + idat(zlib.compress(bytes(68)))[:-1] + b"\0" + END, "IDAT chunk's checksum"),
+    (HEAD + idat(zlib.compress(bytes(68))) + chunk(b"IEND", b"")[:-1] + b"\0", "IEND chunk's checksum"),
+    (HEAD + idat(b"\x78\x9c" + b"not deflate at all" * 4) + END, "does not inflate"),
+    (HEAD + idat(zlib.compress(bytes(67))) + END, "image data is 67 bytes; its size needs 68"),
+    (HEAD + idat(zlib.compress(bytes(69))) + END, "more than the 68 bytes"),
+    (HEAD + idat(zlib.compress(bytes(68))[:-6]) + END, "ends early"),
+    (HEAD + idat(zlib.compress(bytes(68)) + b"more") + END, "after the end of its deflated image"),
+    (HEAD + idat(zlib.compress(bytes(17) + b"\x05" + bytes(50))) + END, "a filter no reader knows"),
+    (HEAD + idat(zlib.compress(bytes(68))[:5]) + chunk(b"tEXt", b"k\0v") + idat(zlib.compress(bytes(68))[5:]) + END,
+     "split by other chunks"),
+    (ph.SIGNATURE + chunk(b"IHDR", struct.pack(">IIBBBBB", 4, 4, 8, 3, 0, 0, 0)) + idat(zlib.compress(bytes(20))) + END,
+     "no palette"),
+    (HEAD + chunk(b"PLTE", bytes(771)) + png(4, 4)[33:], "a PLTE chunk of 771 bytes"),
 ])
-def test_a_png_cut_short_or_padded_is_refused(tmp_path, data, words):
+def test_a_png_cut_short_padded_or_damaged_is_refused(tmp_path, data, words):
     path = tmp_path / "bad.png"
     path.write_bytes(data)
-    ph.read_header(path)  # the header alone is whole
+    assert ph.read_header(path) == ph.PngHeader(4, 4, 8, ph.read_header(path).colour_type)  # the header is whole
+    if words is None:
+        assert ph.read_whole(path).width == 4
+        return
     with pytest.raises(ph.PngError, match=words):
         ph.read_whole(path)
 
@@ -128,3 +177,15 @@ def test_any_bytes_are_read_or_refused_with_its_own_error(tmp_path_factory, data
             ph.read_whole(path)
         except ph.PngError as error:
             assert "\n" not in str(error)
+
+
+@given(st.dictionaries(st.integers(0, len(png(6, 5)) - 1), st.integers(1, 255), min_size=1, max_size=4))
+def test_a_whole_png_with_bytes_changed_is_refused(tmp_path_factory, changes):
+    # Every byte is the signature, a length that must add up, or in a checksummed chunk: refused.
+    whole = bytearray(png(6, 5))
+    for at, change in changes.items():
+        whole[at] ^= change
+    path = tmp_path_factory.mktemp("changed") / "frame.png"
+    path.write_bytes(bytes(whole))
+    with pytest.raises(ph.PngError):
+        ph.read_whole(path)
