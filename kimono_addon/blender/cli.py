@@ -17,6 +17,7 @@ import sys
 
 import bpy
 
+from . import console
 from .guard import body_guard
 from .pipeline import PipelineError, errors
 from .pipeline import bake as bake_step
@@ -37,8 +38,9 @@ def main(argv, prog="kimono"):
     with Ctrl-C: what was finished is kept, nothing is left half-written)."""
     args = parser(prog).parse_args(argv)
     try:
-        scene_step.ensure_registered()
-        return args.handler(args) or 0
+        with console.quiet(not args.verbose):
+            scene_step.ensure_registered()
+            return args.handler(args) or 0
     except PipelineError as error:
         return _refused(prog, error)
     except OSError as error:  # a file the input names that cannot be read or written
@@ -124,6 +126,7 @@ def cmd_evaluate(args):
         return
     with scene_step.written_whole(args.out) as temporary, open(temporary, "w") as out:
         evaluate_step.evaluate(scene, garments, start, end, step, out)
+    print(f"wrote {args.out}: {len(range(start, end + 1, step))} frames of {', '.join(repr(g.name) for g in garments)}")
 
 
 def cmd_render(args):
@@ -263,7 +266,14 @@ def parser(prog="kimono"):
                                   epilog="COMMAND --help lists a command's options. See docs/cli.md.")
     commands = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add = commands.add_parser
-    commands.add_parser = lambda *a, **k: _add(*a, formatter_class=_HelpWithDefaults, **k)
+
+    def add_command(*args, **kwargs):
+        command = _add(*args, formatter_class=_HelpWithDefaults, **kwargs)
+        command.add_argument("--verbose", action="store_true",
+                             help="show what Blender itself prints (its errors are shown in any case)")
+        return command
+
+    commands.add_parser = add_command
 
     build = commands.add_parser("build", help="make a driven scene from a garment, a manifest and an armature")
     build.add_argument("--garment", required=True, help="garment OBJ (unskinned), or a mesh object in the --armature .blend")

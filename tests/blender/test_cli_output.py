@@ -1,0 +1,36 @@
+"""What the command line prints: the add-on's own lines, each command's last one "wrote ...",
+Blender's own chatter only with --verbose, and Blender's errors in any case."""
+import os
+import subprocess
+import sys
+
+from test_cli import CLI, cli, delivery, scene  # noqa: F401  (fixtures)
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CLIP = os.path.join(REPO, "assets", "mocap", "cmu_01_01.bvh")
+
+
+def _lines(done):
+    return [line for line in (done.stdout + done.stderr).splitlines() if line.strip()]
+
+
+def test_blender_chatter_only_with_verbose(scene, tmp_path):  # noqa: F811
+    quiet = cli("export-gltf", scene, "--bvh", CLIP, "--bvh-scale", "0.056", "--frames", "1:6", "--out", tmp_path / "a.glb")
+    loud = cli("export-gltf", scene, "--bvh", CLIP, "--bvh-scale", "0.056", "--frames", "1:6", "--out", tmp_path / "b.glb",
+               "--verbose")
+    said, everything = _lines(quiet), _lines(loud)
+    assert said[-1].startswith(f"wrote {tmp_path / 'a.glb'}")
+    chatter = ("Info:", "INFO", "WARNING", "zero length", "Read blend", "Draco", "MeshOptimizer", "parsing bvh")
+    assert not [line for line in said if any(word in line for word in chatter)], said
+    assert [line for line in everything if any(word in line for word in chatter)]
+    assert [line for line in said if line.startswith("wrote")] == [said[-1]]
+
+
+def test_every_writing_command_ends_with_wrote(scene, tmp_path):  # noqa: F811
+    for args, out in ((("bake", scene, "--frames", "1:4"), "baked.blend"),
+                      (("evaluate", scene, "--frames", "1:4"), "e.jsonl"),
+                      (("farm-prepare", scene, "--frames", "1:4"), "farm.blend")):
+        done = subprocess.run([sys.executable, CLI, *map(str, args), "--out", str(tmp_path / out)], timeout=600,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        lines = [line for line in done.stdout.splitlines() if line.strip()]
+        assert done.returncode == 0 and lines[-1].startswith(f"wrote {tmp_path / out}"), lines
