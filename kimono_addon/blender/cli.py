@@ -17,7 +17,7 @@ import sys
 
 import bpy
 
-from . import console
+from . import console, scene_data
 from .guard import body_guard
 from .pipeline import PipelineError, errors
 from .pipeline import bake as bake_step
@@ -139,10 +139,27 @@ def cmd_render(args):
     render_step.render_frames(scene, garments, frames, args.out_dir, args.prefix, args.overwrite, args.mp4)
 
 
+def _motion_given(args):
+    return any((args.bvh, args.fbx, args.source_armature, args.kinect))
+
+
+def _animated(obj):
+    """Whether ``obj`` moves over the frames by itself: an action, NLA strips, drivers or
+    constraints on its bones (a live retarget)."""
+    data = obj.animation_data
+    if data is not None and (data.action is not None or len(data.nla_tracks) or len(data.drivers)):
+        return True
+    return obj.pose is not None and any(len(bone.constraints) for bone in obj.pose.bones)
+
+
 def cmd_bake(args):
     if args.out:
         scene_step.check_writable(args.out, args.overwrite)
     _, garments, frames = _open_driven_scene(args)
+    rigs = {m.object for m in map(scene_data.armature_modifier, garments) if m is not None}
+    if not _motion_given(args) and rigs and not any(_animated(rig) for rig in rigs):
+        raise PipelineError("the armature has no animation, so every baked frame would be the same: give a motion "
+                            "(--bvh CLIP.bvh, --fbx, --source-armature or --kinect) or animate the armature first")
     bake_step.bake_scene(garments, frames, args.out, args.overwrite)
 
 

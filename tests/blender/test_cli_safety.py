@@ -99,3 +99,16 @@ def test_a_hostile_bone_map_is_one_line(scene, tmp_path, text, words):  # noqa: 
                         "assets", "mocap", "cmu_01_01.bvh")
     line = _one_line_refusal(cli("evaluate", scene, "--bvh", clip, "--bone-map", bone_map, "--frames", "1:2", expect=2))
     assert words in line
+
+
+def test_bake_of_a_still_armature_says_how_to_give_a_motion(tmp_path):
+    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    still = tmp_path / "still.blend"
+    cli("build", "--garment", "Kimono", "--manifest", os.path.join(repo, "assets", "kimono", "manifest.json"),
+        "--armature", os.path.join(repo, "assets", "kimono", "base.blend"), "--out", still)
+    line = _one_line_refusal(cli("bake", still, "--out", tmp_path / "baked.blend", expect=2))
+    assert "--bvh" in line and "no animation" in line
+    assert not (tmp_path / "baked.blend").exists()
+    clip = os.path.join(repo, "assets", "mocap", "cmu_01_01.bvh")
+    cli("bake", still, "--bvh", clip, "--frames", "1:3", "--out", tmp_path / "baked.blend")
+    assert (tmp_path / "baked.blend").is_file()
