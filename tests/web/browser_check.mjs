@@ -1,14 +1,37 @@
 // Loads the web viewer in headless Chromium (Debian's, driven by playwright-core), steps
 // through every frame and compares the runtime's live weights with Blender's `evaluate`
-// output; prints a JSON summary and takes a screenshot. Run by tests/blender/test_web.py:
-//   node tests/web/browser_check.mjs URL EVALUATE.jsonl SHOT.png
+// output; checks where the camera stands against the way the character faces (from its toes,
+// apart from the viewer's own reckoning), that a ?file= of another origin is refused, and that
+// the page logs no error; prints a JSON summary and takes a screenshot at a frame that shows
+// the character's front (frame SHOT_FRAME, counted from 1 as the viewer shows it, if given).
+// Run by tests/blender/test_web.py and kimono_lab/web_check.py:
+//   node tests/web/browser_check.mjs URL EVALUATE.jsonl SHOT.png [SHOT_FRAME]
 import fs from "node:fs";
 import { chromium } from "../../web/node_modules/playwright-core/index.mjs";
 
-const [url, evaluated, shot] = process.argv.slice(2);
+const [url, evaluated, shot, asked] = process.argv.slice(2);
 const lines = fs.readFileSync(evaluated, "utf8").trim().split("\n").map((line) => JSON.parse(line));
 const names = lines[0].database.targets.map((t) => t.name);
 const frames = lines.slice(1);
+
+// The way the character faces, horizontally: each toe joint less the joint it hangs from.
+function toesForward(joints) {
+  const byName = new Map(joints.map((j) => [j.name, j]));
+  const sum = [0, 0, 0];
+  for (const joint of joints) {
+    const parent = byName.get(joint.parent);
+    if (!/toe/i.test(joint.name) || !parent || /toe/i.test(parent.name)) continue;
+    for (let i = 0; i < 3; i++) sum[i] += joint.position[i] - parent.position[i];
+  }
+  const n = Math.hypot(sum[0], sum[2]);
+  return n > 1e-9 ? [sum[0] / n, 0, sum[2] / n] : null;
+}
+
+// The cosine between the character's forward and the way from it to the camera, horizontally.
+function frontness(forward, view) {
+  const d = [view.camera[0] - view.target[0], 0, view.camera[2] - view.target[2]];
+  return (forward[0] * d[0] + forward[2] * d[2]) / Math.hypot(d[0], d[2]);
+}
 
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
@@ -17,15 +40,20 @@ const browser = await chromium.launch({
 try {
   const page = await browser.newPage({ viewport: { width: 960, height: 640 } });
   const errors = [];
-  page.on("pageerror", (error) => errors.push(String(error)));
+  page.on("pageerror", (error) => errors.push(`page: ${error}`));
+  page.on("console", (message) => { if (message.type() === "error") errors.push(`console: ${message.text()}`); });
+  page.on("response", (response) => { if (response.status() >= 400) errors.push(`${response.status()}: ${response.url()}`); });
+  page.on("requestfailed", (request) => errors.push(`failed: ${request.url()}`));
   await page.goto(url);
   await page.waitForFunction(() => window.kimono !== undefined || document.getElementById("error").textContent, null,
-                             { timeout: 60000 });
+                             { timeout: 120000 });
   if (errors.length) throw new Error(errors.join("; "));
   const count = await page.evaluate(() => window.kimono.frames);
   const targets = await page.evaluate(() => window.kimono.targets);
+  const view = await page.evaluate(() => window.kimono.view());
   let worst = 0;
   let bakedWorst = 0;
+  const facing = [];
   for (let i = 0; i < Math.min(count, frames.length); i++) {
     const shown = await page.evaluate((index) => window.kimono.showFrame(index, false), i);
     targets.forEach((target, k) => {
@@ -33,18 +61,47 @@ try {
       worst = Math.max(worst, Math.abs(shown.ratios[k] - expected));
       bakedWorst = Math.max(bakedWorst, Math.abs(shown.baked[target.morph] - frames[i].keys[target.name]));
     });
+    const forward = toesForward(await page.evaluate(() => window.kimono.joints()));
+    facing.push(forward ? frontness(forward, view) : null);
   }
   const costs = [];
   for (let i = 0; i < 9; i++) costs.push(await page.evaluate(() => window.kimono.timeRuntime(2000)));
   costs.sort((a, b) => a - b);
+  // The screenshot: the frame asked for, else the frame nearest the middle of those the camera
+  // sees from the front.
+  const middle = Math.floor(facing.length / 2);
+  const front = facing.map((f, i) => [f ?? -2, i]).filter(([f]) => f >= 0.9);
+  const shotFrame = asked ? Math.min(Math.max(Number(asked) - 1, 0), facing.length - 1) : front.length
+    ? front.sort((a, b) => Math.abs(a[1] - middle) - Math.abs(b[1] - middle))[0][1]
+    : facing.reduce((best, f, i) => ((f ?? -2) > (facing[best] ?? -2) ? i : best), 0);
   await page.evaluate(() => { window.kimono.setMode("live"); });
-  await page.evaluate(() => window.kimono.showFrame(Math.floor(window.kimono.frames / 2)));
+  await page.evaluate((index) => window.kimono.showFrame(index), shotFrame);
   await page.screenshot({ path: shot });
-  // The page playing for five seconds: its frame rate with software GL.
-  const fps = await page.evaluate(() => window.kimono.measureFrameRate(5));
-  console.log(JSON.stringify({ frames: Math.min(count, frames.length), glb_frames: count, targets: names.length,
-                               live_vs_evaluate: worst, baked_vs_keys: bakedWorst,
-                               runtime_ms_median: costs[Math.floor(costs.length / 2)], page_fps: fps, errors }));
+  // The page playing for five seconds: frames drawn a second (software GL), and clip frames
+  // played a second (by the clock).
+  const rate = await page.evaluate(() => window.kimono.measureFrameRate(5));
+  const clipFps = await page.evaluate(() => window.kimono.fps);
+
+  // Another origin in ?file= (the same server under another name is another origin): refused
+  // before any request leaves for it.
+  const other = new URL(url);
+  const elsewhere = `http://localhost:${other.port}/kimono.glb`;
+  other.searchParams.set("file", elsewhere);
+  const second = await browser.newPage();
+  const requested = [];
+  second.on("request", (request) => { if (new URL(request.url()).origin !== new URL(url).origin) requested.push(request.url()); });
+  await second.goto(other.href);
+  await second.waitForFunction(() => window.kimono !== undefined || document.getElementById("error").textContent, null,
+                               { timeout: 60000 });
+  const refusal = await second.evaluate(() => (window.kimono ? null : document.getElementById("error").textContent));
+
+  console.log(JSON.stringify({
+    frames: Math.min(count, frames.length), glb_frames: count, targets: names.length,
+    live_vs_evaluate: worst, baked_vs_keys: bakedWorst,
+    runtime_ms_median: costs[Math.floor(costs.length / 2)], page_fps: rate.drawn, played_fps: rate.played, clip_fps: clipFps,
+    facing_from: view.from, front_first_frame: facing[0], shot_frame: shotFrame, front_shot_frame: facing[shotFrame],
+    other_origin_refusal: refusal, other_origin_requests: requested, errors,
+  }));
 } finally {
   await browser.close();
 }
