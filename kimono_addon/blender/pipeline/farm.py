@@ -11,16 +11,20 @@ simulation that is not baked starts anew on every worker at its chunk's first fr
 """
 import math
 import os
+import re
 import sys
+from contextlib import ExitStack
 from dataclasses import dataclass
 
 import bpy
 import numpy as np
 
+from ...core import limits
+from ...core.png_header import PngError, read_header, read_whole
 from ..drive import baking, native_backend
 from . import render
 from .errors import PipelineError, Progress
-from .scene import check_writable, save_blend, written_whole
+from .scene import check_writable, frame_range, save_blend, written_whole
 
 # The ID collections whose items can name a file on disk, and what to call them.
 _FILE_DATA = (("images", "image"), ("libraries", "library"), ("sounds", "sound"), ("movieclips", "movie clip"),
@@ -90,8 +94,10 @@ def _drivers():
                     yield f"{item.name} nodes {fcurve.data_path}", fcurve.driver
 
 
-def report(findings, out=sys.stdout):
-    """Print the findings, one a line; True when there are none."""
+def report(findings, out=None):
+    """Print the findings, one a line (to ``out``, by default the ``sys.stdout`` of the moment:
+    the CLI may have replaced it since this module was imported); True when there are none."""
+    out = out or sys.stdout
     for finding in findings:
         print(f"{finding.kind}: {finding.message}", file=out)
     if not findings:
@@ -109,6 +115,7 @@ def prepare(scene, garments, frames, out, drive="bake", engine="CYCLES", resolut
     remains. The path written."""
     if drive not in ("bake", "drivers"):
         raise PipelineError(f"--drive must be bake or drivers, got {drive!r}")
+    check_settings(resolution, samples, frames)
     check_writable(out, overwrite)
     start, end, step = frames
     for garment in garments:
@@ -139,56 +146,184 @@ def prepare(scene, garments, frames, out, drive="bake", engine="CYCLES", resolut
     return out
 
 
+def check_settings(resolution, samples, frames=None):
+    """farm-prepare's resolution, samples and frame range within the limits (docs/farm.md,
+    "Limits"), so that a typo is refused before a scene is opened, not saved at a size no worker
+    can render: one ``PipelineError`` naming every value out of range. ``frames``: the --frames
+    text or (start, end, step); None for the scene's own range (always within Blender's)."""
+    problems = []
+    (width, height), (least, most) = resolution, limits.RESOLUTION_RANGE
+    if not (least <= width <= most and least <= height <= most):
+        problems.append(f"--resolution {width}x{height}: each side must be {least} to {most:,} pixels")
+    least, most = limits.SAMPLES_RANGE
+    if not least <= samples <= most:
+        problems.append(f"--samples {samples}: must be {least} to {most:,}")
+    if frames:
+        start, end, _ = frame_range(frames, None) if isinstance(frames, str) else frames
+        least, most = limits.FARM_FRAME_RANGE
+        if start < least or end > most:
+            problems.append(f"--frames {start}:{end}: frame numbers must be {least} to {most:,} (a Blender scene's range)")
+    if problems:
+        raise PipelineError("; ".join(problems))
+
+
+_FRAME_NUMBER = re.compile(r"-?[0-9]{1,9}")  # at most 9 digits: past any frame number, within int()'s reach
+_NAMED = 3  # files a refusal names before "and N more", to keep it one readable line
+
+
+def _named(items):
+    items = list(items)
+    more = f" and {len(items) - _NAMED} more" if len(items) > _NAMED else ""
+    return ", ".join(items[:_NAMED]) + more
+
+
 def frame_files(folder, prefix="frame_"):
-    """The PNG frames ``PREFIXNNNN.png`` in ``folder``, in frame order."""
+    """The PNG frames ``PREFIXNNNN.png`` in ``folder``, in frame order, and the step between their
+    numbers. Refused, in one line naming the files, when a file whose name begins with ``prefix``
+    is not such a frame (``frame_2a.png``, ``frame_0001.jpg``), when two files are one frame
+    (``frame_2.png`` and ``frame_0002.png``) or padded unlike the rest, or when the numbers leave
+    a gap (a lone ``frame_0999.png`` far past the rest): each would put a wrong or missing frame
+    in the film without a word."""
     if not os.path.isdir(folder):
         raise PipelineError(f"{folder}: no such folder of frames")
-    names = sorted(n for n in os.listdir(folder) if n.startswith(prefix) and n.endswith(".png")
-                   and n[len(prefix):-4].lstrip("-").isdigit())
-    names.sort(key=lambda n: int(n[len(prefix):-4]))
-    if not names:
+    found, strays, twins = {}, [], []
+    for name in sorted(os.listdir(folder)):
+        if not name.startswith(prefix):
+            continue
+        digits = name[len(prefix):-len(".png")] if name.endswith(".png") else ""
+        if not _FRAME_NUMBER.fullmatch(digits) or not os.path.isfile(os.path.join(folder, name)):
+            strays.append(name)
+        elif int(digits) in found:
+            twins.append(f"{found[int(digits)]} and {name}")
+        else:
+            found[int(digits)] = name
+    if strays:
+        raise PipelineError(f"{folder}: not frames named {prefix}NNNN.png, beside the frames: {_named(strays)}; "
+                            "move them away")
+    if twins:
+        raise PipelineError(f"{folder}: two files for one frame: {_named(twins)}")
+    if not found:
         raise PipelineError(f"{folder}: no frames {prefix}NNNN.png")
-    return [os.path.join(folder, n) for n in names]
+    numbers = sorted(found)
+    # Blender pads every number to one width (frame_#### gives 0001 ... 9999, then 10000): the
+    # width that names most of the frames is taken as the folder's.
+    widths = {len(name) - len(prefix) - len(".png") for name in found.values()}
+    padded = min(([found[n] for n in numbers if found[n] != f"{prefix}{n:0{width}d}.png"] for width in widths), key=len)
+    if padded:
+        raise PipelineError(f"{folder}: frames numbered unlike the rest, padded to other widths: {_named(padded)}")
+    steps = np.diff(numbers)
+    step = int(steps.min()) if len(steps) else 1
+    gaps = [f"{a + step}" + (f"-{b - step}" if b - a > 2 * step else "") + f" (between {found[a]} and {found[b]})"
+            for a, b in zip(numbers, numbers[1:]) if b - a != step]
+    if gaps:
+        every = f" (every {step})" if step != 1 else ""
+        raise PipelineError(f"{folder}: frames missing{every}: {_named(gaps)}")
+    return [os.path.join(folder, found[n]) for n in numbers], step
+
+
+def check_frames(paths, even=False):
+    """The frames' one size (width, height), checked before any frame is loaded: first from their
+    PNG headers alone (within the limit a side, all one size, even sides with ``even``: an H.264
+    MP4 needs them), then each read whole (``core.png_header.read_whole``: not cut short by a
+    worker that stopped, not damaged, which would crash Blender's sequencer). Refused in one
+    line naming the frames."""
+    folder = os.path.dirname(paths[0])
+    sizes, broken = {}, []
+    for path in paths:
+        size, why = _read(path, read_header)
+        if why:
+            broken.append(f"{os.path.basename(path)} ({why})")
+        else:
+            sizes.setdefault(size, []).append(os.path.basename(path))
+    _refuse_broken(folder, broken)
+    most = limits.RESOLUTION_RANGE[1]
+    large = [f"{names[0]} is {w}x{h}" for (w, h), names in sizes.items() if w > most or h > most]
+    if large:
+        raise PipelineError(f"{folder}: frames larger than {most:,} pixels a side: {_named(large)}")
+    if len(sizes) > 1:
+        ranked = sorted(sizes.items(), key=lambda item: -len(item[1]))
+        (w, h), _ = ranked[0]
+        others = [f"{names[0]} is {ow}x{oh}" + (f" (and {len(names) - 1} more)" if len(names) > 1 else "")
+                  for (ow, oh), names in ranked[1:]]
+        raise PipelineError(f"{folder}: the frames are not all one size: most are {w}x{h}, but {_named(others)}")
+    (width, height), = sizes
+    if even and (width % 2 or height % 2):
+        raise PipelineError(f"{folder}: the frames are {width}x{height}: an H.264 MP4 needs even sides (render at an "
+                            "even resolution, or make only --sheet)")
+    broken = [f"{os.path.basename(path)} ({why})" for path in paths for _, why in [_read(path, read_whole)] if why]
+    _refuse_broken(folder, broken)
+    return width, height
+
+
+def _read(path, read):
+    """((width, height), None) by ``read``, or (None, why) when the file is no whole PNG."""
+    try:
+        header = read(path)
+    except PngError as error:
+        return None, str(error)
+    except OSError as error:
+        return None, f"cannot be read: {error.strerror}"
+    return (header.width, header.height), None
+
+
+def _refuse_broken(folder, broken):
+    if broken:
+        raise PipelineError(f"{folder}: frames that are not whole PNGs: {_named(broken)}")
+
+
+def _same_file(a, b):
+    a, b = os.path.realpath(a), os.path.realpath(b)
+    return a == b or (os.path.exists(a) and os.path.exists(b) and os.path.samefile(a, b))
 
 
 def assemble(folder, mp4=None, sheet=None, fps=24, prefix="frame_", overwrite=False, tiles=12, columns=4):
     """The frames of ``folder`` as an MP4 (Blender's sequencer and FFmpeg) and a contact sheet:
-    ``tiles`` frames evenly spread, ``columns`` to a row, each labelled by its order. The paths."""
+    ``tiles`` frames evenly spread, ``columns`` to a row. Every frame
+    is checked first (``frame_files``, ``check_frames``); both outputs are written under temporary
+    names and renamed only once both are whole. The paths."""
     if not (mp4 or sheet):
         raise PipelineError("give --mp4 and/or --sheet")
     if not (0 < fps <= 1000 and math.isfinite(fps)):
         raise PipelineError(f"--fps must be a positive number up to 1000, got {fps}")
-    for path in (mp4, sheet):
-        if path:
-            check_writable(path, overwrite)
-    paths = frame_files(folder, prefix)
-    written = []
-    if mp4:
-        with written_whole(mp4) as temporary:
-            render.encode_mp4(paths, temporary, int(round(fps)))
-        written.append(mp4)
-    if sheet:
-        with written_whole(sheet) as temporary:
-            contact_sheet(paths, temporary, tiles, columns)
-        written.append(sheet)
-    for path in written:
+    outputs = [path for path in (mp4, sheet) if path]
+    if mp4 and sheet and _same_file(mp4, sheet):
+        raise PipelineError(f"--mp4 and --sheet name one file ({mp4}): give each its own")
+    for path in outputs:
+        check_writable(path, overwrite)
+    paths, step = frame_files(folder, prefix)
+    for path in outputs:
+        if any(_same_file(path, frame) for frame in paths):
+            raise PipelineError(f"{path} is one of the frames: write the MP4 and the sheet elsewhere")
+    check_frames(paths, even=bool(mp4))
+    if step != 1:
+        print(f"note: the frames are every {step}th frame, {len(paths)} of them", file=sys.stderr)
+    with ExitStack() as whole:  # each renamed into place as the stack closes, only when no step failed
+        if mp4:
+            render.encode_mp4(paths, whole.enter_context(written_whole(mp4)), int(round(fps)))
+        if sheet:
+            contact_sheet(paths, whole.enter_context(written_whole(sheet)), tiles, columns)
+    for path in outputs:
         print(f"wrote {path}")
-    return written
+    return outputs
 
 
 def contact_sheet(paths, out, tiles=12, columns=4, width=320):
     """A PNG of ``tiles`` of the frames (evenly spread, first and last among them), each scaled to
-    ``width`` pixels wide, ``columns`` to a row."""
+    ``width`` pixels wide, ``columns`` to a row. The frames are loaded one at a time and shrunk at
+    once, so a sheet of large frames holds one of them in memory, not twelve."""
     picked = [paths[int(round(i))] for i in np.linspace(0, len(paths) - 1, min(tiles, len(paths)))]
-    images = [_pixels(p) for p in picked]
-    height = max(1, int(round(width * images[0].shape[0] / images[0].shape[1])))
-    rows = int(math.ceil(len(images) / columns))
-    sheet = np.empty((rows * height, columns * width, 4), dtype=np.float32)
-    sheet[...] = (0.05, 0.05, 0.06, 1.0)  # the empty tiles as a dark background
-    for index, pixels in enumerate(images):
+    rows = int(math.ceil(len(picked) / columns))
+    sheet, height = None, None
+    for index, path in enumerate(picked):
+        pixels = _pixels(path)
+        if sheet is None:
+            height = max(1, int(round(width * pixels.shape[0] / pixels.shape[1])))
+            sheet = np.empty((rows * height, columns * width, 4), dtype=np.float32)
+            sheet[...] = (0.05, 0.05, 0.06, 1.0)  # the empty tiles as a dark background
         row, column = divmod(index, columns)
         top = (rows - 1 - row) * height  # Blender's pixel rows run bottom up
         sheet[top:top + height, column * width:(column + 1) * width] = _resized(pixels, height, width)
+        del pixels
     image = bpy.data.images.new("KimonoContactSheet", sheet.shape[1], sheet.shape[0], alpha=True)
     try:
         image.pixels.foreach_set(sheet.ravel())
@@ -203,6 +338,8 @@ def _pixels(path):
     image = bpy.data.images.load(path, check_existing=False)
     try:
         width, height = image.size
+        if not (width and height):  # a PNG whose header and chunks are whole but whose data is not
+            raise PipelineError(f"{path}: Blender cannot read this PNG's pixels")
         pixels = np.empty(width * height * 4, dtype=np.float32)
         image.pixels.foreach_get(pixels)
     finally:
@@ -215,4 +352,3 @@ def _resized(pixels, height, width):
     rows = np.minimum((np.arange(height) * pixels.shape[0] / height).astype(int), pixels.shape[0] - 1)
     columns = np.minimum((np.arange(width) * pixels.shape[1] / width).astype(int), pixels.shape[1] - 1)
     return pixels[rows][:, columns]
-
