@@ -296,7 +296,7 @@ def assemble(folder, mp4=None, sheet=None, fps=24, prefix="frame_", overwrite=Fa
             raise PipelineError(f"{path} is one of the frames: write the MP4 and the sheet elsewhere")
     check_frames(paths, even=bool(mp4))
     if step != 1:
-        print(f"note: the frames are every {step}th frame, {len(paths)} of them", file=sys.stderr)
+        print(f"note: the frames are numbered {step} apart ({len(paths)} of them)", file=sys.stderr)
     with ExitStack() as whole:  # each renamed into place as the stack closes, only when no step failed
         if mp4:
             render.encode_mp4(paths, whole.enter_context(written_whole(mp4)), int(round(fps)))
