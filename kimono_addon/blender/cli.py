@@ -178,6 +178,7 @@ def cmd_check_farm(args):
 
 def cmd_farm_prepare(args):
     scene_step.check_writable(args.out, args.overwrite)
+    farm_step.check_settings(args.resolution, args.samples, args.frames)
     scene, garments, frames = _open_driven_scene(args)
     farm_step.prepare(scene, garments, frames, args.out, args.drive, args.engine, args.resolution, args.samples,
                       args.overwrite)
@@ -404,16 +405,17 @@ def parser(prog="kimono"):
                          help="keyframe the ratios (default) or compile them into drivers")
     prepare.add_argument("--engine", choices=list(render_step.ENGINES), default="CYCLES",
                          help="the render engine the workers use")
-    prepare.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT")
-    prepare.add_argument("--samples", type=int, default=16, help="samples per pixel (Cycles, EEVEE)")
+    prepare.add_argument("--resolution", type=_resolution, default=(640, 480), help="WIDTHxHEIGHT, 4 to 16384 a side")
+    prepare.add_argument("--samples", type=int, default=16, help="samples per pixel, 1 to 65536 (Cycles, EEVEE)")
     prepare.add_argument("--out", required=True, help="the prepared .blend to write")
     prepare.set_defaults(handler=cmd_farm_prepare)
 
     assemble = commands.add_parser("assemble", help="join rendered PNG frames into an MP4 and a contact sheet")
-    assemble.add_argument("frames_dir", help="the folder of PREFIXNNNN.png frames")
+    assemble.add_argument("frames_dir", help="the folder of PREFIXNNNN.png frames: every file beginning with PREFIX a "
+                                             "frame, no gaps, one size (see docs/farm.md)")
     assemble.add_argument("--prefix", default="frame_", help="file name prefix of the frames")
-    assemble.add_argument("--mp4", help="the MP4 to write")
-    assemble.add_argument("--sheet", help="the contact sheet (PNG) to write")
+    assemble.add_argument("--mp4", help="the MP4 to write (the frames' sides must be even)")
+    assemble.add_argument("--sheet", help="the contact sheet (PNG) to write; not the --mp4's path")
     assemble.add_argument("--fps", type=float, default=24.0, help="frames per second of the MP4")
     assemble.add_argument("--overwrite", action="store_true", help="replace existing output files")
     assemble.set_defaults(handler=cmd_assemble)
