@@ -132,6 +132,8 @@ def cmd_evaluate(args):
 def cmd_render(args):
     if args.mp4:
         scene_step.check_writable(args.mp4, args.overwrite)
+        if args.resolution[0] % 2 or args.resolution[1] % 2:  # H.264 takes even sides only: say so before rendering
+            raise PipelineError(f"--mp4 needs even sides, not --resolution {args.resolution[0]}x{args.resolution[1]}")
     scene, garments, frames = _open_driven_scene(args)
     if args.skinning_only:
         render_step.skinning_only(garments)

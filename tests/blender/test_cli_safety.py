@@ -112,3 +112,9 @@ def test_bake_of_a_still_armature_says_how_to_give_a_motion(tmp_path):
     clip = os.path.join(repo, "assets", "mocap", "cmu_01_01.bvh")
     cli("bake", still, "--bvh", clip, "--frames", "1:3", "--out", tmp_path / "baked.blend")
     assert (tmp_path / "baked.blend").is_file()
+
+
+def test_render_to_an_mp4_at_odd_sides_is_refused_before_rendering(scene, tmp_path):  # noqa: F811
+    line = _one_line_refusal(cli("render", scene, "--out-dir", tmp_path / "frames", "--mp4", tmp_path / "a.mp4",
+                                 "--resolution", "641x480", "--engine", "WORKBENCH", expect=2))
+    assert "even sides" in line and not (tmp_path / "frames").exists()
