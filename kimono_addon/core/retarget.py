@@ -23,10 +23,25 @@ parent: ``L[b] = R_t_rest[b]^T R_t_rest[p] R_t[p]^T R_t[b]`` (``local_rotations`
 
 A source with joint positions only (a Kinect recording) gives bone directions; the target's
 frame is then its rest frame swung onto the direction (``swing_onto``), without twist.
+
+The elbow's hinge (``keep_hinges``). ``R_s C`` points every bone where the source's points, but
+the upper arm's twist about its own direction comes from the two rests' rolls, not from the
+actor's elbow: the target's forearm then bends about an axis some way off its own hinge (about
+28 degrees on CMU capture onto the sample rig), a bend plus a twist. Where the source's elbow is
+bent enough to define a plane, the upper arm is turned about its own direction until the
+target's hinge is the normal of the plane of the source's upper arm and forearm, and the forearm
+about its own direction until its local rotation is a turn about the hinge alone; no bone's
+direction changes. Near a straight elbow (no plane) the two turns fade out to none (``HINGE_BLEND``).
 """
 import numpy as np
 
 _EPS = 1e-12
+# The hinge is kept in full from this bend of the source's elbow (degrees) and not at all below
+# the first: a weight rising smoothly between (no pop), where the bend's plane becomes defined.
+HINGE_BLEND = (10.0, 25.0)
+# A target rest elbow bent at least this much (degrees) has its hinge across the plane of its two
+# bones and flexes the way it is bent; a straighter one bends about the forearm's local X.
+HINGE_BENT_REST = 3.0
 
 
 def shortest_rotation(a, b):
@@ -108,19 +123,128 @@ def local_rotations(target_rest, parents, posed_world):
     return local
 
 
-def retarget(source_rest, source_pose, target_rest, target_parents, bone_map):
+def retarget(source_rest, source_pose, target_rest, target_parents, bone_map, hinges=None):
     """Target local rotations (target bone -> (..., 3, 3)) following the source's world pose.
 
     ``bone_map``: source bone -> target bone; ``source_rest``/``target_rest``: bone -> world rest
     frame; ``source_pose``: source bone -> posed world frame(s). Bones the map leaves out, or
-    whose source has no pose, stay at rest relative to their parent.
+    whose source has no pose, stay at rest relative to their parent. ``hinges`` (target forearm
+    -> upper arm): elbows kept on the target's hinge (``keep_hinges``); the stack is one clip.
     """
     posed = {}
     for source_bone, target_bone in bone_map.items():
         if source_bone in source_pose and target_bone in target_rest and source_bone in source_rest:
             correction = rest_corrections(source_rest[source_bone], target_rest[target_bone])
             posed[target_bone] = np.asarray(source_pose[source_bone], dtype=float) @ correction
+    if hinges:
+        posed = keep_hinges(posed, target_rest, target_parents, hinges)
     return local_rotations(target_rest, target_parents, posed)
+
+
+def hinge_axis(upper_rest, fore_rest, bent_rest=HINGE_BENT_REST):
+    """The target's elbow hinge from its rest frames (3, 3): ``(axis, sense)``, ``axis`` the unit
+    axis in the forearm's rest frame about which the forearm bends.
+
+    A rest elbow bent by at least ``bent_rest`` degrees: the normal of the plane of the two rest
+    directions (``upper x fore``), and ``sense`` is 1.0: the elbow flexes the way its rest is bent
+    (rigs are built with the elbow slightly flexed, to give its plane). A straighter rest: the
+    forearm's local X (Blender's convention, which rolls are set for; the sample rig's is within
+    2 degrees of the axis its elbow examples bend about), ``sense`` None: not known from the rest.
+    Either axis is perpendicular to both rest directions."""
+    upper_rest = np.asarray(upper_rest, dtype=float)
+    fore_rest = np.asarray(fore_rest, dtype=float)
+    normal = np.cross(upper_rest[:, 1], fore_rest[:, 1])
+    sine = float(np.linalg.norm(normal))
+    if np.degrees(np.arctan2(sine, float(upper_rest[:, 1] @ fore_rest[:, 1]))) >= bent_rest:
+        return fore_rest.T @ (normal / sine), 1.0
+    return np.array([1.0, 0.0, 0.0]), None
+
+
+def hinge_weight(bend, blend=HINGE_BLEND):
+    """How much of the hinge is kept at an elbow bend of ``bend`` radians: 0 below ``blend[0]``
+    degrees, 1 above ``blend[1]``, smoothstep between (continuous with its slope)."""
+    low, high = np.radians(blend[0]), np.radians(blend[1])
+    s = np.clip((np.asarray(bend, dtype=float) - low) / (high - low), 0.0, 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def keep_hinge(upper, fore, upper_rest, fore_rest, axis, sense=None, blend=HINGE_BLEND):
+    """The posed world frames (..., 3, 3) of an upper arm and its forearm, each turned about its
+    own direction so that the forearm bends about its hinge ``axis`` (forearm rest frame,
+    ``hinge_axis``) in the plane of the two bones' directions. Returns ``(upper, fore)``.
+
+    The forearm's local rotation, ``P^T upper^T fore`` with ``P = upper_rest^T fore_rest``, is
+    then a turn about ``axis`` alone, wherever the elbow is bent ``blend[1]`` degrees or more; the
+    turns fade out below that (``hinge_weight``) and are none below ``blend[0]``, where the plane
+    is not defined. The hinge's world axis must be the plane's normal ``n`` or ``-n``: ``sense``
+    1.0 takes ``n`` (the forearm turns from the upper arm's direction the positive way about the
+    hinge), -1.0 ``-n``, None the one nearer the hinge as the frames already carry it on most
+    of the stack (weighted by the bend): one sense for a whole clip, so the upper arm never
+    swings half a turn while the elbow is bent (at a straight elbow the sense turns over, but
+    there the weight is nil)."""
+    upper = np.asarray(upper, dtype=float)
+    fore = np.asarray(fore, dtype=float)
+    rest_pair = _t(np.asarray(upper_rest, dtype=float)) @ np.asarray(fore_rest, dtype=float)
+    along_u, along_f = upper[..., :, 1], fore[..., :, 1]
+    normal = np.cross(along_u, along_f)
+    sine = np.linalg.norm(normal, axis=-1)
+    weight = hinge_weight(np.arctan2(sine, np.sum(along_u * along_f, axis=-1)), blend)
+    bent = weight > 0.0
+    normal = normal / np.maximum(sine, _EPS)[..., None]
+    hinge = upper @ (rest_pair @ np.asarray(axis, dtype=float))  # the hinge the upper arm carries now
+    if sense is None:
+        sense = 1.0 if np.sum(weight * np.sum(hinge * normal, axis=-1)) >= 0.0 else -1.0
+    wanted = sense * normal
+    upper_turn = np.where(bent, _signed_angle(hinge, wanted, along_u), 0.0)
+    upper_hinged = axis_angle_matrix(along_u, upper_turn) @ upper
+    # The forearm bent from the hinged upper arm about the hinge alone; its twist is then what
+    # the forearm's own turn about its direction must reach.
+    carried = upper_hinged @ rest_pair
+    flexion = _signed_angle(carried[..., :, 1], along_f, wanted)
+    hinged = axis_angle_matrix(wanted, flexion) @ carried
+    fore_turn = np.where(bent, _signed_angle(fore[..., :, 0], hinged[..., :, 0], along_f), 0.0)
+    return (axis_angle_matrix(along_u, weight * upper_turn) @ upper,
+            axis_angle_matrix(along_f, weight * fore_turn) @ fore)
+
+
+def keep_hinges(posed, target_rest, target_parents, hinges, blend=HINGE_BLEND):
+    """``posed`` (target bone -> posed world frames) with each elbow of ``hinges`` (forearm ->
+    upper arm) kept on its hinge (``keep_hinge``, the hinge from ``hinge_axis``). A pair is left
+    as it is unless both bones are posed, the upper arm is above the forearm, and no bone between
+    them is posed (a bone between that stays at rest relative to its parent carries the forearm
+    as the rest does). Returns a new dict."""
+    out = dict(posed)
+    for fore, upper in hinges.items():
+        if fore not in posed or upper not in posed or fore not in target_rest or upper not in target_rest:
+            continue
+        between, parent = [], target_parents.get(fore)
+        while parent is not None and parent != upper and parent not in between:
+            between.append(parent)
+            parent = target_parents.get(parent)
+        if parent != upper or any(b in posed for b in between):
+            continue
+        axis, sense = hinge_axis(target_rest[upper], target_rest[fore])
+        out[upper], out[fore] = keep_hinge(posed[upper], posed[fore], target_rest[upper], target_rest[fore], axis,
+                                           sense, blend)
+    return out
+
+
+def off_hinge_angle(local, axis):
+    """The angle (radians) from each local rotation (..., 3, 3) to the nearest turn about
+    ``axis`` alone: ``2 asin |v - (v.a) a|`` for its quaternion ``(w, v)``, whose dot with the
+    nearest such turn is ``sqrt(w^2 + (v.a)^2)``."""
+    v = matrices_to_quaternions(local)[..., 1:]
+    axis = _unit(axis)
+    off = v - np.sum(v * axis, axis=-1, keepdims=True) * axis
+    return 2.0 * np.arcsin(np.clip(np.linalg.norm(off, axis=-1), 0.0, 1.0))
+
+
+def twist_angle(local):
+    """The twist (radians, -pi..pi) of each local rotation (..., 3, 3) about the bone's own y
+    axis, from its swing-twist decomposition."""
+    q = matrices_to_quaternions(local)
+    angle = 2.0 * np.arctan2(q[..., 2], q[..., 0])
+    return (angle + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def matrices_to_quaternions(m):
@@ -169,6 +293,14 @@ def orthonormal(m):
 
 def _t(m):
     return np.swapaxes(m, -1, -2)
+
+
+def _signed_angle(a, b, axis):
+    """The angle turning ``a`` towards ``b`` about the unit ``axis`` (stacks of 3-vectors, taken
+    in the plane perpendicular to ``axis``), in -pi..pi."""
+    a = a - np.sum(a * axis, axis=-1, keepdims=True) * axis
+    b = b - np.sum(b * axis, axis=-1, keepdims=True) * axis
+    return np.arctan2(np.sum(np.cross(a, b) * axis, axis=-1), np.sum(a * b, axis=-1))
 
 
 def _unit(v):

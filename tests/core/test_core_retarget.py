@@ -169,3 +169,226 @@ def test_swing_onto_points_the_rest_frame_along_the_direction_without_twist():
     direction = np.array([[0.7, 0.0, -0.7], [0.0, 0.0, -1.0]])
     out = rt.swing_onto(rest, direction)
     np.testing.assert_allclose(out[..., :, 1], direction / np.linalg.norm(direction, axis=-1, keepdims=True), atol=1e-12)
+
+
+# The elbow's hinge: the upper arm and forearm turned about their own directions so that the
+# target's forearm bends about its hinge alone, in the plane of the source's two bones.
+HINGES = {"LeftForeArm": "LeftArm", "RightForeArm": "RightArm"}
+Y = np.array([0.0, 1.0, 0.0])
+
+
+def world_of(local, rest, parents):
+    """World frames from local rotations (parents listed first), as Blender poses them."""
+    world = {}
+    for bone, matrix in local.items():
+        parent = parents[bone]
+        base = rest[bone] if parent is None else world[parent] @ rest[parent].T @ rest[bone]
+        world[bone] = base @ matrix
+    return world
+
+
+def bent_target(rolls, a_degrees, bent_degrees, bend_axis_angle):
+    """The target skeleton, its forearms' rests bent by ``bent_degrees`` about an axis across the
+    upper arm (at ``bend_axis_angle`` in its x-z plane); their children carried along."""
+    rest, _ = skeleton(rolls, a_degrees)
+    for side in ("Left", "Right"):
+        upper, fore = rest[f"{side}Arm"], f"{side}ForeArm"
+        axis = math.cos(bend_axis_angle) * upper[:, 0] + math.sin(bend_axis_angle) * upper[:, 2]
+        rest[fore] = rt.axis_angle_matrix(axis, math.radians(bent_degrees)) @ rest[fore]
+    return rest
+
+
+def source_with_bend(pose, rolls_source, bends, planes, twists):
+    """Source world frames for the random world ``pose``, each elbow bent by ``bends[i]``
+    radians in a plane at ``planes[i]`` about its upper arm, its forearm twisted by
+    ``twists[i]``; ``bends`` etc. may be arrays (a stack of frames)."""
+    world = {b: rotation(v) for b, v in zip(BONES, pose)}
+    rest, roll = skeleton(rolls_source)
+    frames = posed(world, roll)
+    frames = {b: np.broadcast_to(m, np.shape(bends[0]) + (3, 3)).copy() for b, m in frames.items()}
+    for i, side in enumerate(("Left", "Right")):
+        upper = frames[f"{side}Arm"]
+        axis = np.cos(planes[i])[..., None] * upper[..., :, 0] + np.sin(planes[i])[..., None] * upper[..., :, 2]
+        relative = rest[f"{side}Arm"].T @ rest[f"{side}ForeArm"]
+        frames[f"{side}ForeArm"] = (rt.axis_angle_matrix(axis, np.asarray(bends[i])) @ upper @ relative
+                                    @ rt.axis_angle_matrix(Y, np.asarray(twists[i])))
+    return rest, frames
+
+
+def angle_between(a, b):
+    """Angles (radians) between stacks of directions, from the chord (exact near 0)."""
+    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
+    return 2.0 * np.arcsin(np.clip(np.linalg.norm(a - b, axis=-1) / 2.0, 0.0, 1.0))
+
+
+def rotation_angle(m):
+    return 2.0 * np.arcsin(np.clip(np.linalg.norm(rt.matrices_to_quaternions(m)[..., 1:], axis=-1), 0.0, 1.0))
+
+
+angle = st.floats(-math.pi, math.pi)
+target_rests = st.tuples(rolls, st.sampled_from([0.0, 45.0]), st.sampled_from([0.0, 0.0, 8.0, 20.0]), angle)
+
+
+@given(world_pose, rolls, target_rests, st.lists(st.floats(math.radians(25.0), math.radians(170.0)), min_size=2, max_size=2),
+       st.lists(angle, min_size=2, max_size=2), st.lists(angle, min_size=2, max_size=2))
+def test_a_bent_elbow_bends_about_the_targets_hinge_and_every_bone_points_where_the_sources_does(
+        pose, rolls_source, target, bends, planes, twists):
+    rest_target = bent_target(*target)
+    source_rest, source = source_with_bend(pose, rolls_source, bends, planes, twists)
+    names = {b: b for b in BONES}
+    local = rt.retarget(source_rest, source, rest_target, PARENTS, names, hinges=HINGES)
+    world = world_of(local, rest_target, PARENTS)
+    for bone in BONES:
+        assert angle_between(world[bone][:, 1], source[bone][:, 1]) < 1e-6, bone
+    rest_bend = math.radians(target[2])
+    for i, (fore, upper) in enumerate(HINGES.items()):
+        axis, sense = rt.hinge_axis(rest_target[upper], rest_target[fore])
+        if target[2]:  # a bent rest: the hinge is across the rest bones' plane, flexing their way
+            normal = np.cross(rest_target[upper][:, 1], rest_target[fore][:, 1])
+            np.testing.assert_allclose(rest_target[fore] @ axis, normal / np.linalg.norm(normal), atol=1e-9)
+            assert sense == 1.0
+            # The forearm's local rotation is the flexion beyond the rest's, about the hinge.
+            np.testing.assert_allclose(local[fore], rt.axis_angle_matrix(axis, bends[i] - rest_bend), atol=1e-9)
+        else:  # a straight rest: the forearm's local X
+            np.testing.assert_allclose(axis, [1.0, 0.0, 0.0])
+            assert sense is None
+            assert rotation_angle(local[fore]) == pytest.approx(bends[i], abs=1e-7)
+        np.testing.assert_allclose(local[fore] @ axis, axis, atol=1e-9)  # a turn about the hinge alone
+        assert rt.off_hinge_angle(local[fore], axis) < 1e-7
+
+
+@given(world_pose, rolls, target_rests, st.lists(st.floats(0.0, math.radians(9.99)), min_size=2, max_size=2),
+       st.lists(angle, min_size=2, max_size=2), st.lists(angle, min_size=2, max_size=2))
+def test_a_nearly_straight_elbow_gives_the_rest_correction_alone(pose, rolls_source, target, bends, planes, twists):
+    rest_target = bent_target(*target)
+    source_rest, source = source_with_bend(pose, rolls_source, bends, planes, twists)
+    names = {b: b for b in BONES}
+    kept = rt.retarget(source_rest, source, rest_target, PARENTS, names, hinges=HINGES)
+    today = rt.retarget(source_rest, source, rest_target, PARENTS, names)
+    for bone in BONES:
+        np.testing.assert_allclose(kept[bone], today[bone], atol=1e-12)
+
+
+@given(world_pose, rolls, target_rests, st.lists(angle, min_size=2, max_size=2), st.lists(angle, min_size=2, max_size=2))
+def test_the_result_is_continuous_in_the_bend_through_the_blend(pose, rolls_source, target, planes, twists):
+    """The elbow bent from straight to 32 degrees in 0.025 degree steps (one clip): no bone's
+    frame jumps. Each step turns a bone by at most the bend's step plus the blend's share of
+    its twist (under half a turn each for the upper arm and forearm, weight rising by at most
+    1.5 / 15 a degree)."""
+    rest_target = bent_target(*target)
+    step = math.radians(0.025)
+    bends = np.arange(0.0, math.radians(32.0), step)
+    source_rest, source = source_with_bend(pose, rolls_source, [bends, bends],
+                                           [np.full_like(bends, p) for p in planes], [np.full_like(bends, t) for t in twists])
+    local = rt.retarget(source_rest, source, rest_target, PARENTS, {b: b for b in BONES}, hinges=HINGES)
+    world = world_of(local, rest_target, PARENTS)
+    bound = step * (1.0 + 1.5 / math.radians(15.0) * 2.0 * math.pi) + 1e-9
+    for bone in ("LeftArm", "LeftForeArm", "RightArm", "RightForeArm"):
+        steps = rotation_angle(np.swapaxes(world[bone][:-1], -1, -2) @ world[bone][1:])
+        assert steps.max() < bound, bone
+    for fore, upper in HINGES.items():
+        axis, _ = rt.hinge_axis(rest_target[upper], rest_target[fore])
+        off = rt.off_hinge_angle(local[fore], axis)
+        assert np.all(off[bends >= math.radians(25.0)] < 1e-7)
+
+
+@given(world_pose, rolls, rolls, rolls, st.floats(20.0, 60.0), st.sampled_from([0.0, 45.0]),
+       st.lists(st.floats(0.0, math.radians(150.0)), min_size=2, max_size=2), st.lists(angle, min_size=2, max_size=2))
+def test_the_hinge_does_not_depend_on_the_sources_rest_or_rolls(pose, rolls_t, rolls_a, rolls_target, a_degrees,
+                                                                target_a_degrees, bends, planes):
+    world = {b: rotation(v) for b, v in zip(BONES, pose)}
+    for i, side in enumerate(("Left", "Right")):
+        upper = world[f"{side}Arm"] @ frame_along(BONES[f"{side}Arm"][1])
+        axis = math.cos(planes[i]) * upper[:, 0] + math.sin(planes[i]) * upper[:, 2]
+        world[f"{side}ForeArm"] = rt.axis_angle_matrix(axis, bends[i]) @ world[f"{side}Arm"]
+    rest_t, roll_t = skeleton(rolls_t)
+    rest_a, roll_a = skeleton(rolls_a, a_degrees)
+    rest_target, _ = skeleton(rolls_target, target_a_degrees)
+    names = {b: b for b in BONES}
+    from_t = rt.retarget(rest_t, posed(world, roll_t), rest_target, PARENTS, names, hinges=HINGES)
+    from_a = rt.retarget(rest_a, posed(world, roll_a), rest_target, PARENTS, names, hinges=HINGES)
+    for bone in BONES:
+        np.testing.assert_allclose(from_t[bone], from_a[bone], atol=1e-8)
+
+
+@given(world_pose, rolls, rolls, st.lists(st.floats(math.radians(25.0), math.radians(170.0)), min_size=2, max_size=2),
+       st.lists(angle, min_size=2, max_size=2), st.lists(angle, min_size=2, max_size=2))
+def test_on_a_straight_rest_one_pose_takes_the_sense_nearer_the_rest_corrections_twist(pose, rolls_source, rolls_target,
+                                                                                        bends, planes, twists):
+    rest_target, _ = skeleton(rolls_target)
+    source_rest, source = source_with_bend(pose, rolls_source, bends, planes, twists)
+    names = {b: b for b in BONES}
+    kept = world_of(rt.retarget(source_rest, source, rest_target, PARENTS, names, hinges=HINGES), rest_target, PARENTS)
+    today = world_of(rt.retarget(source_rest, source, rest_target, PARENTS, names), rest_target, PARENTS)
+    for upper in HINGES.values():
+        assert rotation_angle(today[upper].T @ kept[upper]) <= math.pi / 2 + 1e-9
+
+
+def test_keep_hinge_on_a_clip_takes_one_sense_for_all_its_frames():
+    """Two bent frames whose nearer senses differ: the clip's sense is the one most of its
+    (bend-weighted) frames prefer, so neither frame's upper arm swings half a turn."""
+    rest, _ = skeleton([0.0] * 6)
+    upper_rest, fore_rest = rest["LeftArm"], rest["LeftForeArm"]
+    axis, sense = rt.hinge_axis(upper_rest, fore_rest)
+    assert sense is None
+    hinge_world = upper_rest @ axis  # the hinge at rest, across the arm
+    bends = np.radians([90.0, 30.0])
+    # Frame 0 bends about the hinge turned 80 degrees, frame 1 about it turned 100 degrees.
+    turns = np.radians([80.0, 100.0])
+    along = upper_rest[:, 1]
+    upper = np.stack([upper_rest, upper_rest])
+    fore = np.stack([rt.axis_angle_matrix(rt.axis_angle_matrix(along, t) @ hinge_world, b) @ fore_rest
+                     for t, b in zip(turns, bends)])
+    kept_upper, kept_fore = rt.keep_hinge(upper, fore, upper_rest, fore_rest, axis)
+    turned = np.degrees(rt.twist_angle(upper_rest.T @ kept_upper))
+    np.testing.assert_allclose(turned, [80.0, 100.0], atol=1e-9)  # frame 1 turns past the quarter
+    alone = [np.degrees(rt.twist_angle(upper_rest.T @ rt.keep_hinge(upper[i], fore[i], upper_rest, fore_rest, axis)[0]))
+             for i in range(2)]
+    np.testing.assert_allclose(alone, [80.0, -80.0], atol=1e-9)  # alone, the nearer sense
+    for sense, expected in ((1.0, [80.0, 100.0]), (-1.0, [-100.0, -80.0])):
+        forced = rt.keep_hinge(upper, fore, upper_rest, fore_rest, axis, sense)[0]
+        np.testing.assert_allclose(np.degrees(rt.twist_angle(upper_rest.T @ forced)), expected, atol=1e-9)
+
+
+def test_keep_hinges_looks_through_a_bone_at_rest_between_but_not_a_posed_one():
+    """A twist bone between upper arm and forearm (Daz's ShldrTwist): at rest relative to its
+    parent, the forearm still bends about its hinge alone; posed, the pair is left as it was."""
+    bones = dict(BONES)
+    bones["LeftTwist"] = ("LeftArm", (1.0, 0.0, 0.0))
+    parents = {b: p for b, (p, _) in bones.items()}
+    parents["LeftForeArm"] = "LeftTwist"
+    order = ["Hips", "Spine", "LeftArm", "LeftTwist", "LeftForeArm", "RightArm", "RightForeArm"]
+    rest = {b: frame_along(bones[b][1], 0.3 * i) for i, b in enumerate(order)}
+    rest = {b: rest[b] for b in order}
+    parents = {b: parents[b] for b in order}
+    upper = rt.axis_angle_matrix(np.array([0.0, 1.0, 0.0]), 0.4) @ rest["LeftArm"]
+    fore = rt.axis_angle_matrix(np.array([0.3, 0.2, 0.9]), 1.1) @ rest["LeftForeArm"]
+    posed_world = {"LeftArm": upper, "LeftForeArm": fore}
+    kept = rt.keep_hinges(posed_world, rest, parents, {"LeftForeArm": "LeftArm"})
+    local = rt.local_rotations(rest, parents, kept)
+    axis, _ = rt.hinge_axis(rest["LeftArm"], rest["LeftForeArm"])
+    assert rt.off_hinge_angle(local["LeftForeArm"], axis) < 1e-9
+    assert rt.off_hinge_angle(rt.local_rotations(rest, parents, posed_world)["LeftForeArm"], axis) > 0.1
+    posed_world["LeftTwist"] = rest["LeftTwist"]
+    left = rt.keep_hinges(posed_world, rest, parents, {"LeftForeArm": "LeftArm"})
+    for bone in posed_world:
+        np.testing.assert_array_equal(left[bone], posed_world[bone])
+
+
+def test_off_hinge_and_twist_angles_of_known_rotations():
+    axis = np.array([1.0, 0.0, 0.0])
+    bend = rt.axis_angle_matrix(axis, 1.2)
+    assert rt.off_hinge_angle(bend, axis) < 1e-12
+    # A turn about an axis 30 degrees off the hinge: off by 2 asin(sin(angle / 2) sin 30).
+    tilted = rt.axis_angle_matrix(np.array([math.cos(math.radians(30)), 0.0, math.sin(math.radians(30))]), 1.2)
+    assert rt.off_hinge_angle(tilted, axis) == pytest.approx(2 * math.asin(math.sin(0.6) * 0.5), abs=1e-12)
+    # The nearest turn about the hinge is the distance: no turn about it is nearer.
+    turns = rt.axis_angle_matrix(axis, np.linspace(-math.pi, math.pi, 2001))
+    assert rt.off_hinge_angle(tilted, axis) <= rotation_angle(np.swapaxes(turns, -1, -2) @ tilted).min() + 1e-12
+    assert rt.off_hinge_angle(tilted, axis) == pytest.approx(rotation_angle(np.swapaxes(turns, -1, -2) @ tilted).min(),
+                                                             abs=1e-5)
+    twist = rt.axis_angle_matrix(Y, -2.0) @ rt.axis_angle_matrix(axis, 0.0)
+    assert rt.twist_angle(twist) == pytest.approx(-2.0)
+    swing_then_twist = rt.axis_angle_matrix(axis, 0.7) @ rt.axis_angle_matrix(Y, 0.5)
+    assert rt.twist_angle(swing_then_twist) == pytest.approx(0.5)
