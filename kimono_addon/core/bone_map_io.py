@@ -22,14 +22,34 @@ class BoneMapError(ValueError):
 
 def parse(text, source="bone map"):
     """``(mapping, source_preset, target_preset)`` from a bone map's JSON text."""
+    depth = limits.json_depth(text)
+    if depth > limits.MAX_JSON_DEPTH:  # before the parser, which would end in a RecursionError
+        raise BoneMapError(f"{source}: nested {depth} deep, more than a bone map's 2 (at most {limits.MAX_JSON_DEPTH})")
+
+    def no_duplicate_keys(pairs):
+        # json.loads would keep the last of two "RightArm" silently: the first pair would be lost
+        seen = set()
+        for key, _ in pairs:
+            if key in seen:
+                raise BoneMapError(f"{source}: {_short(key)} appears twice in the same JSON object")
+            seen.add(key)
+        return dict(pairs)
+
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=no_duplicate_keys)
+    except BoneMapError:
+        raise
     except json.JSONDecodeError as error:
         raise BoneMapError(f"{source}: not JSON ({error.msg}, line {error.lineno})") from None
+    except ValueError as error:  # an integer of more digits than Python converts
+        raise BoneMapError(f"{source}: not a bone map ({str(error).split(';')[0]})") from None
+    except RecursionError:  # past the parser's own limit, should the scan above ever count less
+        raise BoneMapError(f"{source}: nested too deeply to be a bone map") from None
     if not isinstance(data, dict):
         raise BoneMapError(f"{source}: a bone map is a JSON object with 'bones'")
-    if data.get("format", FORMAT_VERSION) != FORMAT_VERSION:
-        raise BoneMapError(f"{source}: format {data.get('format')!r} is not one this version reads ({FORMAT_VERSION})")
+    version = data.get("format", FORMAT_VERSION)
+    if type(version) is not int or version != FORMAT_VERSION:  # not True, not 1.0: bool and float compare equal to 1
+        raise BoneMapError(f"{source}: format {_short(version)} is not one this version reads ({FORMAT_VERSION})")
     bones = data.get("bones")
     if not isinstance(bones, dict) or not bones:
         raise BoneMapError(f"{source}: 'bones' must be a non-empty object mapping source bone to target bone")
@@ -38,7 +58,8 @@ def parse(text, source="bone map"):
     driven = {}
     for source_bone, target_bone in bones.items():
         if not isinstance(target_bone, str) or not source_bone or not target_bone:
-            raise BoneMapError(f"{source}: bone {source_bone!r} maps to {target_bone!r}: both must be bone names")
+            raise BoneMapError(f"{source}: bone {_short(source_bone)} maps to {_short(target_bone)}: "
+                               "both must be bone names")
         for name in (source_bone, target_bone):
             problem = limits.name_error(name, "bone")
             if problem:
@@ -51,9 +72,17 @@ def parse(text, source="bone map"):
     for key in ("source_preset", "target_preset"):
         value = data.get(key, "")
         if not isinstance(value, str):
-            raise BoneMapError(f"{source}: {key} must be text, got {value!r}")
+            raise BoneMapError(f"{source}: {key} must be text, got {_short(value)}")
+        problem = limits.name_error(value, key)
+        if problem:
+            raise BoneMapError(f"{source}: {problem}")
         presets.append(value)
     return dict(bones), presets[0], presets[1]
+
+
+def _short(value, size=60):
+    text = repr(value)
+    return text if len(text) <= size else text[:size] + "..."
 
 
 def read(path):

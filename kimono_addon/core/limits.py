@@ -2,7 +2,10 @@
 careless or hostile file is one clear error instead of a crash or a machine out of memory.
 Documented in the manual (docs/manifest.md, "Limits")."""
 import os
+import re
 import stat
+
+import numpy as np
 
 MAX_NAME_BYTES = 63  # Blender keeps at most 63 bytes of a name; a longer one would be cut
 MAX_FILE_BYTES = 256 * 2**20  # an OBJ or weights file, after decompression: 256 MiB (about 4 million vertices)
@@ -12,6 +15,7 @@ OBJ_SCALE_RANGE = (1e-6, 1e6)
 TWIST_WEIGHT_RANGE = (0.0, 100.0)  # distance swing_twist's weight of the twist
 POWER_RANGE = (0.05, 100.0)  # mode fitted's Shepard power, as the garment's setting allows it
 MAX_THRESHOLD = 1e6
+MAX_JSON_DEPTH = 32  # objects and lists inside one another in a manifest or bone map (they need 6 and 2)
 # Rendering on a farm (farm-prepare, assemble; docs/farm.md, "Limits").
 RESOLUTION_RANGE = (4, 16384)  # pixels a side: Blender's least; 16K, past any delivery, before memory runs out
 SAMPLES_RANGE = (1, 65536)  # samples per pixel: 64K is far past any production render; more is a typo
@@ -37,7 +41,27 @@ def read_text(path, error, what="file"):
 
 def name_error(name, what):
     """A message when ``name`` is not a name Blender keeps whole, else None."""
-    size = len(name.encode("utf-8"))
+    try:
+        size = len(name.encode("utf-8"))
+    except UnicodeEncodeError:  # a lone surrogate, as JSON's "\ud800" gives: not text Blender can hold
+        return f"{what} {name[:40]!r} is not valid text (it has a lone surrogate)"
     if size > MAX_NAME_BYTES:
         return f"{what} {name[:40]!r}... is {size} bytes long: Blender keeps names of at most {MAX_NAME_BYTES} bytes"
     return None
+
+
+# A string, or an unclosed one to the end of the text (the parser stops there): never a second
+# try from a later quote, so a text of unclosed strings is scanned once, not once per quote.
+_JSON_STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"?', re.DOTALL)
+_NOT_BRACKET = re.compile(r"[^\[\]{}]+")
+
+
+def json_depth(text):
+    """How deeply a JSON text's objects and lists nest, counted without parsing it (brackets in
+    strings do not count), so that a file nested too deeply for Python's parser is refused before
+    it is parsed. Linear in the text, bounded memory."""
+    brackets = np.frombuffer(_NOT_BRACKET.sub("", _JSON_STRING.sub("", text)).encode("ascii"), dtype=np.uint8)
+    if not brackets.size:
+        return 0
+    steps = np.where((brackets == ord("[")) | (brackets == ord("{")), 1, -1)
+    return int(np.cumsum(steps).max())

@@ -136,25 +136,47 @@ def load(path):
         raise ManifestError(f"{path}: manifest file not found") from None
     except (OSError, UnicodeDecodeError) as error:
         raise ManifestError(f"{path}: cannot be read ({error})") from None
+    return loads(text, path)
+
+
+def loads(text, path):
+    """Check a manifest's JSON text (``load`` without the file); paths in it are resolved relative
+    to ``path``."""
+    depth = limits.json_depth(text)
+    if depth > limits.MAX_JSON_DEPTH:  # before the parser, which would end in a RecursionError
+        raise ManifestError(f"{path}: nested {depth} deep, more than a manifest's 6 (at most {limits.MAX_JSON_DEPTH})")
+
     def no_duplicate_keys(pairs):
         # json.loads would silently keep the last of two "ShoulderRight" joints (or bones in a pose)
-        keys = [key for key, _ in pairs]
-        for key in keys:
-            if keys.count(key) > 1:
-                raise ManifestError(f"{path}: {key!r} appears twice in the same JSON object")
+        seen = set()
+        for key, _ in pairs:
+            if key in seen:
+                raise ManifestError(f"{path}: {_short(key)} appears twice in the same JSON object")
+            seen.add(key)
         return dict(pairs)
 
     try:
         data = json.loads(text, object_pairs_hook=no_duplicate_keys)
+    except ManifestError:
+        raise
     except json.JSONDecodeError as error:
         raise ManifestError(f"{path}: not valid JSON: {error.msg} at line {error.lineno}, column {error.colno}") from None
+    except ValueError as error:  # an integer of more digits than Python converts
+        raise ManifestError(f"{path}: not a manifest ({str(error).split(';')[0]})") from None
+    except RecursionError:  # past the parser's own limit, should the scan above ever count less
+        raise ManifestError(f"{path}: nested too deeply to be a manifest") from None
+    try:  # every name and path in it is text Blender and the file system can hold
+        json.dumps(data, ensure_ascii=False).encode("utf-8")
+    except UnicodeEncodeError as error:
+        near = error.object[max(0, error.start - 30):error.end + 10]
+        raise ManifestError(f"{path}: a string in it is not valid text (a lone surrogate, in {near!r})") from None
     return parse(data, path)
 
 
 def parse(data, path):
     if not isinstance(data, dict):
         raise ManifestError(f"{path}: the manifest must be a JSON object")
-    if data.get("format") != FORMAT_VERSION or isinstance(data.get("format"), bool):
+    if type(data.get("format")) is not int or data.get("format") != FORMAT_VERSION:  # not True, not 1.0
         raise ManifestError(f"{path}: 'format' must be {FORMAT_VERSION}, got {data.get('format')!r}")
     obj_up = data.get("obj_up", "Y")
     if obj_up not in ("Y", "Z"):

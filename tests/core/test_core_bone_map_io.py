@@ -10,6 +10,9 @@ MAP = {"LeftCollar": "LeftShoulder", "LeftShoulder": "LeftArm", "LeftElbow": "Le
 
 def test_round_trip():
     assert io.parse(io.format_map(MAP, "BIOVISION", "CMU")) == (MAP, "BIOVISION", "CMU")
+    # a pair of surrogates is one character (an emoji): text, not a lone surrogate
+    assert io.parse('{"bones": {"a\\ud83d\\ude00": "b"}}')[0] == {"a\U0001f600": "b"}
+    assert io.parse('{"bones": {"a": "' + "[" * 40 + '"}}')[0] == {"a": "[" * 40}  # brackets in a name are not nesting
 
 
 def test_read_a_file(tmp_path):
@@ -33,6 +36,18 @@ def test_read_a_file(tmp_path):
     ('{"bones": {"a": "x", "b": "x"}}', "target bone 'x' is mapped twice"),
     ('{"bones": {"a": "' + "x" * 80 + '"}}', "bytes long"),
     ('{"bones": {"a": "b"}, "source_preset": 7}', "source_preset must be text"),
+    ('{"bones": {"RightArm": "a", "RightArm": "b"}}', "'RightArm' appears twice"),
+    ('{"format": 1, "format": 1, "bones": {"a": "b"}}', "'format' appears twice"),
+    ('{"format": true, "bones": {"a": "b"}}', "format True is not one"),
+    ('{"format": 1.0, "bones": {"a": "b"}}', "format 1.0 is not one"),
+    ('{"format": "1", "bones": {"a": "b"}}', "format '1' is not one"),
+    ('{"format": ' + "1" * 5000 + ', "bones": {"a": "b"}}', "4300 digits"),
+    ('{"a": ' * 200_000 + "1" + "}" * 200_000, "nested 200000 deep"),
+    ("[" * 200_000, "nested 200000 deep"),
+    ('{"bones": {"a": ' + "[" * 33 + "]" * 33 + "}}", "nested 35 deep"),
+    ('{"bones": {"a\\ud800": "b"}}', "bone 'a\\ud800' is not valid text"),
+    ('{"bones": {"a": "b\\udfff"}}', "bone 'b\\udfff' is not valid text"),
+    ('{"bones": {"a": "b"}, "target_preset": "\\ud83d"}', "target_preset '\\ud83d' is not valid text"),
 ])
 def test_bad_maps(text, words):
     with pytest.raises(BoneMapError, match="my.json") as caught:

@@ -232,6 +232,12 @@ def top(**changes):
     return data
 
 
+def nested(value, depth):
+    for _ in range(depth):
+        value = [value]
+    return value
+
+
 BAD_FILES = [
     ("{not json", ["not valid JSON", "line 1"]),
     ('{"format": 1,\n "joints": {}\n', ["not valid JSON", "line 3"]),
@@ -250,6 +256,15 @@ BAD_FILES = [
     (top(obj_scale="1"), ["obj_scale", "'1'"]),
     (top(mode="fast"), ["mode", "'fast'"]),
     (top(fallback="zero"), ["fallback", "'zero'"]),
+    (top(format=1.0), ["'format'", "1.0"]),
+    ('{"a": ' * 100_000 + "1" + "}" * 100_000, ["nested 100000 deep", "at most 32"]),
+    ("[" * 100_000, ["nested 100000 deep"]),
+    (top(obj_up=nested("Y", 32)), ["nested 33 deep"]),
+    (top(targets=[dict(EXAMPLE["targets"][0], shape="targets/S\ud800.obj")]), ["not valid text", "lone surrogate"]),
+    (top(targets=[dict(EXAMPLE["targets"][0], name="S\udc80")]), ["not valid text", '"S\\udc80"']),
+    (top(targets=[dict(EXAMPLE["targets"][0], pose={"Spine\ud800": {"quaternion": [1, 0, 0, 0]}})]),
+     ["not valid text", "Spine"]),
+    ('{"format": 1, "obj_scale": ' + "1" * 5000 + "}", ["not a manifest", "4300 digits"]),
 ]
 
 
