@@ -45,7 +45,7 @@ def test_the_viewer_plays_the_runtime_as_blender_evaluates(scene, tmp_path):  # 
     assert summary["frames"] == 60 == summary["glb_frames"]
     assert summary["live_vs_evaluate"] <= 1e-5, summary
     assert summary["baked_vs_keys"] <= 1e-6, summary
-    # The camera on the side the character faces at the first frame (the toes' way, taken apart
+    # The camera on the side the character faces at the first frame (its toes or arms, taken apart
     # from the viewer's own reckoning), and the screenshot's frame seen from the front too.
     assert summary["front_first_frame"] > 0.5, summary
     assert summary["front_shot_frame"] > 0, summary

@@ -1,7 +1,7 @@
 // Loads the web viewer in headless Chromium (Debian's, driven by playwright-core), steps
 // through every frame and compares the runtime's live weights with Blender's `evaluate`
-// output; checks where the camera stands against the way the character faces (from its toes,
-// apart from the viewer's own reckoning), that a ?file= of another origin is refused, and that
+// output; checks where the camera stands against the way the character faces (from its toes or
+// its left and right arms, apart from the viewer's own reckoning), that a ?file= of another origin is refused, and that
 // the page logs no error; prints a JSON summary and takes a screenshot at a frame that shows
 // the character's front (frame SHOT_FRAME, counted from 1 as the viewer shows it, if given).
 // Run by tests/blender/test_web.py and kimono_lab/web_check.py:
@@ -14,17 +14,26 @@ const lines = fs.readFileSync(evaluated, "utf8").trim().split("\n").map((line) =
 const names = lines[0].database.targets.map((t) => t.name);
 const frames = lines.slice(1);
 
-// The way the character faces, horizontally: each toe joint less the joint it hangs from.
-function toesForward(joints) {
+// The way the character faces, horizontally: each toe joint less the joint it hangs from; for a
+// rig without toes, its Left... joints less its Right... ones turned a quarter about up (a
+// character whose left is +X faces +Z). Worked out here apart from the viewer's web/facing.js.
+function characterForward(joints) {
   const byName = new Map(joints.map((j) => [j.name, j]));
-  const sum = [0, 0, 0];
+  const toes = [0, 0, 0];
+  const left = [0, 0, 0];
   for (const joint of joints) {
     const parent = byName.get(joint.parent);
-    if (!/toe/i.test(joint.name) || !parent || /toe/i.test(parent.name)) continue;
-    for (let i = 0; i < 3; i++) sum[i] += joint.position[i] - parent.position[i];
+    if (/toe/i.test(joint.name) && parent && !/toe/i.test(parent.name)) {
+      for (let i = 0; i < 3; i++) toes[i] += joint.position[i] - parent.position[i];
+    }
+    const right = joint.name.startsWith("Left") && byName.get(`Right${joint.name.slice(4)}`);
+    if (right) for (let i = 0; i < 3; i++) left[i] += joint.position[i] - right.position[i];
   }
-  const n = Math.hypot(sum[0], sum[2]);
-  return n > 1e-9 ? [sum[0] / n, 0, sum[2] / n] : null;
+  for (const [x, z] of [[toes[0], toes[2]], [-left[2], left[0]]]) {
+    const n = Math.hypot(x, z);
+    if (n > 1e-9) return [x / n, 0, z / n];
+  }
+  return null;
 }
 
 // The cosine between the character's forward and the way from it to the camera, horizontally.
@@ -61,7 +70,7 @@ try {
       worst = Math.max(worst, Math.abs(shown.ratios[k] - expected));
       bakedWorst = Math.max(bakedWorst, Math.abs(shown.baked[target.morph] - frames[i].keys[target.name]));
     });
-    const forward = toesForward(await page.evaluate(() => window.kimono.joints()));
+    const forward = characterForward(await page.evaluate(() => window.kimono.joints()));
     facing.push(forward ? frontness(forward, view) : null);
   }
   const costs = [];
