@@ -286,12 +286,12 @@ def test_a_clip_with_broken_frames_is_held_and_a_broken_clip_is_one_error(scene,
     assert rotations and all(math.isfinite(v) for v in rotations)
     broken = {
         "truncated.bvh": lambda head, frames, time_line, rows: (head + "MOTION\n" + "\n".join(
-            [frames, time_line] + rows[:-5]) + "\n").encode(),
+            [frames, time_line] + rows[:-1] + [rows[-1].rsplit(" ", 3)[0]]) + "\n").encode(),
         "empty.bvh": lambda *parts: b"",
         "binary.bvh": lambda *parts: bytes(range(256)) * 4,
         "no_frames.bvh": lambda head, frames, time_line, rows: (head + "MOTION\nFrames: 0\n" + time_line + "\n").encode(),
     }
-    words = {"truncated.bvh": "values for 60 frames", "empty.bvh": "not a BVH file", "binary.bvh": "binary",
+    words = {"truncated.bvh": "truncated, or a value missing", "empty.bvh": "not a BVH file", "binary.bvh": "binary",
              "no_frames.bvh": "no frames"}
     for name, change in broken.items():
         done = cli("evaluate", scene, "--bvh", _damaged_clip(tmp_path, name, change), "--frames", "1:4", expect=2)
