@@ -179,7 +179,7 @@ def build_kimono(frames):
     garment = bpy.data.objects["Kimono"]
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, frames
-    motion.retarget_bvh(CMU_01_01, 0.056, [garment])
+    motion.retarget_bvh(CMU_01_01, None, [garment])
     garment.kimono.enabled = True
     return garment.kimono.armature, garment
 

@@ -2,7 +2,7 @@
 driving joint, the angle between where the bone points and where it points in the joint's
 nearest example (``nearest_example_deg`` of ``evaluate``):
 
-    python scripts/coverage_report.py [--bvh CLIP.bvh --bvh-scale 0.056 ...] [--out bench/coverage.json]
+    python scripts/coverage_report.py [--bvh CLIP.bvh [--bvh-scale S] ...] [--out bench/coverage.json]
 
 Reports, per clip, the share of joint-frames within 15 degrees of an example and the median
 angle; the sample's CMU 01_01 clip by default.
@@ -52,7 +52,7 @@ def clip_coverage(blend, clip, scale):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--bvh", action="append", help="a clip (repeat for more); default: CMU 01_01")
-    parser.add_argument("--bvh-scale", type=float, default=0.056)
+    parser.add_argument("--bvh-scale", type=float, help="the clips' unit in metres (default: found from each clip)")
     parser.add_argument("--out", default=os.path.join(ROOT, "bench", "coverage.json"))
     args = parser.parse_args()
     import bpy

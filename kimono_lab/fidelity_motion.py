@@ -432,7 +432,7 @@ def main(argv=None):
                     print(f"missing {CLIP}: skipped", file=sys.stderr)
                     continue
                 garment = bpy.data.objects["Kimono"]
-                motion.retarget_bvh(CLIP, 0.056, [garment], args.cmu_frames)
+                motion.retarget_bvh(CLIP, None, [garment], args.cmu_frames)
                 start, end = scene.frame_range(args.cmu_frames, bpy.context.scene)[:2]
             scene_obj = played_scene(bpy.data.objects["Kimono"])
             base_db = runtime.database_of(scene_obj.garment)

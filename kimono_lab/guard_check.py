@@ -128,7 +128,7 @@ def open_motion(label, blend, cmu_frames="2:121"):
         demo_scene.animate(48)
         start, end = 1, 48
     elif label == "cmu_01_01":
-        motion.retarget_bvh(fidelity_motion.CLIP, 0.056, [garment], cmu_frames)
+        motion.retarget_bvh(fidelity_motion.CLIP, None, [garment], cmu_frames)
         start, end = scene.frame_range(cmu_frames, bpy.context.scene)[:2]
     else:
         start, end = 1, animate_arm_range(garment.kimono.armature)

@@ -36,7 +36,6 @@ from . import results as results_io
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CLIP = os.path.join(ROOT, "assets", "mocap", "cmu_01_01.bvh")
-CLIP_SCALE = 0.056  # the sample clip's units to metres, as the demo retargets it
 WAYS = ("suggested", "even")
 
 
@@ -74,7 +73,7 @@ def clip_rotations(garment, joint):
     from kimono_addon.blender.examples import suggest
     from kimono_addon.blender.pipeline import motion
 
-    motion.retarget_bvh(CLIP, CLIP_SCALE, [garment])
+    motion.retarget_bvh(CLIP, None, [garment])
     scene = bpy.context.scene
     frames = list(range(scene.frame_start, scene.frame_end + 1))
     return frames, np.array(suggest.joint_rotations(garment, joint, frames))

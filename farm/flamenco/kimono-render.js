@@ -24,7 +24,7 @@ const JOB_TYPE = {
       description: "The motion the armature follows (none: the scene's own animation)" },
     { key: "motion_file", type: "string", subtype: "file_path", default: "",
       description: "The clip or Kinect table, with motion_kind" },
-    { key: "bvh_scale", type: "float", default: 0.056, description: "Scale of a BVH clip" },
+    { key: "bvh_scale", type: "float", default: 0, description: "A BVH clip's unit in metres; 0: found from its skeleton's height" },
     { key: "bone_map", type: "string", subtype: "file_path", default: "",
       description: "A bone map file (JSON) instead of the presets' detection" },
     { key: "frames", type: "string", required: true, default: "1-48",
@@ -101,8 +101,8 @@ function compileJob(job) {
   const engines = JOB_TYPE.settings.find((s) => s.key === "engine").choices;
   if (!engines.includes(settings.engine)) throw `engine must be one of ${engines.join(", ")}, got ${JSON.stringify(settings.engine)}`;
   const scale = settings.bvh_scale;
-  if (!(typeof scale === "number" && scale > 0 && scale <= BVH_SCALE_MAX)) {
-    throw `bvh_scale must be a positive number up to ${BVH_SCALE_MAX}, got ${JSON.stringify(scale)}`;
+  if (!(typeof scale === "number" && scale >= 0 && scale <= BVH_SCALE_MAX)) {
+    throw `bvh_scale must be a positive number up to ${BVH_SCALE_MAX} (or 0: found from the clip), got ${JSON.stringify(scale)}`;
   }
   const scene = pathSetting(settings.scene, "scene", true);
   const outputDir = pathSetting(settings.output_dir, "output_dir", true);
@@ -113,7 +113,7 @@ function compileJob(job) {
 
   // --option=value: a value that begins with "-" stays the option's value.
   const motion = [];
-  if (settings.motion_kind === "bvh") motion.push(`--bvh=${motionFile}`, `--bvh-scale=${scale}`);
+  if (settings.motion_kind === "bvh") motion.push(`--bvh=${motionFile}`, ...(scale ? [`--bvh-scale=${scale}`] : []));
   else if (settings.motion_kind === "fbx") motion.push(`--fbx=${motionFile}`);
   else if (settings.motion_kind === "kinect") motion.push(`--kinect=${motionFile}`);
   else if (settings.motion_kind !== "none") throw `motion_kind must be none, bvh, fbx or kinect, got ${JSON.stringify(settings.motion_kind)}`;

@@ -36,10 +36,10 @@ parameterDefinitions:
   description: The clip or Kinect table (a path the workers see), with MotionKind.
 - name: BvhScale
   type: FLOAT
-  default: 0.056
-  minValue: 0.000001
+  default: 0
+  minValue: 0
   maxValue: 10000
-  description: Scale of a BVH clip (CMU clips are in inches; 0.056 gives about metres).
+  description: A BVH clip's unit in metres; 0 finds it from the clip's skeleton height.
 - name: BoneMap
   type: STRING
   default: ''
@@ -134,7 +134,9 @@ steps:
         motion=()
         case $motion_kind in
           none) ;;
-          bvh) motion=("--bvh=$motion_file" "--bvh-scale=$bvh_scale") ;;
+          bvh) motion=("--bvh=$motion_file")
+               # 0 (any spelling of it): the clip's unit, found from its skeleton's height.
+               [[ $bvh_scale =~ ^[+]?0*[.]?0*([eE][-+]?[0-9]+)?$ ]] || motion+=("--bvh-scale=$bvh_scale") ;;
           fbx) motion=("--fbx=$motion_file") ;;
           kinect) motion=("--kinect=$motion_file") ;;
           *) refuse "MotionKind must be none, bvh, fbx or kinect" ;;

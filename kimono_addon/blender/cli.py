@@ -262,7 +262,9 @@ def _scene_arguments(sub):
                      help="bake the retargeted motion to an action (default) or keep it live with constraints")
     sub.add_argument("--frames", metavar="A:B[:STEP]", help="frames A to B, every STEP-th (default: the scene's range)")
     sub.add_argument("--overwrite", action="store_true", help="replace existing output files")
-    sub.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to BVH clips (CMU clips: 0.056 for metres)")
+    sub.add_argument("--bvh-scale", type=float, metavar="METRES_PER_UNIT",
+                     help="the BVH clip's unit in metres (default: found from its skeleton's height; the motion's "
+                          "rotations do not depend on it, see docs/retargeting.md)")
 
 
 class _HelpWithDefaults(argparse.RawDescriptionHelpFormatter):
@@ -310,7 +312,8 @@ def parser(prog="kimono"):
     build.add_argument("--auto-powers", action="store_true",
                        help="set each joint's power of mode fitted to the one with the least leave-one-out error "
                             "(after --auto-thresholds; the mode is not changed)")
-    build.add_argument("--bvh-scale", type=float, default=1.0, help="scale applied to a BVH armature")
+    build.add_argument("--bvh-scale", type=float, metavar="METRES_PER_UNIT",
+                       help="a BVH --armature's unit in metres (default: found from its skeleton's height)")
     build.add_argument("--body-guard", metavar="BODY",
                        help="keep the garment outside this mesh (in the --armature .blend): the body guard, "
                             "as the tab's Body Guard with its defaults")

@@ -34,3 +34,17 @@ def test_every_writing_command_ends_with_wrote(scene, tmp_path):  # noqa: F811
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         lines = [line for line in done.stdout.splitlines() if line.strip()]
         assert done.returncode == 0 and lines[-1].startswith(f"wrote {tmp_path / out}"), lines
+
+
+def test_a_clips_unit_is_found_and_said_and_leaves_the_rotations_alone(scene, tmp_path):  # noqa: F811
+    import json
+
+    found = cli("evaluate", scene, "--bvh", CLIP, "--frames", "1:5", "--out", tmp_path / "found.jsonl")
+    assert "read as CMU units" in found.stderr
+    given = cli("evaluate", scene, "--bvh", CLIP, "--bvh-scale", "0.01", "--frames", "1:5", "--out", tmp_path / "cm.jsonl")
+    assert "read as" not in given.stderr
+
+    def keys(path):
+        return [json.loads(line).get("keys") for line in open(path)][1:]
+    a, b = keys(tmp_path / "found.jsonl"), keys(tmp_path / "cm.jsonl")
+    assert a and all(abs(x[n] - y[n]) < 1e-6 for x, y in zip(a, b) for n in x)

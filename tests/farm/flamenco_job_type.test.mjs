@@ -120,7 +120,7 @@ test("a frame range near 2^53 or of millions of frames is refused before any tas
 const HOSTILE = "x'$(touch owned)'\"$(touch owned)\"`touch owned`;touch owned && touch owned\n|| rm -rf ~ {blender} -P evil.py";
 
 test("hostile values reach the commands verbatim, each as one argument, never as a shell line", () => {
-  const settings = { scene: `/shots/${HOSTILE}.blend`, motion_kind: "bvh", motion_file: `-${HOSTILE}`,
+  const settings = { scene: `/shots/${HOSTILE}.blend`, motion_kind: "bvh", motion_file: `-${HOSTILE}`, bvh_scale: 0.056,
                      bone_map: HOSTILE, output_dir: `/renders/${HOSTILE}`, frames: "1-2", chunk_size: 2 };
   const [prepare, render, assemble] = compile(settings);
   const commands = [prepare, render, assemble].flatMap((t) => t.commands.map((c) => JSON.parse(JSON.stringify(c))));
@@ -150,4 +150,12 @@ test("hostile values in the checked settings are refused, whole", () => {
     }
   }
   assert.throws(() => compile({ scene: `/shots/a\0b.blend` }), /without NUL/);
+});
+
+test("a BVH clip's scale is left to the clip unless given", () => {
+  const [prepare] = compile({ motion_kind: "bvh", motion_file: "/clips/walk.bvh" });
+  const args = prepare.commands[0].parameters.args;
+  assert.ok(args.includes("--bvh=/clips/walk.bvh") && !args.some((a) => a.startsWith("--bvh-scale")), args.join(" "));
+  const [given] = compile({ motion_kind: "bvh", motion_file: "/clips/walk.bvh", bvh_scale: 0.01 });
+  assert.ok(given.commands[0].parameters.args.includes("--bvh-scale=0.01"));
 });

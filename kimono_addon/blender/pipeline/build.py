@@ -13,7 +13,7 @@ from .motion import import_bvh
 from .scene import check_writable, ensure_registered, save_blend
 
 
-def load_armature(path, armature_object=None, bvh_scale=1.0):
+def load_armature(path, armature_object=None, bvh_scale=None):
     """The armature from a BVH clip (imported with its motion) or from a .blend, whose other
     objects come along (the garment, a body)."""
     if path.lower().endswith(".bvh"):
@@ -88,7 +88,7 @@ def frame_range_from_action(scene, armature):
         scene.frame_start, scene.frame_end = int(math.floor(start)), int(math.ceil(end))
 
 
-def build(garment, manifest, armature, out, armature_object=None, bvh_scale=1.0, overwrite=False,
+def build(garment, manifest, armature, out, armature_object=None, bvh_scale=None, overwrite=False,
           auto_regions=False, auto_thresholds=False, auto_powers=False, body_guard=None, body_guard_regions_only=False,
           body_guard_viewport=None, body_guard_render=None):
     """A new scene with the armature and the garment, the manifest's targets imported (and the

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import bpy
 
-from ...core import bone_map_io, bvh_motion, kinect_table, limits
+from ...core import bone_map_io, bvh_motion, bvh_units, kinect_table, limits
 from ..retarget import transfer
 from .errors import PipelineError, Progress, blender_report
 from .scene import frame_range
@@ -24,7 +24,7 @@ class MotionSource:
     source_armature: str = None
     kinect: str = None
     fbx: str = None
-    bvh_scale: float = 1.0
+    bvh_scale: float = None  # None: the clip's unit, from its skeleton's height (core.bvh_units)
     kinect_rest_frame: int = 0
     mode: str = "bake"  # or "live": constraints instead of a baked action
     bone_map: str = None  # a bone map file (core.bone_map_io) instead of the presets' detection
@@ -43,12 +43,14 @@ def import_bvh(path, scale):
     import addon_utils
 
     text = _read_bvh(path)
-    if not (scale > 0 and math.isfinite(scale) and scale <= 1e4):
+    if scale is not None and not (scale > 0 and math.isfinite(scale) and scale <= 1e4):
         raise PipelineError(f"--bvh-scale must be a positive number up to 10000, got {scale}")
     try:
         clip = bvh_motion.check(text, path)
     except bvh_motion.BvhError as error:
         raise PipelineError(str(error)) from None
+    if scale is None:
+        scale = clip_scale(clip.text, path)
     encoding = locale.getpreferredencoding(False)
     if not clip.text.isascii() and codecs.lookup(encoding).name != "utf-8":
         # The importer opens the file in the system's encoding: UTF-8 names would be misread.
@@ -74,6 +76,22 @@ def import_bvh(path, scale):
     if not created:
         raise PipelineError(f"{path}: the BVH importer made no armature")
     return created[0]
+
+
+def clip_scale(text, path):
+    """The scale of a clip with no ``--bvh-scale``: its unit, found from its skeleton's height
+    (``core.bvh_units``), said in one line."""
+    try:
+        height = bvh_units.rest_height(text, path)
+        name, scale, message = bvh_units.unit_of(height)
+    except bvh_units.BvhUnitsError as error:
+        raise PipelineError(f"{error}; pass --bvh-scale") from None
+    if message:
+        print(f"warning: {path}: {message}", file=sys.stderr)
+    else:
+        print(f"{os.path.basename(path)}: a skeleton {height:.4g} units tall, read as {name} "
+              f"(--bvh-scale {scale:.4g}, {height * scale:.2f} m)", file=sys.stderr)
+    return scale
 
 
 def _read_bvh(path):
