@@ -422,7 +422,8 @@ class KIMONO_OT_export_database(bpy.types.Operator):
                            "deliver them)"),
         ("rest", "Rest", "Each shape in the rest pose's space, as the shape keys hold it"),
     ])
-    overwrite: BoolProperty(name="Replace", default=False, description="Replace what the folder holds")
+    overwrite: BoolProperty(name="Replace", default=False,
+                            description="Use a folder that holds other files: replace only the delivery's own files in it")
 
     @classmethod
     def poll(cls, context):
