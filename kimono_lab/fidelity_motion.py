@@ -331,8 +331,9 @@ def plot(path, results):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
 
-    fig, axes = plt.subplots(3, len(results), figsize=(5.2 * len(results), 8.0), dpi=80, squeeze=False)
+    fig, axes = plt.subplots(3, len(results), figsize=(6.6 * len(results), 9.0), dpi=80, squeeze=False)
     for col, (label, res) in enumerate(results.items()):
         frames = np.arange(res["frames"][0], res["frames"][1] + 1)
         for way in WAYS:
@@ -347,6 +348,11 @@ def plot(path, results):
         axes[0][col].set_title(f"{label}: deepest garment vertex inside the body", fontsize=9)
         axes[1][col].set_title(f"{label}: the same with the body guard (dotted: the 2 mm goal)", fontsize=9)
         axes[1][col].set_yscale("symlog", linthresh=2.0)  # linear up to the goal, so 0-3 mm shows beside 100
+        # Ticks a reader can read on that scale: millimetres, not powers of ten.
+        axes[1][col].yaxis.set_major_locator(FixedLocator([0, 1, 2, 5, 10, 20, 50, 100]))
+        axes[1][col].yaxis.set_major_formatter(ScalarFormatter())
+        axes[1][col].yaxis.set_minor_formatter(NullFormatter())
+        axes[1][col].set_ylim(-0.2, 150)
         axes[2][col].set_title(f"{label}: largest key-value change from the previous frame", fontsize=9)
         axes[2][col].set_xlabel("frame")
         axes[2][col].set_ylabel("key step")
@@ -354,7 +360,9 @@ def plot(path, results):
             axes[row][col].set_ylabel("depth (mm)")
             axes[row][col].axhline(2.0, color="k", lw=0.5, ls=":")
         for row in (0, 1, 2):
-            axes[row][col].legend(fontsize=7)
+            axes[row][col].set_xlim(frames[0], frames[-1])
+            if col == len(results) - 1:  # one legend a row, beside the plots, not over the data
+                axes[row][col].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
