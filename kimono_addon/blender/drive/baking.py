@@ -1,7 +1,7 @@
 """Baking the live ratios into keyframes on the key values, and removing them again."""
 import re
 
-from .. import compat
+from .. import compat, interrupts
 from . import runtime
 
 _VALUE_PATH = re.compile(r'^key_blocks\["(.*)"\]\.value$')
@@ -11,7 +11,8 @@ def bake(context, garment, frame_start, frame_end, step=1, progress=None):
     """Set every frame, let the handlers drive the keys, and keyframe the values.
 
     Afterwards live driving is switched off, so the F-curves play back as baked (also without
-    the add-on). Returns the number of frames baked.
+    the add-on). Returns the number of frames baked. Ctrl-C in a command (``interrupts``)
+    stops it between frames, nothing keyframed.
     """
     scene = context.scene
     key = garment.data.shape_keys
@@ -26,6 +27,7 @@ def bake(context, garment, frame_start, frame_end, step=1, progress=None):
     try:
         for done, frame in enumerate(frames):
             scene.frame_set(frame)
+            interrupts.check()  # after the frame, outside its handlers (where Blender would swallow it)
             played.append([key.key_blocks[name].value for name in names])
             if progress:
                 progress(done + 1, len(frames))

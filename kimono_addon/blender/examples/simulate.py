@@ -3,20 +3,21 @@ joint, with the body as collider and the garment pinned where the user says (col
 the settled shape becomes that joint's example at that pose (``capture``).
 
 ``simulation`` is a generator, one Blender frame a step, so the tab's operator can show
-progress and stop between frames (Esc); headless runs step it to the end. Whatever happens,
-the garment, the armature, the body and the scene are left as they were: the driving and the
-body guard are switched off and every key set to 0 for the simulation (the examples are made
-from the rest drape), the other bones are at rest, and all of it is put back after.
+progress and stop between frames (Esc); headless runs step it to the end (``run``; Ctrl-C in a
+command stops it between frames too). Whatever happens, the garment, the armature, the body and
+the scene are left as they were: the driving and the body guard are switched off and every key
+set to 0 for the simulation (the examples are made from the rest drape), the other bones are
+at rest, and all of it is put back after.
 """
 import math
-from contextlib import ExitStack, contextmanager
+from contextlib import ExitStack, closing, contextmanager
 
 import bpy
 import numpy as np
 
 from ...core import coverage
 from ...core import quaternion as qn
-from .. import posing, scene_data
+from .. import interrupts, posing, scene_data
 from . import capture, cloth, part
 
 PIN_GROUP = "KimonoSimulatePin"  # the named pin groups, combined, while a simulation runs
@@ -163,14 +164,19 @@ def making_example(garment, joint_name, rotation, body, pins=(), quality="draft"
 
 
 def run(steps, progress=None):
-    """Step a simulation generator to its end, telling ``progress(frame, frames)``; its value."""
-    while True:
-        try:
-            frame, frames = next(steps)
-        except StopIteration as done:
-            return done.value
-        if progress is not None:
-            progress(frame, frames)
+    """Step a simulation generator to its end, telling ``progress(frame, frames)``; its value.
+    Ctrl-C in a command (``interrupts``) stops it after a frame."""
+    # closing: stopped early (Ctrl-C, an error in ``progress``), the generator puts the scene back
+    # now, not when the traceback holding it is freed.
+    with closing(steps):
+        while True:
+            try:
+                frame, frames = next(steps)
+            except StopIteration as done:
+                return done.value
+            interrupts.check()
+            if progress is not None:
+                progress(frame, frames)
 
 
 def simulate_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, progress=None,

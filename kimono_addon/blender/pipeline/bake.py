@@ -3,6 +3,7 @@ import sys
 
 import bpy
 
+from .. import interrupts
 from ..drive import baking
 from .errors import PipelineError, Progress
 from .scene import check_writable, save_blend
@@ -16,9 +17,11 @@ def bake_scene(garments, frames, out=None, overwrite=False):
     if out == bpy.data.filepath and not overwrite:
         raise PipelineError("give --out for the baked file, or --overwrite to bake into the open file")
     check_writable(out, overwrite)
-    for garment in garments:
-        count = baking.bake(bpy.context, garment, start, end, step, progress=Progress(f"bake {garment.name}", end - start + 1))
-        print(f"baked {count} frames of {garment.name!r}", file=sys.stderr)
+    with interrupts.watch():  # Ctrl-C stops a bake between frames and writes nothing
+        for garment in garments:
+            count = baking.bake(bpy.context, garment, start, end, step,
+                                progress=Progress(f"bake {garment.name}", (end - start) // step + 1))
+            print(f"baked {count} frames of {garment.name!r}", file=sys.stderr)
     save_blend(out)
     print(f"wrote {out}")
     return out

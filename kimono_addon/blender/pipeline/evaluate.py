@@ -4,7 +4,9 @@ import json
 import bpy
 
 from ...core import coverage
+from .. import interrupts
 from ..drive import pose_reading, runtime
+from .errors import Progress
 
 
 def frame_record(garment, database, frame, depsgraph):
@@ -38,13 +40,19 @@ def _nearest(rotation, database, joint):
 
 
 def evaluate(scene, garments, start, end, step, out):
-    """Write a header per garment, then a record per garment and frame, to the text stream ``out``."""
+    """Write a header per garment, then a record per garment and frame, to the text stream ``out``.
+    Ctrl-C stops after a whole frame's records (``interrupts``)."""
     databases = {garment.name: runtime.database_of(garment) for garment in garments}
     for garment in garments:
         header = {"garment": garment.name, "frames": [start, end], "database": databases[garment.name].describe()}
         out.write(json.dumps(header) + "\n")
-    for frame in range(start, end + 1, step):
-        scene.frame_set(frame)
-        depsgraph = bpy.context.evaluated_depsgraph_get()
-        for garment in garments:
-            out.write(json.dumps(frame_record(garment, databases[garment.name], frame, depsgraph)) + "\n")
+    frames = range(start, end + 1, step)
+    progress = Progress("evaluate frame", len(frames))
+    with interrupts.watch():
+        for done, frame in enumerate(frames):
+            scene.frame_set(frame)
+            interrupts.check()
+            depsgraph = bpy.context.evaluated_depsgraph_get()
+            for garment in garments:
+                out.write(json.dumps(frame_record(garment, databases[garment.name], frame, depsgraph)) + "\n")
+            progress(done + 1)

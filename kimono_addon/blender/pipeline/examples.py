@@ -5,6 +5,7 @@ import time
 
 import bpy
 
+from .. import interrupts
 from ..examples import capture, part, poses, simulate
 from .errors import PipelineError
 from .scene import save_blend
@@ -28,9 +29,10 @@ def garment_with_joints(name=None):
 def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality="draft", redo=False, out=None,
                       from_nearest=False, margin=part.MARGIN):
     """Simulate the examples ``pose_request`` (keyword arguments of ``poses.requested``) asks
-    for; after each, save the file to ``out``. The names made. Ctrl-C stops after putting the
-    scene back, keeping (and having saved) the examples made so far. ``margin``: the cloth is
-    the joint's region and this many metres around it (None: the whole garment)."""
+    for; after each, save the file to ``out``. The names made. Ctrl-C (``interrupts.Interrupted``)
+    stops within a frame after putting the scene back, keeping (and having saved) the examples
+    made so far, so a rerun on ``out`` goes on. ``margin``: the cloth is the joint's region and
+    this many metres around it (None: the whole garment)."""
     try:
         rotations = poses.requested(garment, joint, **pose_request)
         body = bpy.data.objects.get(body_name) if body_name else None
@@ -42,22 +44,25 @@ def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality=
     if skipped:
         print(f"{skipped} of {len(rotations)} poses have an example already (--redo simulates them again)", file=sys.stderr)
     made, started = [], time.perf_counter()
-    for index, (name, rotation) in enumerate(plan):
-        def progress(frame, frames, index=index, name=name):
-            elapsed = time.perf_counter() - started
-            share = (index + frame / frames) / len(plan)
-            print(f"simulate {name} ({index + 1}/{len(plan)}) frame {frame}/{frames}  {elapsed:6.1f} s  "
-                  f"ETA {elapsed / share * (1 - share):6.1f} s", file=sys.stderr, flush=True)
-        one = time.perf_counter()
-        try:
-            simulate.simulate_example(garment, joint, rotation, body, list(pins), quality, name, progress, from_nearest,
-                                      margin)
-        except capture.ExampleFailure as error:
-            raise PipelineError(str(error)) from None
-        made.append(name)
-        print(f"example {name}: {time.perf_counter() - one:.1f} s", file=sys.stderr)
-        if out:
-            save(out)
+    with interrupts.watch():
+        for index, (name, rotation) in enumerate(plan):
+            def progress(frame, frames, index=index, name=name):
+                elapsed = time.perf_counter() - started
+                share = (index + frame / frames) / len(plan)
+                print(f"simulate {name} ({index + 1}/{len(plan)}) frame {frame}/{frames}  {elapsed:6.1f} s  "
+                      f"ETA {elapsed / share * (1 - share):6.1f} s", file=sys.stderr, flush=True)
+            one = time.perf_counter()
+            try:
+                # Ctrl-C: ``simulate.run`` stops after a frame, the scene put back and this example not made.
+                simulate.simulate_example(garment, joint, rotation, body, list(pins), quality, name, progress,
+                                          from_nearest, margin)
+            except capture.ExampleFailure as error:
+                raise PipelineError(str(error)) from None
+            made.append(name)
+            print(f"example {name}: {time.perf_counter() - one:.1f} s", file=sys.stderr)
+            if out:
+                save(out)
+            interrupts.check()  # pressed during the save: this example is kept, the next not begun
     return made
 
 

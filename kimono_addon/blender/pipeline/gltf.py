@@ -9,6 +9,7 @@ import sys
 import bpy
 
 from ...core import glb, gltf_schema
+from .. import interrupts
 from ..drive import baking, runtime
 from .errors import PipelineError, Progress
 from .scene import check_writable, written_whole
@@ -55,6 +56,7 @@ def export_gltf(scene, garment, frames, out, overwrite=False):
                                       export_frame_range=True, export_frame_step=step, export_optimize_animation_size=False,
                                       export_morph=True, export_morph_animation=True, export_skins=True, export_yup=True,
                                       export_current_frame=False, export_rest_position_armature=True)
+            interrupts.check()  # Ctrl-C during the export (the bake checks its own frames): nothing is kept
             _check_written(temporary, garment, indices)
     except RuntimeError as error:
         raise PipelineError(f"Blender's glTF exporter failed: {str(error).strip().splitlines()[-1]}") from None

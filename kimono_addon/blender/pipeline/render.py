@@ -2,50 +2,18 @@
 none, PNG frames, and an MP4 joined by Blender's own sequencer."""
 import math
 import os
-import signal
 import sys
-import threading
-from contextlib import contextmanager
 
 import bpy
 
-from .. import compat
+from .. import compat, interrupts
 from .errors import PipelineError, Progress
 from .scene import check_writable, written_whole
 
 ENGINES = tuple(compat.ENGINE_IDS)
 
 
-class Interrupted(Exception):
-    """Ctrl-C arrived while Blender was rendering (where Python cannot raise it)."""
-
-
-_interrupted = []
-
-
-@contextmanager
-def stop_on_interrupt():
-    """While the block runs, Ctrl-C (SIGINT) sets a flag the render loop checks between frames, and
-    after each one: inside Blender's render or a frame handler a KeyboardInterrupt would be
-    swallowed and the run would go on."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    _interrupted.clear()
-    previous = signal.signal(signal.SIGINT, lambda number, frame: _interrupted.append(number))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        stopped = bool(_interrupted)
-        _interrupted.clear()
-    if stopped:
-        raise Interrupted()
-
-
-def _stop_if_interrupted():
-    if _interrupted:
-        raise Interrupted()
+Interrupted = interrupts.Interrupted  # the command line's name for a stop (every command's: ``interrupts``)
 
 
 def skinning_only(garments):
@@ -138,6 +106,7 @@ def simulate_physics(scene, end):
     progress = Progress("simulate frame", end - start + 1)
     for done, frame in enumerate(range(start, end + 1)):
         scene.frame_set(frame)
+        interrupts.check()
         progress(done + 1)
 
 
@@ -154,27 +123,28 @@ def render_frames(scene, garments, frames, out_dir, prefix="frame_", overwrite=F
         planned.append((frame, path))
     if mp4:
         check_writable(mp4, overwrite)
-    simulate_physics(scene, end)
-    progress = Progress("render frame", len(planned))
-    use_extension = scene.render.use_file_extension
-    scene.render.use_file_extension = False  # the partial name is written as given
-    try:
-        with stop_on_interrupt():
+    with interrupts.watch():
+        simulate_physics(scene, end)
+        progress = Progress("render frame", len(planned))
+        use_extension = scene.render.use_file_extension
+        scene.render.use_file_extension = False  # the partial name is written as given
+        try:
             for done, (frame, path) in enumerate(planned):
-                _stop_if_interrupted()
                 scene.frame_set(frame)
+                interrupts.check()
                 with written_whole(path) as temporary:
                     scene.render.filepath = temporary
                     bpy.ops.render.render(write_still=True)
-                    _stop_if_interrupted()  # Ctrl-C during the render: this frame is not kept
+                    interrupts.check()  # Ctrl-C during the render: this frame is not kept
                 progress(done + 1, note=os.path.basename(path))
-    finally:
-        scene.render.use_file_extension = use_extension
-    paths = [p for _, p in planned]
-    if mp4:
-        with written_whole(mp4) as temporary:
-            encode_mp4(paths, temporary, scene.render.fps)
-        print(f"wrote {mp4}", file=sys.stderr)
+        finally:
+            scene.render.use_file_extension = use_extension
+        paths = [p for _, p in planned]
+        if mp4:
+            with written_whole(mp4) as temporary:
+                encode_mp4(paths, temporary, scene.render.fps)
+                interrupts.check()  # Ctrl-C during the encoding: the MP4 is not kept, the frames are
+            print(f"wrote {mp4}", file=sys.stderr)
     return paths
 
 
