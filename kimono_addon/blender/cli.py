@@ -17,7 +17,7 @@ import sys
 
 import bpy
 
-from . import console, scene_data
+from . import console, interrupts, scene_data
 from .guard import body_guard
 from .pipeline import PipelineError, errors
 from .pipeline import bake as bake_step
@@ -38,7 +38,7 @@ def main(argv, prog="kimono"):
     with Ctrl-C: what was finished is kept, nothing is left half-written)."""
     args = parser(prog).parse_args(argv)
     try:
-        with console.quiet(not args.verbose):
+        with console.quiet(not args.verbose), interrupts.watch():
             scene_step.ensure_registered()
             return args.handler(args) or 0
     except PipelineError as error:
@@ -53,7 +53,7 @@ def main(argv, prog="kimono"):
         if not errors.is_blender_report(error):
             raise
         return _refused(prog, errors.blender_report(error))
-    except (KeyboardInterrupt, render_step.Interrupted):
+    except KeyboardInterrupt:  # interrupts.Interrupted too
         print(f"{prog}: stopped", file=sys.stderr)
         return 130
 

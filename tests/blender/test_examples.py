@@ -150,10 +150,12 @@ def test_cli_simulate_writes_the_examples_and_refuses_bad_input(garment, tmp_pat
     bpy.ops.wm.open_mainfile(filepath=str(out))
     name = example_poses.example_name("ShoulderLeft", example_poses.about_axis("Z", [40])[0])
     assert name in bpy.data.objects["Garment"].kimono.targets
-    again = subprocess.run([sys.executable, CLI, "simulate", str(out), "--joint", "ShoulderLeft", "--angles", "40",
-                            "--axis", "Z", "--pin", "Spine", "--body", "Body", "--out", str(out)],
-                           capture_output=True, text=True, timeout=300)
-    assert again.returncode == 0 and "1 of 1 poses have an example already" in again.stderr
+    again = [sys.executable, CLI, "simulate", str(out), "--joint", "ShoulderLeft", "--angles", "40", "--axis", "Z",
+             "--pin", "Spine", "--body", "Body", "--out", str(out)]
+    refused = subprocess.run(again, capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2 and "is the input scene: pass --overwrite" in refused.stderr  # never in place unasked
+    done = subprocess.run(again + ["--overwrite"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and "1 of 1 poses have an example already" in done.stderr
 
 
 def _run(steps):
