@@ -82,6 +82,24 @@ def swing_twist(q):
     return swing, twist
 
 
+REPEAT_DEG = 0.5  # poses closer than this are the same example: a cloth simulation cannot tell them apart
+
+
+def distinct(rotations, tolerance_deg=REPEAT_DEG):
+    """``(kept, repeated)``: ``rotations`` (w, x, y, z) in order without those within
+    ``tolerance_deg`` of one kept before (frames where the joint does not move), and how many
+    were left out."""
+    kept = []
+    for rotation in rotations:
+        q = qn.as_unit(rotation)
+        if kept:
+            turns = np.degrees(qn.angle(qn.multiply(qn.conjugate(np.array(kept)), q)))
+            if turns.min() < tolerance_deg:
+                continue
+        kept.append(q)
+    return [tuple(float(v) for v in q) for q in kept], len(rotations) - len(kept)
+
+
 def example_name(joint, rotation, taken=()):
     """A name for ``joint``'s example at ``rotation``: ``ShoulderLeft_s45_d90`` (swing 45°
     towards azimuth 90°), ``_t30`` when twisted; ``_2``, ``_3``... when taken. At most 63 bytes,

@@ -156,6 +156,11 @@ def test_cli_simulate_writes_the_examples_and_refuses_bad_input(garment, tmp_pat
     assert refused.returncode == 2 and "is the input scene: pass --overwrite" in refused.stderr  # never in place unasked
     done = subprocess.run(again + ["--overwrite"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0 and "1 of 1 poses have an example already" in done.stderr
+    # Poses that repeat another (frames where the joint does not move) make one example, said.
+    again[again.index("40")] = "40,40.2,40"
+    done = subprocess.run(again + ["--overwrite"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and "2 of the 3 poses asked for repeat another" in done.stderr
+    assert "1 of 1 poses have an example already" in done.stderr
 
 
 def _run(steps):

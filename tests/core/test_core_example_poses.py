@@ -62,3 +62,13 @@ def test_example_names_are_distinct_and_fit_in_a_blender_name():
     assert ep.example_name("ShoulderLeft", q, {"ShoulderLeft_s45_d90_t30"}) == "ShoulderLeft_s45_d90_t30_2"
     assert ep.example_name("ElbowLeft", qn.IDENTITY) == "ElbowLeft_s0"
     assert len(ep.example_name("J" * 80, q).encode()) <= 63
+
+
+def test_poses_that_repeat_another_are_kept_once():
+    from kimono_addon.core import example_poses as ep
+
+    rotations = ep.about_axis("X", [10, 10.2, 30, -350, 30.6])
+    kept, repeated = ep.distinct(rotations)
+    assert repeated == 2 and len(kept) == 3
+    assert np.allclose(kept, [rotations[0], rotations[2], rotations[4]])
+    assert ep.distinct([])[1] == 0

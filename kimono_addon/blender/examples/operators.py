@@ -5,6 +5,7 @@ import time
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
+from ...core import example_poses
 from ...core.joints import DEFAULT_THRESHOLD
 from .. import scene_data
 from . import capture, cloth, editing, export, joints, part, poses, simulate, suggest
@@ -111,8 +112,12 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         simulate.check_inputs(garment, self.joint, body, pins)
         if self.example:
             return garment, body, pins, [(target.name, tuple(target.rotation))]
-        rotations = poses.requested(garment, self.joint, self.poses, self.axis, self.angles, self.grid_step,
-                                    self.max_swing, self.twists, (self.frame_start, self.frame_end, self.frame_step))
+        rotations, repeated = example_poses.distinct(poses.requested(
+            garment, self.joint, self.poses, self.axis, self.angles, self.grid_step, self.max_swing, self.twists,
+            (self.frame_start, self.frame_end, self.frame_step)))
+        if repeated:
+            self.report({"WARNING"}, f"{repeated} of the poses repeat another within {example_poses.REPEAT_DEG:g}°: "
+                                     "each pose is simulated once")
         return garment, body, pins, poses.planned(garment, self.joint, rotations, self.redo)
 
     def execute(self, context):

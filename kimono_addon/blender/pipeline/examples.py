@@ -5,6 +5,7 @@ import time
 
 import bpy
 
+from ...core import example_poses
 from .. import interrupts
 from ..examples import capture, part, poses, simulate
 from .errors import PipelineError
@@ -34,12 +35,15 @@ def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality=
     made so far, so a rerun on ``out`` goes on. ``margin``: the cloth is the joint's region and
     this many metres around it (None: the whole garment)."""
     try:
-        rotations = poses.requested(garment, joint, **pose_request)
+        rotations, repeated = example_poses.distinct(poses.requested(garment, joint, **pose_request))
         body = bpy.data.objects.get(body_name) if body_name else None
         simulate.check_inputs(garment, joint, body, list(pins))
         plan = poses.planned(garment, joint, rotations, redo)
     except capture.ExampleFailure as error:
         raise PipelineError(str(error)) from None
+    if repeated:
+        print(f"warning: {repeated} of the {len(rotations) + repeated} poses asked for repeat another within "
+              f"{example_poses.REPEAT_DEG:g}° (the joint hardly moves there): each pose is simulated once", file=sys.stderr)
     skipped = len(rotations) - len(plan)
     if skipped:
         print(f"{skipped} of {len(rotations)} poses have an example already (--redo simulates them again)", file=sys.stderr)
