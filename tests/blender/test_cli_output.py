@@ -29,11 +29,15 @@ def test_blender_chatter_only_with_verbose(scene, tmp_path):  # noqa: F811
 def test_every_writing_command_ends_with_wrote(scene, tmp_path):  # noqa: F811
     for args, out in ((("bake", scene, "--frames", "1:4"), "baked.blend"),
                       (("evaluate", scene, "--frames", "1:4"), "e.jsonl"),
-                      (("farm-prepare", scene, "--frames", "1:4"), "farm.blend")):
-        done = subprocess.run([sys.executable, CLI, *map(str, args), "--out", str(tmp_path / out)], timeout=600,
+                      (("farm-prepare", scene, "--frames", "1:4"), "farm.blend"),
+                      (("render", scene, "--frames", "1:2", "--engine", "WORKBENCH", "--resolution", "64x48",
+                        "--mp4", tmp_path / "r.mp4", "--out-dir"), "frames")):
+        option = [] if args[-1] == "--out-dir" else ["--out"]
+        done = subprocess.run([sys.executable, CLI, *map(str, args), *option, str(tmp_path / out)], timeout=600,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         lines = [line for line in done.stdout.splitlines() if line.strip()]
-        assert done.returncode == 0 and lines[-1].startswith(f"wrote {tmp_path / out}"), lines
+        assert done.returncode == 0 and lines[-1].startswith(("wrote 2 frames, " if option == [] else "wrote ")
+                                                             + str(tmp_path / out)), lines
 
 
 def test_a_clips_unit_is_found_and_said_and_leaves_the_rotations_alone(scene, tmp_path):  # noqa: F811

@@ -2,7 +2,6 @@
 none, PNG frames, and an MP4 joined by Blender's own sequencer."""
 import math
 import os
-import sys
 
 import bpy
 
@@ -144,7 +143,8 @@ def render_frames(scene, garments, frames, out_dir, prefix="frame_", overwrite=F
             with written_whole(mp4) as temporary:
                 encode_mp4(paths, temporary, scene.render.fps)
                 interrupts.check()  # Ctrl-C during the encoding: the MP4 is not kept, the frames are
-            print(f"wrote {mp4}", file=sys.stderr)
+        shown = f"{os.path.join(out_dir, prefix)}{planned[0][0]:04d}-{planned[-1][0]:04d}.png" if planned else out_dir
+        print(f"wrote {len(paths)} frames, {shown}" + (f", and {mp4}" if mp4 else ""))
     return paths
 
 
