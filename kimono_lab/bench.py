@@ -205,18 +205,17 @@ def _timed_handlers(samples):
         handler_list[handler_list.index(function)] = wrap(function)
 
 
-def count_writes(runtime):
-    """Count the handler's key-value writes (each makes Blender evaluate the garment again), by
-    wrapping the two functions that make them; the list holds the count."""
+def count_writes():
+    """Count the handler's key-value writes (each makes Blender evaluate the garment again), as
+    ``runtime.observe`` reports them; the list holds the count."""
+    from kimono_addon.blender.drive import runtime
+
     count = [0]
 
-    def counting(function):
-        def counted(*args):
-            count[0] += 1
-            return function(*args)
-        return counted
+    def counted(garment, how):
+        count[0] += 1
 
-    runtime._write_keys, runtime._relay = counting(runtime._write_keys), counting(runtime._relay)
+    runtime.observe(counted)
     return count
 
 
@@ -225,10 +224,8 @@ def measure(config):
     import numpy as np
 
     import kimono_addon
-    from kimono_addon.blender.drive import runtime
-
     kimono_addon.register()
-    writes = count_writes(runtime)
+    writes = count_writes()
     frames = config["frames"]
     if config["scene"] == "kimono":
         rig, garment = build_kimono(frames)

@@ -36,9 +36,7 @@ def main():
     import bpy
 
     import kimono_addon
-    from kimono_addon.blender import compat
-    from kimono_addon.blender.drive import key_relay, pose_reading, python_backend, runtime
-    from kimono_addon.core.database import Database
+    from kimono_addon.blender.drive import runtime
 
     from . import bench
 
@@ -66,12 +64,9 @@ def main():
         again.append((time.perf_counter() - middle) * 1e6)
 
     profiler = LineProfiler()
-    for function in (python_backend.on_frame_change_pre, python_backend.on_frame_change_post, runtime.driven_garments,
-                     runtime.drive_ahead, runtime.drive_after_frame, runtime._drive, runtime._drive_carried,
-                     runtime._keys_show, runtime._ratios, key_relay.write, pose_reading.predictable,
-                     pose_reading.Predictor.rotation,
-                     pose_reading.constrained, compat.action_fcurves, Database.ratios_small):
+    for function in runtime.per_frame_functions():
         profiler.add_function(getattr(function, "__wrapped__", function))
+
     def play():
         scene.frame_set(args.frames)
         for _ in range(args.repeats):

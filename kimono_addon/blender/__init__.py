@@ -10,8 +10,8 @@ import atexit
 
 import bpy
 
-from . import cli, panel, properties
-from .drive import app_handlers, runtime
+from . import cli, garment, panel, properties
+from .drive import app_handlers
 from .examples import operators as example_operators
 from .fit import operators as fit_operators
 from .gltf import operators as gltf_operators
@@ -33,7 +33,7 @@ def register():
     for module in MODULES:
         if hasattr(module, "register_extra"):
             module.register_extra()
-    runtime.invalidate()
+    garment.changed()
     if _running_as_python_module():
         atexit.register(_unregister_at_exit)
 
@@ -44,7 +44,7 @@ def unregister():
         if hasattr(module, "unregister_extra"):
             module.unregister_extra()
     _unregister_classes()
-    runtime.invalidate()
+    garment.changed()
 
 
 def _running_as_python_module():

@@ -12,26 +12,18 @@ from bpy.props import (
 
 from ..core.database import DEFAULT_TWIST_WEIGHT
 from ..core.joints import DEFAULT_THRESHOLD
-from .drive import key_relay, native_backend, runtime
+from . import garment as garment_model
+from .drive import native_backend
 from .guard import body_guard
 
 
 def _changed(self, context):
-    runtime.invalidate()
-    native_backend.mark_stale(self.id_data)
-    _release_keys(self.id_data)
+    garment_model.changed(self.id_data)
 
 
 def _backend_changed(self, context):
-    runtime.invalidate()
-    _release_keys(self.id_data)
-    native_backend.refresh(self.id_data)
-
-
-def _release_keys(garment):
-    # Not driven by the handler any more: its drivers would hold the keys at the last ratios.
-    if garment.type == "MESH" and not runtime.is_driven(garment):
-        key_relay.remove(garment)
+    garment_model.changed(self.id_data)
+    native_backend.refresh(self.id_data)  # at once: the other backend takes over on this frame
 
 
 def _is_armature(self, obj):

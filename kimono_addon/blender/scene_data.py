@@ -2,10 +2,6 @@
 except where Blender offers no bulk access: vertex-group weights, read once at import)."""
 import numpy as np
 
-# A joint's settings that tune how it blends (besides its name, bone and region): what the
-# importer takes from a manifest, Mirror copies to the other side and Export writes.
-JOINT_TUNING = ("threshold", "power", "distance", "twist_weight")
-
 
 def vertex_positions(mesh):
     co = np.empty(len(mesh.vertices) * 3, dtype=np.float64)
@@ -104,20 +100,3 @@ def plain_driver(owner, path):
         fcurve.keyframe_points.remove(fcurve.keyframe_points[0], fast=True)
     return fcurve
 
-
-def active_garment(context):
-    """The active object when it is a mesh (a garment, maybe without targets yet), else None."""
-    obj = context.object
-    return obj if obj is not None and obj.type == "MESH" else None
-
-
-def garment_with_joints(context):
-    """The active object when it is a garment with kimono joints (examples or not), else None."""
-    garment = active_garment(context)
-    return garment if garment is not None and len(garment.kimono.joints) > 0 else None
-
-
-def garment_with_targets(context):
-    """The active object when it is a garment holding kimono targets, else None (operator polls)."""
-    garment = active_garment(context)
-    return garment if garment is not None and len(garment.kimono.targets) > 0 else None

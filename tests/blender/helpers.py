@@ -5,7 +5,6 @@ import json
 import bpy
 import numpy as np
 
-from kimono_addon.blender.drive import runtime
 from kimono_lab.bench import count_writes
 from kimono_lab.example_garment import evaluated_positions  # noqa: F401  (shared with the example's builder)
 
@@ -58,7 +57,7 @@ def set_world_rotation(rig, pose_bone, rotation):
 
 # The handler's key-value writes, counted as the benchmark counts them (each write makes Blender
 # evaluate the garment again).
-_writes = count_writes(runtime)
+_writes = count_writes()
 
 
 def key_writes():

@@ -9,6 +9,7 @@ import pytest
 from helpers import animate, evaluated_positions, key_writes
 
 from kimono_addon.blender import compat, scene_data
+from kimono_addon.blender import garment as garment_model
 from kimono_addon.blender.drive import key_relay, pose_reading, python_backend, runtime
 from kimono_addon.core.symmetry import mirror_correspondence
 from kimono_lab.example_garment import world_rotation_to_local
@@ -372,7 +373,7 @@ def test_a_key_with_its_own_driver_is_written_from_python(animated):
     assert any("already has a driver" in m for m in runtime.status(garment))
     assert _carrier_drivers(garment) == []
     garment.data.shape_keys.animation_data.drivers.remove(own)
-    runtime.invalidate()
+    garment_model.changed(garment)
     _check_frames(animated, [5, 9])
 
 

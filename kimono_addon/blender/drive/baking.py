@@ -2,7 +2,7 @@
 import re
 
 from .. import compat, interrupts
-from . import runtime
+from .. import garment as garment_model
 
 _VALUE_PATH = re.compile(r'^key_blocks\["(.*)"\]\.value$')
 
@@ -63,5 +63,5 @@ def clear(garment, keep_live=False):
             removed += 1
     if not keep_live:
         garment.kimono.enabled = True
-    runtime.invalidate()
+    garment_model.changed(garment)
     return removed

@@ -27,15 +27,15 @@ import bpy
 from bpy.app.handlers import persistent
 from bpy.utils import escape_identifier
 
+from .. import garment as garment_model
 from .. import scene_data
+from ..garment import wants_drivers
 from . import key_relay, pose_reading, runtime
 
 PREFIX = "kimono_drv_"
 MAX_EXPRESSION = 255  # Blender cuts driver expressions at 255 characters
-_stale = set()  # names of garments whose drivers must be rebuilt (settings changed)
-_signatures = {}  # garment name -> how its joint bones were read when compiled
-
-
+_stale = set()  # keys (``garment.key``) of garments whose drivers must be rebuilt (settings changed)
+_signatures = {}  # garment key -> how its joint bones were read when compiled
 
 
 def _prop(name):
@@ -187,12 +187,12 @@ def compile_drivers(garment):
     armature = settings.armature
     if armature is None or armature.type != "ARMATURE":
         raise ValueError("no armature is set: choose the armature that drives this garment")
-    database = runtime.database_of(garment)
+    database = garment_model.database_of(garment)
     if database.mode == "fitted":
         raise ValueError("the Shape-Aware mode is not compiled into drivers: use the handler backend")
-    missing = runtime.missing_keys(garment, database)
+    missing = garment_model.missing_keys(garment, database)
     if missing:
-        raise ValueError(runtime.missing_keys_message(missing))
+        raise ValueError(garment_model.missing_keys_message(missing))
     key = garment.data.shape_keys
     build = _Builder(garment)
     examples = database.examples
@@ -251,8 +251,8 @@ def compile_drivers(garment):
         remove(garment)
         raise
     garment[PREFIX + "compiled"] = 1
-    _signatures[garment.name] = _signature(garment)
-    _stale.discard(garment.name)
+    _signatures[garment_model.key(garment)] = _signature(garment)
+    _stale.discard(garment_model.key(garment))
     garment.update_tag()
     key.update_tag()
     return {"drivers": build.drivers, "longest_expression": build.longest,
@@ -320,18 +320,13 @@ def _check_signatures(scene):
     for garment in scene.objects:
         if garment.type == "MESH" and is_compiled(garment):
             signature = _signature(garment)
-            known = _signatures.setdefault(garment.name, signature)
+            known = _signatures.setdefault(garment_model.key(garment), signature)
             if signature != known:
-                _stale.add(garment.name)
+                _stale.add(garment_model.key(garment))
 
 
 def is_compiled(garment):
     return PREFIX + "compiled" in garment.keys()
-
-
-def wants_drivers(garment):
-    settings = garment.kimono
-    return garment.type == "MESH" and settings.backend == "drivers" and settings.enabled and len(settings.targets) > 0
 
 
 def refresh(garment):
@@ -339,7 +334,7 @@ def refresh(garment):
     enabled, removed otherwise. Problems are shown in the panel."""
     if not isinstance(garment, bpy.types.Object) or garment.type != "MESH":
         return None
-    _stale.discard(garment.name)
+    _stale.discard(garment_model.key(garment))
     if not wants_drivers(garment):
         if is_compiled(garment) or _object_drivers(garment):
             remove(garment)
@@ -351,12 +346,19 @@ def refresh(garment):
         return None
 
 
-def mark_stale(garment):
+@garment_model.on_change
+def _mark_stale(garment):
     """Settings changed: rebuild the drivers at the next depsgraph update or frame change."""
     settings = getattr(garment, "kimono", None)
     if settings is not None and isinstance(garment, bpy.types.Object) and (
             settings.backend == "drivers" or is_compiled(garment)):
-        _stale.add(garment.name)
+        _stale.add(garment_model.key(garment))
+
+
+@garment_model.on_release
+def _let_go(garment):
+    if is_compiled(garment) or garment.kimono.backend == "drivers":
+        remove(garment)
 
 
 @persistent
@@ -371,8 +373,7 @@ def check_after_update(scene=None, depsgraph=None):
 def refresh_stale(*_args):
     if not _stale:
         return
-    for name in list(_stale):
-        garment = bpy.data.objects.get(name)
-        _stale.discard(name)
-        if garment is not None and garment.type == "MESH":
-            refresh(garment)
+    stale = [o for o in bpy.data.objects if o.type == "MESH" and garment_model.key(o) in _stale]
+    _stale.clear()  # those gone from the file with the rest
+    for garment in stale:
+        refresh(garment)

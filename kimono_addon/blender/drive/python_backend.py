@@ -10,6 +10,7 @@ Blender evaluates, so the post handler then finds nothing to change.
 import bpy
 from bpy.app.handlers import persistent
 
+from .. import garment as garment_model
 from . import runtime
 
 
@@ -35,11 +36,11 @@ def on_depsgraph_update_post(scene, depsgraph=None):
     if depsgraph is None or not depsgraph.id_type_updated("OBJECT"):
         return
     if depsgraph.id_type_updated("ARMATURE"):
-        runtime.invalidate()  # bones added or re-parented: the cached bone hierarchy is stale
+        garment_model.changed()  # bones added or re-parented: the cached bone hierarchy is stale
     for garment in runtime.driven_garments(scene):
         runtime.drive_from_pose(garment, depsgraph)
 
 
 @persistent
 def on_file_change(*_args):
-    runtime.invalidate()
+    garment_model.changed()

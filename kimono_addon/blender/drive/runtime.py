@@ -1,7 +1,8 @@
 """Per-session state: compiled databases, the garments' status messages, and the per-frame drive.
 
-Nothing here is saved: it is rebuilt from ``Object.kimono`` whenever settings change, a file
-loads or undo runs.
+Nothing here is saved: it is rebuilt from ``Object.kimono`` whenever ``garment.changed`` says
+it changed (its settings, its target keys; a file loaded or an undo). ``observe`` and
+``per_frame_functions`` are the measurements' way in (``kimono_lab.bench``, ``profile_handler``).
 """
 import logging
 from dataclasses import dataclass, field
@@ -9,8 +10,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...core.database import Database, Joint, Target
+from ...core.database import Database
 from .. import compat
+from .. import garment as garment_model
+from ..garment import database_of, is_driven, missing_keys, missing_keys_message  # noqa: F401  (the drive's API too)
 from . import key_relay, pose_reading
 
 log = logging.getLogger("kimono_addon")
@@ -20,19 +23,56 @@ log = logging.getLogger("kimono_addon")
 WRITE_TOLERANCE = 1e-7
 SMALL_DATABASE = 48  # targets up to which the per-frame evaluation runs in plain Python
 
+# Every cache here is keyed by ``garment.key`` (an object's session_uid).
 _generation = 0
-_compiled = {}  # garment session_uid -> Compiled
-_status = {}  # garment name -> list of messages shown in the panel
-_logged = set()
+_compiled = {}  # garment key -> Compiled
+_status = {}  # garment key -> list of messages shown in the panel
+_logged = set()  # (garment key, message) logged already
 _scene_garments = {}  # scene session_uid -> (generation, object count, names of its driven garments)
+_observers = []  # observe()'s callbacks
 
 
-def invalidate():
-    """Settings changed somewhere: recompile every garment's database on next use."""
+@garment_model.on_change
+def _forget(garment):
+    """A garment's settings or keys changed (None: any garment's): recompile every garment's
+    database on next use; a garment the handler no longer drives gets its keys back."""
     global _generation
     _generation += 1
     _compiled.clear()
     _scene_garments.clear()
+    if garment is not None and garment.type == "MESH" and not is_driven(garment):
+        key_relay.remove(garment)  # its drivers would hold the keys at the last ratios
+
+
+@garment_model.on_release
+def _let_go(garment):
+    key_relay.remove(garment)
+
+
+def observe(callback):
+    """Have the drive call ``callback(garment, how)`` each time it writes a garment's key
+    values: ``how`` is ``"keys"`` (set on the Key, which Blender then copies whole) or
+    ``"relay"`` (handed to the key drivers, ``key_relay``). For measurements (``make bench``
+    counts the writes: each makes Blender evaluate the garment again); with no observer a
+    write costs one truth test more. Returns a function that takes the callback off again."""
+    _observers.append(callback)
+    return lambda: _observers.remove(callback)
+
+
+def _observed(garment, how):
+    for callback in _observers:
+        callback(garment, how)
+
+
+def per_frame_functions():
+    """The functions a driven frame runs through, inner ones included, for a line profiler
+    (``make profile``): kept here so that a change to how a frame is driven keeps the profile's
+    list true."""
+    from . import python_backend
+
+    return (python_backend.on_frame_change_pre, python_backend.on_frame_change_post, driven_garments, drive_ahead,
+            drive_after_frame, _drive, _drive_carried, _keys_show, _ratios, key_relay.write, pose_reading.predictable,
+            pose_reading.Predictor.rotation, pose_reading.constrained, compat.action_fcurves, Database.ratios_small)
 
 
 class Prediction(NamedTuple):
@@ -82,16 +122,17 @@ class Compiled:
 
 def report(garment, message):
     """Show ``message`` in the garment's panel and log it once per session."""
-    messages = _status.setdefault(garment.name, [])
+    uid = garment_model.key(garment)
+    messages = _status.setdefault(uid, [])
     if message not in messages:
         messages.append(message)
-    if (garment.name, message) not in _logged:
-        _logged.add((garment.name, message))
+    if (uid, message) not in _logged:
+        _logged.add((uid, message))
         log.warning("%s: %s", garment.name, message)
 
 
 def status(garment):
-    return list(_status.get(garment.name, ()))
+    return list(_status.get(garment_model.key(garment), ()))
 
 
 def driven_garments(scene):
@@ -109,35 +150,12 @@ def driven_garments(scene):
     return garments
 
 
-def is_driven(obj):
-    settings = obj.kimono
-    return obj.type == "MESH" and settings.enabled and settings.backend == "handler" and len(settings.targets) > 0
-
-
-def database_of(garment):
-    """Build the garment's ``Database`` from its saved settings (raises ValueError when they are inconsistent)."""
-    settings = garment.kimono
-    joints = [Joint(j.name, j.bone, j.threshold, j.region, j.power, j.distance, j.twist_weight) for j in settings.joints]
-    targets = [Target(t.name, t.joint, tuple(t.rotation)) for t in settings.targets]
-    return Database(joints, targets, settings.mode, settings.fallback)
-
-
-def missing_keys(garment, database):
-    """The database's targets that have no shape key on ``garment`` (all of them without keys)."""
-    key = garment.data.shape_keys
-    return [t.name for t in database.targets if key is None or t.name not in key.key_blocks]
-
-
-def missing_keys_message(missing):
-    return f"shape keys missing for targets: {', '.join(missing)}"
-
-
 def compiled(garment):
-    uid = garment.session_uid
+    uid = garment_model.key(garment)
     entry = _compiled.get(uid)
     if entry is not None and entry.generation == _generation:
         return entry
-    _status.pop(garment.name, None)
+    _status.pop(uid, None)
     try:
         database = database_of(garment)
     except ValueError as error:
@@ -179,7 +197,7 @@ def _drive(entry, garment, rotations):
         return None
     key = garment.data.shape_keys
     if key is None or len(key.key_blocks) != entry.key_count:
-        invalidate()  # shape keys added or removed: look the targets up again
+        garment_model.changed(garment)  # shape keys added or removed: look the targets up again
         return None
     blocks = key.key_blocks
     if entry.carried:
@@ -194,7 +212,7 @@ def _drive(entry, garment, rotations):
     wanted = values.tolist()
     if _merge(known, entry.database.targets, ratios, wanted, entry.key_list):
         _widen_sliders(key, entry.key_indices, ratios)
-        _write_keys(key, wanted)
+        _write_keys(garment, key, wanted)
         blocks.foreach_get("value", values)  # as stored (float32, slider limits)
     entry.last = LastDrive(known, values.tobytes(), ratios)
     return ratios
@@ -208,7 +226,7 @@ def _drive_carried(entry, garment, blocks, known):
             return last.ratios
         # The drivers no longer carry the ratios (removed or muted by hand): set them up again.
         entry.carried = False
-        invalidate()
+        garment_model.changed(garment)
         return _drive(entry, garment, known)
     ratios = _ratios(entry, known)
     first = entry.sent is None
@@ -217,19 +235,19 @@ def _drive_carried(entry, garment, blocks, known):
         entry.sent = [entry.values[i].item() for i in entry.key_list]
     if _merge(known, entry.database.targets, ratios, entry.sent, range(len(entry.sent))) or first:
         _widen_sliders(garment.data.shape_keys, entry.key_indices, ratios)
-        _relay(garment, entry.sent)
+        key_relay.write(garment, entry.sent)
+        if _observers:
+            _observed(garment, "relay")
     entry.last = LastDrive(known, None, ratios)
     return ratios
 
 
-def _write_keys(key, values):
+def _write_keys(garment, key, values):
     # Blender then copies the whole Key (every block's coordinates) to its evaluated copy.
     key.key_blocks.foreach_set("value", values)
     key.update_tag()
-
-
-def _relay(garment, ratios):
-    key_relay.write(garment, ratios)
+    if _observers:
+        _observed(garment, "keys")
 
 
 def _keys_show(entry, blocks, sent):

@@ -5,12 +5,12 @@ import numpy as np
 
 from ...core import example_poses, limits
 from ...core import quaternion as qn
+from .. import garment as garment_model
 from .. import scene_data
-from ..drive import native_backend, pose_reading, runtime
-from ..targets.importing import skinning_inverter
+from ..drive import pose_reading
 
 
-class ExampleFailure(ValueError):
+class ExampleFailure(garment_model.GarmentError):
     """An example that cannot be made: one line naming the example and the reason."""
 
 
@@ -34,11 +34,7 @@ def current_rotation(garment, joint, depsgraph):
 
 
 def proposed_name(garment, joint_name, rotation):
-    taken = {t.name for t in garment.kimono.targets}
-    key = garment.data.shape_keys
-    if key is not None:
-        taken |= {b.name for b in key.key_blocks}
-    return example_poses.example_name(joint_name, rotation, taken)
+    return example_poses.example_name(joint_name, rotation, garment_model.taken_names(garment))
 
 
 def to_rest(garment, pose, posed_positions, name):
@@ -47,7 +43,7 @@ def to_rest(garment, pose, posed_positions, name):
     modifier = scene_data.armature_modifier(garment)
     if modifier is None:
         return np.asarray(posed_positions, dtype=float)
-    rest = skinning_inverter(garment, modifier)(pose, np.asarray(posed_positions, dtype=float))
+    rest = garment_model.skinning_inverter(garment, modifier)(pose, np.asarray(posed_positions, dtype=float))
     if not np.all(np.isfinite(rest)):
         raise ExampleFailure(f"example {name!r}: the shape cannot be brought to rest space (its skinning is "
                              "singular at this pose)")
@@ -71,21 +67,5 @@ def add_example(garment, joint_name, rotation, rest_positions, name, source=""):
                              f"{len(garment.data.vertices)}")
     if not np.all(np.isfinite(rest_positions)) or np.abs(rest_positions).max() > limits.MAX_COORDINATE:
         raise ExampleFailure(f"example {name!r}: the shape has vertices that are not finite or are absurdly far")
-    mesh = garment.data
-    if mesh.shape_keys is None:
-        garment.shape_key_add(name="Basis", from_mix=False)
-    key = mesh.shape_keys
-    block = key.key_blocks.get(name) or garment.shape_key_add(name=name, from_mix=False)
-    block.data.foreach_set("co", rest_positions.astype(np.float32).ravel())
-    block.relative_key = key.reference_key
-    block.vertex_group = joint.region
-    block.slider_min, block.slider_max = 0.0, 1.0
-    block.value = 0.0
-    mesh.update()
-    target = garment.kimono.targets.get(name) or garment.kimono.targets.add()
-    target.name, target.joint, target.space = name, joint.name, "posed"
-    target.rotation = tuple(qn.as_unit(rotation))
-    target.source = source
-    runtime.invalidate()
-    native_backend.mark_stale(garment)
-    return target
+    shape = garment_model.TargetShape(name, joint.name, tuple(qn.as_unit(rotation)), rest_positions, "posed", source)
+    return garment_model.write_targets(garment, [shape])[0]

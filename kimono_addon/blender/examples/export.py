@@ -15,8 +15,8 @@ import numpy as np
 
 from ...core import manifest as manifest_io
 from ...core import obj_io, paths, skinning
+from .. import garment as garment_model
 from .. import scene_data
-from ..targets.importing import skinning_matrices
 from . import capture
 
 
@@ -49,7 +49,7 @@ def export_database(garment, folder, space="posed", overwrite=False, decimals=6,
         raise capture.ExampleFailure(f"shape keys missing for targets: {', '.join(missing)}")
     folder = _check_folder(folder, overwrite)
     modifier = scene_data.armature_modifier(garment)
-    at_pose = skinning_matrices(garment, modifier) if (space == "posed" and modifier is not None) else None
+    at_pose = garment_model.skinning_matrices(garment, modifier) if (space == "posed" and modifier is not None) else None
     sizes, corners = scene_data.face_topology(garment.data) if faces else (None, None)
     joint_bones = {j.name: j.bone for j in settings.joints}
     manifest = {"format": manifest_io.FORMAT_VERSION, "obj_up": "Z", "obj_scale": 1.0,

@@ -2,8 +2,8 @@
 and its region is generated from the garment's skin weights as the importer generates one."""
 from ...core import regions
 from ...core.joints import DEFAULT_THRESHOLD
+from .. import garment as garment_model
 from .. import scene_data
-from ..drive import runtime
 from . import capture
 
 
@@ -33,8 +33,5 @@ def add_joint(garment, name, bone, threshold=DEFAULT_THRESHOLD, armature=None):
         joint_bones = {j.name: j.bone for j in settings.joints}
         joint_bones[name] = bone
         scene_data.set_group_weights(garment, name, regions.generate_regions(weights, names, joint_bones, parents)[name])
-    settings.armature = armature
-    joint = settings.joints.add()
-    joint.name, joint.bone, joint.threshold, joint.region = name, bone, float(threshold), name
-    runtime.invalidate()
-    return joint
+    garment_model.configure(garment, armature=armature)
+    return garment_model.set_joint(garment, name, bone, name, threshold=float(threshold))

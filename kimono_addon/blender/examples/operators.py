@@ -7,6 +7,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, St
 
 from ...core import example_poses
 from ...core.joints import DEFAULT_THRESHOLD
+from .. import garment as garment_model
 from .. import scene_data
 from . import capture, cloth, editing, export, joints, part, poses, simulate, suggest
 
@@ -66,7 +67,7 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return scene_data.garment_with_joints(context) is not None
+        return garment_model.active_with_joints(context) is not None
 
     def draw(self, context):
         layout = self.layout
@@ -221,7 +222,7 @@ class KIMONO_OT_add_example(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return scene_data.garment_with_joints(context) is not None
+        return garment_model.active_with_joints(context) is not None
 
     def invoke(self, context, event):
         return context.window_manager.invoke_props_dialog(self)
@@ -319,7 +320,7 @@ class _EditExample:
 
     @classmethod
     def poll(cls, context):
-        return scene_data.garment_with_targets(context) is not None
+        return garment_model.active_with_targets(context) is not None
 
     def execute(self, context):
         try:
@@ -388,7 +389,7 @@ class KIMONO_OT_suggest_next_pose(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return scene_data.garment_with_joints(context) is not None
+        return garment_model.active_with_joints(context) is not None
 
     def invoke(self, context, event):
         return context.window_manager.invoke_props_dialog(self)
@@ -432,7 +433,7 @@ class KIMONO_OT_export_database(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return scene_data.garment_with_targets(context) is not None
+        return garment_model.active_with_targets(context) is not None
 
     def invoke(self, context, event):
         context.window_manager.fileselect_add(self)

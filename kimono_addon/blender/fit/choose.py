@@ -5,8 +5,8 @@ of its examples in key space (``kimono_addon.core.fidelity.auto_thresholds`` and
 import numpy as np
 
 from ...core import fidelity
+from .. import garment as garment_model
 from .. import scene_data
-from ..drive import runtime
 
 
 def key_space(garment, database):
@@ -34,7 +34,7 @@ def choose_powers(garment, apply=True):
 def choose_regions(garment, apply=True):
     """Split the joints' regions anew where they overlap (and write their vertex groups when
     ``apply``): the ``fidelity.auto_regions`` result, over the joints whose region group exists."""
-    database = _database_with_keys(garment)
+    database = garment_model.database_with_keys(garment)
     deltas, weights = key_space(garment, database)
     with_groups = [j for j in database.joints if j.region and j.region in garment.vertex_groups]
     groups = [j.region for j in with_groups]
@@ -49,22 +49,14 @@ def choose_regions(garment, apply=True):
     return chosen
 
 
-def _database_with_keys(garment):
-    database = runtime.database_of(garment)
-    missing = runtime.missing_keys(garment, database)
-    if missing:
-        raise ValueError(runtime.missing_keys_message(missing))
-    return database
-
-
 def _choose(garment, fit, key, apply):
-    database = _database_with_keys(garment)
+    database = garment_model.database_with_keys(garment)
     deltas, weights = key_space(garment, database)
     chosen = fit(database, deltas, weights)
     if apply:
         for joint in garment.kimono.joints:
             if joint.name in chosen:
-                setattr(joint, key, chosen[joint.name][key])
+                garment_model.tune_joint(garment, joint.name, key, chosen[joint.name][key])
     return chosen
 
 

@@ -1,7 +1,7 @@
 """The tab's Automatic Thresholds, Regions and Powers: thin operators over ``fit.choose``."""
 import bpy
 
-from ..scene_data import garment_with_targets
+from ..garment import active_with_targets
 from .choose import choose_powers, choose_regions, choose_thresholds, describe, describe_regions
 
 
@@ -12,7 +12,7 @@ class _ChooseOperator:
 
     @classmethod
     def poll(cls, context):
-        return garment_with_targets(context) is not None
+        return active_with_targets(context) is not None
 
     def execute(self, context):
         try:

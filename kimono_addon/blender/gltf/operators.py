@@ -3,9 +3,9 @@ import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
+from ..garment import active as active_garment
 from ..pipeline import PipelineError
 from ..pipeline import gltf as gltf_step
-from ..scene_data import active_garment
 
 
 class KIMONO_OT_export_gltf(bpy.types.Operator, ExportHelper):

@@ -1,7 +1,7 @@
 """The tab's Add Body Guard and Remove Body Guard: thin operators over ``body_guard``."""
 import bpy
 
-from ..scene_data import garment_with_targets
+from ..garment import active_with_targets
 from . import parts
 from .body_guard import RENDER, VIEWPORT, WAY_ITEMS, add_body_guard, guard_modifiers, remove_body_guard, selected_body
 
@@ -38,7 +38,7 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return garment_with_targets(context) is not None
+        return active_with_targets(context) is not None
 
     def invoke(self, context, event):
         # From the tab: the body is the other selected mesh, if there is one; the dialog shows it.

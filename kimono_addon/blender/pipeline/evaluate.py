@@ -4,6 +4,7 @@ import json
 import bpy
 
 from ...core import coverage
+from .. import garment as garment_model
 from .. import interrupts
 from ..drive import pose_reading, runtime
 from .errors import Progress
@@ -42,7 +43,7 @@ def _nearest(rotation, database, joint):
 def evaluate(scene, garments, start, end, step, out):
     """Write a header per garment, then a record per garment and frame, to the text stream ``out``.
     Ctrl-C stops after a whole frame's records (``interrupts``)."""
-    databases = {garment.name: runtime.database_of(garment) for garment in garments}
+    databases = {garment.name: garment_model.database_of(garment) for garment in garments}
     for garment in garments:
         header = {"garment": garment.name, "frames": [start, end], "database": databases[garment.name].describe()}
         out.write(json.dumps(header) + "\n")

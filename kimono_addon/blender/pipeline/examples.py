@@ -6,6 +6,7 @@ import time
 import bpy
 
 from ...core import example_poses
+from .. import garment as garment_model
 from .. import interrupts
 from ..examples import capture, part, poses, simulate
 from .errors import PipelineError
@@ -16,7 +17,7 @@ MARGIN = part.MARGIN  # the CLI's default
 
 def garment_with_joints(name=None):
     """The garment to make examples for: ``name``, or the scene's only mesh with kimono joints."""
-    found = [o for o in bpy.context.scene.objects if o.type == "MESH" and len(o.kimono.joints)]
+    found = garment_model.in_scene(bpy.context.scene, with_targets=False)
     if name:
         found = [o for o in found if o.name == name]
         if not found:

@@ -9,8 +9,9 @@ import sys
 import bpy
 
 from ...core import glb, gltf_schema
+from .. import garment as garment_model
 from .. import interrupts
-from ..drive import baking, runtime
+from ..drive import baking
 from .errors import PipelineError, Progress
 from .scene import check_writable, written_whole
 
@@ -34,10 +35,7 @@ def export_gltf(scene, garment, frames, out, overwrite=False):
         raise PipelineError(f"{out}: the glTF is written as one binary file: give a .glb name")
     check_writable(out, overwrite)
     start, end, step = frames
-    database = runtime.database_of(garment)
-    missing = runtime.missing_keys(garment, database)
-    if missing:
-        raise PipelineError(runtime.missing_keys_message(missing))
+    database = garment_model.database_with_keys(garment)
     indices = morph_indices(garment)
     extras = gltf_schema.database_extras(database, indices)
     addon_utils.enable("io_scene_gltf2", default_set=False)

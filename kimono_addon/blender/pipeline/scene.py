@@ -6,6 +6,7 @@ from contextlib import contextmanager
 import bpy
 
 from ...core import paths
+from .. import garment as garment_model
 from .errors import PipelineError, blender_report
 
 
@@ -34,7 +35,7 @@ def open_blend(path):
 
 def driven_garments(name=None):
     """The scene's garments with targets (only the one called ``name``, when given)."""
-    found = [o for o in bpy.context.scene.objects if o.type == "MESH" and len(o.kimono.targets)]
+    found = garment_model.in_scene(bpy.context.scene, with_targets=True)
     if name:
         found = [o for o in found if o.name == name]
         if not found:

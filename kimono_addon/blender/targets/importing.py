@@ -6,13 +6,13 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from ...core import limits, obj_io, regions, skinning
+from ...core import limits, obj_io, regions
 from ...core import manifest as manifest_io
+from .. import garment as garment_model
 from .. import scene_data
-from ..drive import runtime
 
 
-class ImportFailure(ValueError):
+class ImportFailure(garment_model.GarmentError):
     pass
 
 
@@ -42,7 +42,7 @@ def plan_import(garment, manifest_path, armature=None):
     _check_bones(manifest, armature)
     base = _base_positions(garment)
     faces = scene_data.face_topology(garment.data)
-    posed_to_rest = skinning_inverter(garment, modifier) if modifier else None
+    posed_to_rest = garment_model.skinning_inverter(garment, modifier) if modifier else None
     shapes = []
     for target in manifest.targets:
         positions = _read_shape(target, manifest, garment, len(base), faces)
@@ -150,45 +150,6 @@ def _first_differing_face(sizes, corners, other_sizes, other_corners):
     return int(np.searchsorted(starts, corner, side="right") - 1)
 
 
-def skinning_inverter(garment, modifier):
-    """A function (pose, posed positions) -> rest positions for the garment's Armature modifier."""
-    matrices = skinning_matrices(garment, modifier)
-
-    def posed_to_rest(pose, positions):
-        with np.errstate(all="ignore"):
-            try:
-                return skinning.unskin(positions, matrices(pose))
-            except np.linalg.LinAlgError:
-                return np.full_like(positions, np.nan)
-
-    return posed_to_rest
-
-
-def skinning_matrices(garment, modifier):
-    """A function pose (bone -> w, x, y, z; other bones at rest) -> the per-vertex matrices
-    (V, 4, 4) of the garment's Armature modifier at that pose, as Blender blends them."""
-    rig = modifier.object
-    names, parents, rest, deform = scene_data.bone_hierarchy(rig)
-    if modifier.use_deform_preserve_volume:
-        raise ImportFailure(f"garment {garment.name!r}: its Armature modifier uses Preserve Volume (dual quaternions); "
-                            "posed targets can only be inverted for linear-blend skinning: turn it off")
-    deform_names = [n for n, d in zip(names, deform) if d]
-    weights = np.zeros((len(garment.data.vertices), len(names)))
-    weights[:, deform] = scene_data.group_weights(garment, deform_names)
-    to_armature = scene_data.matrix(rig.matrix_world.inverted() @ garment.matrix_world)
-    index = {n: i for i, n in enumerate(names)}
-
-    def at_pose(pose):
-        local = np.repeat(np.eye(4)[None], len(names), axis=0)
-        for bone, rotation in pose.items():
-            if bone in index:
-                local[index[bone]] = skinning.rotation_matrix4(rotation)
-        deformers = skinning.deform_matrices(rest, skinning.forward_kinematics(rest, parents, local), to_armature)
-        return skinning.blend_matrices(weights, deformers)
-
-    return at_pose
-
-
 def _plan_regions(garment, manifest, armature):
     names, generate, given = {}, {}, {}
     for joint in manifest.joints.values():
@@ -233,42 +194,16 @@ def _proximity_weights(garment, armature):
 
 
 def apply_import(garment, plan):
-    """Write the planned keys, regions and settings. Re-imported targets replace their keys."""
-    mesh = garment.data
-    if mesh.shape_keys is None:
-        garment.shape_key_add(name="Basis", from_mix=False)
-    key = mesh.shape_keys
-    basis = key.reference_key
+    """Write the planned regions, joints, keys and settings. Re-imported targets replace their keys."""
     for group_name, weights in plan.generated.items():
         scene_data.set_group_weights(garment, group_name, weights)
-    for target, positions in plan.shapes:
-        block = key.key_blocks.get(target.name) or garment.shape_key_add(name=target.name, from_mix=False)
-        block.data.foreach_set("co", positions.astype(np.float32).ravel())
-        block.relative_key = basis
-        block.vertex_group = plan.regions[target.joint]
-        block.slider_min, block.slider_max = 0.0, 1.0
-        block.value = 0.0
-    mesh.update()
-    _store_settings(garment, plan)
-    runtime.invalidate()
-
-
-def _store_settings(garment, plan):
-    settings = garment.kimono
-    settings.armature = plan.armature
-    if plan.manifest.mode:
-        settings.mode = plan.manifest.mode
-    if plan.manifest.fallback:
-        settings.fallback = plan.manifest.fallback
+    given = {"mode": plan.manifest.mode, "fallback": plan.manifest.fallback}
+    garment_model.configure(garment, armature=plan.armature, **{k: v for k, v in given.items() if v})
     for spec in plan.manifest.joints.values():
-        joint = settings.joints.get(spec.name) or settings.joints.add()
-        joint.name, joint.bone = spec.name, spec.bone
-        for setting in scene_data.JOINT_TUNING:
-            setattr(joint, setting, getattr(spec, setting))
-        joint.region = plan.regions[spec.name]
-    for spec, _ in plan.shapes:
-        target = settings.targets.get(spec.name) or settings.targets.add()
-        target.name, target.joint, target.rotation, target.space = spec.name, spec.joint, spec.rotation, spec.space
-        target.source = (os.path.relpath(spec.shape_file, os.path.dirname(plan.manifest.path))
-                         if spec.shape_file else f"object:{spec.shape_object}")
-    settings.enabled = True
+        garment_model.set_joint(garment, spec.name, spec.bone, plan.regions[spec.name],
+                                **{setting: getattr(spec, setting) for setting in garment_model.JOINT_TUNING})
+    garment_model.write_targets(garment, [garment_model.TargetShape(
+        spec.name, spec.joint, spec.rotation, positions, spec.space,
+        os.path.relpath(spec.shape_file, os.path.dirname(plan.manifest.path)) if spec.shape_file
+        else f"object:{spec.shape_object}") for spec, positions in plan.shapes])
+    garment_model.configure(garment, enabled=True)

@@ -4,11 +4,11 @@ import numpy as np
 from ...core import quaternion
 from ...core.joints import mirror_name
 from ...core.symmetry import mirror_correspondence
+from .. import garment as garment_model
 from .. import scene_data
-from ..drive import runtime
 
 
-class MirrorFailure(ValueError):
+class MirrorFailure(garment_model.GarmentError):
     pass
 
 
@@ -61,30 +61,21 @@ def mirror_targets(garment, source_side="Right", tolerance=None):
         # symmetric only to within the tolerance (a draped kimono's overlapping fronts) no copy
         # of the other side's asymmetry.
         offset = (scene_data.key_positions(key.key_blocks[target.name]) - base)[partner] * np.array([-1.0, 1.0, 1.0])
-        shape = base + offset
-        plans.append((target, joint, other_joint, other_bone, rotation, shape))
-    made, mirrored_regions = [], set()
-    for target, joint, other_joint, other_bone, rotation, shape in plans:
-        region = mirror_name(joint.region) if joint.region else other_joint
-        if joint.region in garment.vertex_groups and region not in mirrored_regions:
-            weights = scene_data.group_weights(garment, [joint.region])[:, 0][partner]
-            scene_data.set_group_weights(garment, region, weights)
-            mirrored_regions.add(region)
-        mirrored = settings.joints.get(other_joint) or settings.joints.add()
-        mirrored.name, mirrored.bone, mirrored.threshold, mirrored.region = other_joint, other_bone, joint.threshold, region
-        for setting in scene_data.JOINT_TUNING:
-            setattr(mirrored, setting, getattr(joint, setting))
         name = mirror_name(target.name)
         if name == target.name:
             name = f"{target.name}_mirror"
-        block = key.key_blocks.get(name) or garment.shape_key_add(name=name, from_mix=False)
-        block.data.foreach_set("co", shape.astype(np.float32).ravel())
-        block.relative_key = key.reference_key
-        block.vertex_group = region
-        entry = settings.targets.get(name) or settings.targets.add()
-        entry.name, entry.joint, entry.rotation, entry.space = name, other_joint, tuple(rotation), target.space
-        entry.source = f"mirror:{target.name}"
-        made.append(name)
-    garment.data.update()
-    runtime.invalidate()
-    return made
+        # Plain values only: adding to the joints or targets may move their items in memory.
+        plans.append((joint.region, garment_model.tuning_of(joint), other_joint, other_bone,
+                      garment_model.TargetShape(name, other_joint, tuple(rotation), base + offset, target.space,
+                                                f"mirror:{target.name}")))
+    mirrored_regions = set()
+    for source_region, tuning, other_joint, other_bone, _ in plans:
+        region = mirror_name(source_region) if source_region else other_joint
+        if source_region in garment.vertex_groups and region not in mirrored_regions:
+            weights = scene_data.group_weights(garment, [source_region])[:, 0][partner]
+            scene_data.set_group_weights(garment, region, weights)
+            mirrored_regions.add(region)
+        garment_model.set_joint(garment, other_joint, other_bone, region, **tuning)
+    shapes = [plan[-1] for plan in plans]
+    garment_model.write_targets(garment, shapes)
+    return [shape.name for shape in shapes]

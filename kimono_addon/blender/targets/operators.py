@@ -4,7 +4,8 @@ from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from ..drive import baking, runtime
-from ..scene_data import active_garment, garment_with_targets
+from ..garment import active as active_garment
+from ..garment import active_with_targets as garment_with_targets
 from . import importing, mirroring
 
 
