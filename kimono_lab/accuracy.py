@@ -474,6 +474,6 @@ def write_heatmap(path, basis, heat, pose_name, sleeves):
 
 
 if __name__ == "__main__":
-    from kimono_addon.blender import cli
+    from kimono_addon.blender.process import exit_process
 
-    cli.exit_process(main())
+    exit_process(main())

@@ -77,6 +77,6 @@ def main():
 
 
 if __name__ == "__main__":
-    from kimono_addon.blender import cli
+    from kimono_addon.blender.process import exit_process
 
-    cli.exit_process(main())
+    exit_process(main())

@@ -17,9 +17,9 @@ import sys
 import bpy
 from mathutils import Quaternion, Vector
 
-from kimono_addon.blender import cli
 from kimono_addon.blender.examples import cloth as silk  # this module's ``cloth`` is the demo step
 from kimono_addon.blender.pipeline import render, scene
+from kimono_addon.blender.process import exit_process
 
 SHOULDER_DOWN_DEG = 65.0
 ELBOW_BEND_DEG = 25.0
@@ -104,7 +104,7 @@ def main():
         stage()
     bpy.context.preferences.filepaths.save_version = 0  # no SCENE.blend1 beside the demo's files
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.out))
-    cli.exit_process(0)
+    exit_process(0)
 
 
 if __name__ == "__main__":

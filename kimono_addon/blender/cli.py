@@ -29,6 +29,7 @@ from .pipeline import gltf as gltf_step
 from .pipeline import render as render_step
 from .pipeline import scene as scene_step
 from .pipeline.motion import MotionSource, apply_motion
+from .process import exit_process  # noqa: F401  (the command line's end: scripts/kimono_cli.py)
 
 COMMAND = "kimono"  # blender -c kimono ...
 
@@ -70,18 +71,6 @@ def own_arguments(argv):
     if "--" in argv:
         return argv[argv.index("--") + 1:]
     return argv[1:]
-
-
-def exit_process(code):
-    """End the process. With the bpy wheel, skip Python's own shutdown: the 4.2 wheel crashes and
-    the 4.5 wheel can hang in it once add-on classes or handlers were registered, after our work
-    is done and written. Inside Blender, leave exiting to Blender."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    if not bpy.app.binary_path:
-        os._exit(code)
-    if code:
-        sys.exit(code)
 
 
 def _execute(argv):
