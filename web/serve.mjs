@@ -138,6 +138,10 @@ export function createViewerServer({ root = HERE, mounts = {}, log = () => {} } 
       else refuse(500, "the file could not be read");
     }
   });
+  // A browser reuses a connection for the next file: kept open longer than Node's 5 s default,
+  // so that a request sent as the server closes an idle connection does not fail mid-load.
+  server.keepAliveTimeout = 65_000;
+  server.headersTimeout = 66_000;
   return server;
 }
 

@@ -52,7 +52,7 @@ try {
   page.on("pageerror", (error) => errors.push(`page: ${error}`));
   page.on("console", (message) => { if (message.type() === "error") errors.push(`console: ${message.text()}`); });
   page.on("response", (response) => { if (response.status() >= 400) errors.push(`${response.status()}: ${response.url()}`); });
-  page.on("requestfailed", (request) => errors.push(`failed: ${request.url()}`));
+  page.on("requestfailed", (request) => errors.push(`failed: ${request.url()}: ${request.failure()?.errorText}`));
   await page.goto(url);
   await page.waitForFunction(() => window.kimono !== undefined || document.getElementById("error").textContent, null,
                              { timeout: 120000 });
