@@ -284,12 +284,14 @@ def _segment_shepard(d, c, power, segment, starts, count, rest=None):
     n_exact = np.bincount(segment, exact, count) + (rest_similar & (rest <= 0.0) if rest is not None else 0)
     n_similar = np.bincount(segment, similar, count) + rest_similar
     with np.errstate(divide="ignore", invalid="ignore"):
-        w = np.where(similar & (n_exact[segment] == 0), ((limit - d) * (nearest / d)) ** power, 0.0)
+        # ratios._shepard's scale: the nearest entry's weight is 1, none overflows.
+        scale, scale_used = nearest / (limit - nearest), nearest_used / (limit_used - nearest_used)
+        w = np.where(similar & (n_exact[segment] == 0), ((limit - d) * (scale / d)) ** power, 0.0)
         total = np.bincount(segment, w, count)
         if rest is not None:
             rest_power = power[starts] if np.ndim(power) else power
             total = total + np.where(rest_similar & (n_exact == 0),
-                                     ((limit_used - rest) * (nearest_used / rest)) ** rest_power, 0.0)
+                                     ((limit_used - rest) * (scale_used / rest)) ** rest_power, 0.0)
         total = total[segment]
         shared = np.where(n_exact[segment] > 0, exact / n_exact[segment], 1.0 / n_similar[segment])
         return np.where(similar, np.where((n_exact[segment] == 0) & (total > 0), w / total, shared), 0.0)
@@ -339,12 +341,13 @@ def _plain_shepard(d, c, power, rest=None):
     n_similar = sum(similar) + rest_similar
     if n_exact:
         return [1.0 / n_exact if e else 0.0 for e in exact]
-    w = [((limit - x) * (nearest / x)) ** power if s else 0.0 for x, s in zip(d, similar)]
+    scale = nearest / (limit - nearest)  # ratios._shepard's: the nearest entry's weight is 1
+    w = [((limit - x) * (scale / x)) ** power if s else 0.0 for x, s in zip(d, similar)]
     total = 0.0
     for x in w:
         total += x
     if rest_similar:
-        total += ((limit - rest) * (nearest / rest)) ** power
+        total += ((limit - rest) * (scale / rest)) ** power
     if total > 0:
         return [x / total if s else 0.0 for x, s in zip(w, similar)]
     return [1.0 / n_similar if s else 0.0 for s in similar]

@@ -102,9 +102,11 @@ def _shepard(distances, threshold, power):
     if np.any(exact):
         ratios[exact] = 1.0 / np.count_nonzero(exact)
         return ratios
-    # Scaled by (C * D_min)^power, which the normalisation cancels, so that tiny distances cannot
-    # overflow to inf (and inf / inf to NaN): every scaled weight is at most C^power.
-    weights = np.where(similar, (np.maximum(limit - distances, 0.0) * (nearest / np.where(similar, distances, 1.0))) ** power,
+    # Scaled by (D_min / (C - D_min))^power, which the normalisation cancels, so that neither tiny
+    # distances nor a large reach and power can overflow to inf (and inf / inf to NaN): the
+    # nearest entry's scaled weight is exactly 1 and every other one is at most 1.
+    scale = nearest / (limit - nearest)
+    weights = np.where(similar, (np.maximum(limit - distances, 0.0) * (scale / np.where(similar, distances, 1.0))) ** power,
                        0.0)
     total = float(np.sum(weights))
     if total > 0.0:

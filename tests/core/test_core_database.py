@@ -108,3 +108,19 @@ def test_describe():
         assert np.linalg.norm(entry["rotation_wxyz"]) == pytest.approx(1.0)
         assert all(type(v) is float for v in entry["rotation_wxyz"])
     np.testing.assert_allclose(described["targets"][2]["rotation_wxyz"], qn.as_unit([0.92, 0.0, 0.0, 0.38]))
+
+
+@given(shoulder=rotations, elbow=rotations)
+def test_the_largest_threshold_and_power_stay_finite_on_both_paths(shoulder, elbow):
+    joints = [Joint("ShoulderRight", "RightArm", 1e6, power=100.0), Joint("ElbowRight", "RightForeArm", 1e6, power=0.05),
+              Joint("HandLeft", "LeftHand", 0.1)]
+    database = Database(joints, TARGETS, "fitted")
+    pose = {"ShoulderRight": shoulder, "ElbowRight": elbow, "HandLeft": [1, 0, 0, 0]}
+    fast = database.evaluate(pose).ratios
+    assert np.all(np.isfinite(fast))
+    np.testing.assert_allclose(database.ratios_small(pose), fast, atol=1e-12)
+    for joint in joints[:2]:
+        members = [i for i, t in enumerate(TARGETS) if t.joint == joint.name]
+        d = qn.pose_distance(pose[joint.name], np.array([TARGETS[i].rotation for i in members]))
+        expected = ratios.fitted_ratios(d, qn.pose_distance(pose[joint.name], qn.IDENTITY), joint.threshold, joint.power)
+        np.testing.assert_allclose(fast[members], expected, atol=1e-12)

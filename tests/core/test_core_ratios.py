@@ -335,3 +335,18 @@ def test_fitted_is_continuous_as_the_arm_leaves_the_rest_pose():
 def test_blend_ratios_points_fitted_to_its_own_function():
     with pytest.raises(ValueError, match="fitted_ratios"):
         ratios.blend_ratios([0.1], THRESHOLD, "fitted")
+
+
+@given(st.lists(st.floats(min_value=1e-9, max_value=4.0), min_size=1, max_size=6), st.floats(1e-9, 4.0),
+       st.sampled_from([1e-6, 0.05, 1.0, 1e3, 1e6]), st.sampled_from([0.05, 1.0, 2.0, 30.0, 100.0]))
+def test_fitted_stays_finite_at_every_threshold_and_power_the_limits_allow(d, rest, threshold, power):
+    # A reach of 1e6 raised to the power 100 overflows a float: the weights are scaled first.
+    r = ratios.fitted_ratios(d, rest, threshold, power)
+    assert np.all(np.isfinite(r)) and np.all(r >= 0) and r.sum() <= 1 + 1e-9
+
+
+def test_fitted_at_the_largest_threshold_and_power_leans_on_the_nearest():
+    r = ratios.fitted_ratios([0.1, 0.2, 0.3], 0.05, 1e6, 100.0)
+    assert np.all(np.isfinite(r)) and r[0] > r[1] > r[2] and r.sum() < 1e-20  # the rest pose, far nearer, takes all
+    r = ratios.fitted_ratios([0.05, 0.2, 0.3], 0.1, 1e6, 100.0)
+    assert r[0] == pytest.approx(1.0) and r[1] < 1e-50
