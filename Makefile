@@ -108,13 +108,13 @@ accuracy: $(VENV_DIR)/bpy-$(BPY)/.ready
 clean:
 	rm -rf $(VENV_DIR) dist
 
-# The web viewer on the sample kimono driven by CMU 01_01: exported to web/kimono.glb (not kept
-# in the repository), then served at http://localhost:8000/ until Ctrl-C.
+# The web viewer on the sample kimono driven by CMU 01_01, set up as the demo sets it up (the
+# sample's defaults, Automatic Regions): exported to web/kimono.glb (not kept in the repository),
+# then served at http://127.0.0.1:8000/ by web/serve.mjs (web/ only, this machine only) until Ctrl-C.
 web: $(VENV_DIR)/bpy-$(BPY)/.ready web/node_modules/.installed
 	mkdir -p out/web
 	$(PY) scripts/kimono_cli.py build --garment Kimono --manifest assets/kimono/manifest.json \
-		--armature assets/kimono/base.blend --out out/web/kimono.blend --overwrite
-	$(PY) scripts/kimono_cli.py export-gltf out/web/kimono.blend --bvh assets/mocap/cmu_01_01.bvh --bvh-scale 0.056 \
+		--armature assets/kimono/base.blend --auto-regions --out out/web/kimono.blend --overwrite
+	$(PY) scripts/kimono_cli.py export-gltf out/web/kimono.blend --bvh assets/mocap/cmu_01_01.bvh \
 		--out web/kimono.glb --overwrite
-	@echo "the viewer: http://localhost:8000/ (Ctrl-C stops)"
-	cd web && python3 -m http.server 8000 --bind 127.0.0.1
+	node web/serve.mjs --port 8000
