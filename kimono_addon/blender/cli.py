@@ -211,16 +211,11 @@ def cmd_simulate(args):
 
 
 def cmd_export_database(args):
-    from .examples import capture, export
-
     scene_step.open_blend(args.blend)
     garment = scene_step.driven_garments(args.garment)
     if len(garment) != 1:
         raise PipelineError("choose the garment with --garment (the scene has several with examples)")
-    try:
-        path = export.export_database(garment[0], args.out, args.space, args.overwrite)
-    except capture.ExampleFailure as error:
-        raise PipelineError(str(error)) from None
+    path = examples_step.export_database(garment[0], args.out, args.space, args.overwrite)
     print(f"wrote {path}: {len(garment[0].kimono.targets)} examples of {garment[0].name!r} ({args.space})")
 
 

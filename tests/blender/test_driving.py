@@ -2,6 +2,7 @@
 rendering an animation, and playback surviving a broken setup."""
 import contextlib
 import math
+import sys
 
 import bpy
 import numpy as np
@@ -96,6 +97,25 @@ def test_same_frame_with_action_uses_the_pre_handler(animated):
         _check_frames(animated, [5, 6, 12, 13, 20, 3])
     # The pre handler predicted every frame; the post handler found nothing left to write.
     assert post_writes and not any(post_writes)
+
+
+def test_the_profiled_functions_are_what_a_driven_frame_runs(animated):
+    # make profile line-profiles runtime.per_frame_functions(): a list naming code no frame runs
+    # (renamed, inlined, left behind) would profile nothing there.
+    listed = {getattr(f, "__wrapped__", f).__code__: f.__qualname__ for f in runtime.per_frame_functions()}
+    ran = set()
+
+    def note(frame, event, arg):
+        if event == "call":
+            ran.add(frame.f_code)
+
+    sys.setprofile(note)
+    try:
+        for frame in range(1, 8):
+            bpy.context.scene.frame_set(frame)
+    finally:
+        sys.setprofile(None)
+    assert sorted(name for code, name in listed.items() if code not in ran) == []
 
 
 def test_prediction_follows_replaced_fcurves(animated):

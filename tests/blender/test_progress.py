@@ -2,6 +2,8 @@
 a log, and always the last count."""
 import io
 
+import pytest
+
 from kimono_addon.blender.pipeline.errors import Progress
 
 
@@ -46,3 +48,27 @@ def test_a_stopped_step_ends_its_line():
     progress(3)
     progress.end()
     assert terminal.getvalue().endswith("\n") and terminal.getvalue().count("\n") == 1
+
+
+def test_a_status_bar_is_handed_each_line_and_no_newline():
+    shown = []
+    progress = Progress("simulate", 2, show=shown.append)
+    progress.shown -= 1.0
+    progress(1, 10, label="simulate a (1/2) frame", share=0.05)
+    progress(2, 10)  # within a tenth of a second of the last: not shown
+    progress(10, 10, share=0.5)
+    assert [line.split("  ")[0] for line in shown] == ["simulate a (1/2) frame 1/10", "simulate a (1/2) frame 10/10"]
+    assert all("\n" not in line and "\r" not in line for line in shown)
+
+
+def test_a_new_part_is_shown_at_once_and_the_time_left_counts_the_whole_step():
+    log = io.StringIO()
+    progress = Progress("simulate", 2, stream=log, every=3600.0)
+    progress.start -= 1.0  # as if the step began a second ago
+    progress(1, 40, label="simulate a (1/2) frame", share=1 / 80)
+    progress(2, 40)  # same part, within the interval: not shown
+    progress(1, 40, label="simulate b (2/2) frame", share=41 / 80)
+    lines = log.getvalue().splitlines()
+    assert [line.split("  ")[0] for line in lines] == ["simulate a (1/2) frame 1/40", "simulate b (2/2) frame 1/40"]
+    elapsed, left = (float(lines[0].split()[i]) for i in (5, 8))
+    assert left == pytest.approx(elapsed * 79, rel=0.01)  # 1/80 of the whole done, not 1/40 of the part

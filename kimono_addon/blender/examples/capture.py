@@ -1,6 +1,7 @@
 """A posed shape of the garment becomes one joint's example at the armature's pose: the shape,
 brought to rest space through the garment's own skinning, is a shape key limited to the joint's
 region, and the joint's rotation is stored with it, as an import would store it."""
+import bpy
 import numpy as np
 
 from ...core import example_poses, limits
@@ -8,6 +9,7 @@ from ...core import quaternion as qn
 from .. import garment as garment_model
 from .. import scene_data
 from ..drive import pose_reading
+from . import cloth
 
 
 class ExampleFailure(garment_model.GarmentError):
@@ -48,6 +50,35 @@ def to_rest(garment, pose, posed_positions, name):
         raise ExampleFailure(f"example {name!r}: the shape cannot be brought to rest space (its skinning is "
                              "singular at this pose)")
     return rest
+
+
+def posed_shape(garment, joint, rotation, depsgraph, name, source="EVALUATED", shape_object="", shape_key=""):
+    """The rest-space shape Add Example keeps, from ``source``: ``"EVALUATED"`` the garment as it
+    looks, ``"OBJECT"`` the mesh ``shape_object`` posed like it, ``"SHAPE_KEY"`` its shape key
+    ``shape_key`` (sculpted in rest space, kept as it is)."""
+    # The garment's skinning at the pose it shows: every bone's own rotation, the joint's as read.
+    pose = {b.name: tuple(b.matrix_basis.to_quaternion()) for b in garment.kimono.armature.pose.bones}
+    pose[joint.bone] = rotation
+    if source == "SHAPE_KEY":
+        key = garment.data.shape_keys
+        block = key.key_blocks.get(shape_key) if key else None
+        if block is None:
+            raise ExampleFailure(f"example {name!r}: garment {garment.name!r} has no shape key {shape_key!r}")
+        return scene_data.key_positions(block)
+    if source == "OBJECT":
+        other = bpy.data.objects.get(shape_object)
+        if other is None or other.type != "MESH":
+            raise ExampleFailure(f"example {name!r}: no mesh object named {shape_object!r}")
+        posed = cloth.evaluated_positions(other, depsgraph)
+        if len(posed) != len(garment.data.vertices):
+            raise ExampleFailure(f"example {name!r}: {other.name!r} has {len(posed)} vertices, the garment "
+                                 f"{len(garment.data.vertices)}")
+        # Into the garment's object space, where its skinning is undone.
+        matrix = (garment.matrix_world.inverted() @ other.matrix_world)
+        posed = posed @ scene_data.matrix(matrix)[:3, :3].T + scene_data.matrix(matrix)[:3, 3]
+    else:
+        posed = cloth.evaluated_positions(garment, depsgraph)
+    return to_rest(garment, pose, posed, name)
 
 
 def check_name(name):

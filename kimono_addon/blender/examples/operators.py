@@ -1,15 +1,15 @@
-"""The tab's Simulate Examples and Add Example at Current Pose: thin operators over ``simulate``
-and ``capture``."""
-import time
-
+"""The tab's example operators: Simulate Examples, Add Example at Current Pose, Add Joint, the
+edits, Suggest Next Pose and Export Database; each one call into ``pipeline.examples`` (Simulate
+Examples, modal, steps its ``ExampleRun`` from a timer)."""
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from ...core import example_poses
 from ...core.joints import DEFAULT_THRESHOLD
 from .. import garment as garment_model
-from .. import scene_data
-from . import capture, cloth, editing, export, joints, part, poses, simulate, suggest
+from ..pipeline import PipelineError, Progress
+from ..pipeline import examples as examples_step
+from . import cloth, part
 
 
 def _joints(self, context):
@@ -104,36 +104,28 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         layout.label(text="On a left-right symmetric garment, simulate one side and Mirror the other", icon="INFO")
 
     def _plan(self, context):
-        garment = context.object
-        if self.example:  # Re-simulate: the one example, at its own rotation, made again
-            target = editing.example(garment, self.example)
-            self.joint = target.joint
+        request = {"kind": self.poses, "axis": self.axis, "angles": self.angles, "grid_step": self.grid_step,
+                   "max_swing": self.max_swing, "twists": self.twists,
+                   "frames": (self.frame_start, self.frame_end, self.frame_step)}
         pins = [p.strip() for p in self.pins.split(",") if p.strip()]
-        body = bpy.data.objects.get(self.body)
-        simulate.check_inputs(garment, self.joint, body, pins)
-        if self.example:
-            return garment, body, pins, [(target.name, tuple(target.rotation))]
-        rotations, repeated = example_poses.distinct(poses.requested(
-            garment, self.joint, self.poses, self.axis, self.angles, self.grid_step, self.max_swing, self.twists,
-            (self.frame_start, self.frame_end, self.frame_step)))
-        if repeated:
-            self.report({"WARNING"}, f"{repeated} of the poses repeat another within {example_poses.REPEAT_DEG:g}°: "
+        plan = examples_step.plan_examples(context.object, self.joint, request, self.body, pins, self.redo, self.example)
+        self.joint = plan.joint
+        if plan.repeated:
+            self.report({"WARNING"}, f"{plan.repeated} of the poses repeat another within {example_poses.REPEAT_DEG:g}°: "
                                      "each pose is simulated once")
-        return garment, body, pins, poses.planned(garment, self.joint, rotations, self.redo)
+        return plan
 
     def execute(self, context):
         if not bpy.app.background and context.window is not None:  # in the UI: frame by frame, progress, Esc
             return self.execute_modal(context)
         # Headless, or from a script: every example, then one report.
         try:
-            garment, body, pins, plan = self._plan(context)
-            for name, rotation in plan:
-                simulate.simulate_example(garment, self.joint, rotation, body, pins, self.quality, name,
-                                          from_nearest=self.from_nearest, margin=self._margin())
-        except capture.ExampleFailure as error:
+            plan = self._plan(context)
+            examples_step.simulate_all(context.object, plan, self.quality, self.from_nearest, self._margin())
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        self.report({"INFO"}, f"{len(plan)} examples simulated for {self.joint}")
+        self.report({"INFO"}, f"{len(plan.examples)} examples simulated for {self.joint}")
         return {"FINISHED"}
 
     def invoke(self, context, event):
@@ -148,56 +140,39 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         if event.type != "TIMER":
             return {"RUNNING_MODAL"}
         try:
-            frame, frames = next(self._steps)
-        except StopIteration:  # the example is made and added
-            self._plan_left.pop(0)
-            self._done += 1
-            if not self._plan_left:
-                return self._finish(context)
-            self._start_next()
-            return {"RUNNING_MODAL"}
-        except capture.ExampleFailure as error:
+            self._run.step()
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return self._finish(context, cancelled=True)
-        elapsed = time.perf_counter() - self._started
-        share = (self._done + frame / frames) / self._total
-        left = elapsed / share * (1.0 - share) if share > 0 else 0.0
-        context.workspace.status_text_set(f"Simulating {self._plan_left[0][0]}: example {self._done + 1}/{self._total}, "
-                                          f"frame {frame}/{frames}, about {left:.0f} s left (Esc stops)")
-        return {"RUNNING_MODAL"}
-
-    def _start_next(self):
-        name, rotation = self._plan_left[0]
-        self._steps = simulate.making_example(self._garment, self.joint, rotation, self._body, self._pins, self.quality,
-                                              name, self.from_nearest, self._margin())
+        return {"RUNNING_MODAL"} if self._run.left else self._finish(context)
 
     def _margin(self):
         return None if self.whole_garment else self.margin
 
     def _finish(self, context, cancelled=False):
-        if self._steps is not None:
-            self._steps.close()  # puts the scene back as it was
+        self._run.close()  # puts the scene back as it was
         context.window_manager.event_timer_remove(self._timer)
         context.workspace.status_text_set(None)
-        kept = f"{self._done} of {self._total} examples made for {self.joint}"
+        kept = f"{len(self._run.made)} of {self._run.total} examples made for {self.joint}"
         self.report({"WARNING" if cancelled else "INFO"}, ("stopped: " if cancelled else "") + kept)
-        return {"FINISHED"} if self._done else {"CANCELLED"}
+        return {"FINISHED"} if self._run.made else {"CANCELLED"}
 
     def check(self, context):
         return True
 
     def execute_modal(self, context):
         try:
-            self._garment, self._body, self._pins, self._plan_left = self._plan(context)
-        except capture.ExampleFailure as error:
+            plan = self._plan(context)
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        self._total, self._done, self._steps = len(self._plan_left), 0, None
-        if not self._plan_left:
+        if not plan.examples:
             self.report({"INFO"}, "every pose has an example already (tick Redo Existing to simulate them again)")
             return {"CANCELLED"}
-        self._started = time.perf_counter()
-        self._start_next()
+        status = context.workspace.status_text_set
+        progress = Progress("simulate", len(plan.examples), show=lambda line: status(line + "  (Esc stops)"))
+        self._run = examples_step.ExampleRun(context.object, plan, self.quality, self.from_nearest, self._margin(),
+                                             progress)
         self._timer = context.window_manager.event_timer_add(0.01, window=context.window)
         context.window_manager.modal_handler_add(self)
         return {"RUNNING_MODAL"}
@@ -238,45 +213,14 @@ class KIMONO_OT_add_example(bpy.types.Operator):
         layout.prop(self, "name")
 
     def execute(self, context):
-        garment = context.object
         try:
-            joint = capture.joint_of(garment, self.joint)
-            depsgraph = context.evaluated_depsgraph_get()
-            rotation = capture.current_rotation(garment, joint, depsgraph)
-            name = self.name or capture.proposed_name(garment, joint.name, rotation)
-            capture.check_name(name)
-            rest = self._rest_shape(garment, joint, rotation, depsgraph, name)
-            capture.add_example(garment, joint.name, rotation, rest, name, source=f"captured:{self.source.lower()}")
-        except capture.ExampleFailure as error:
+            name = examples_step.add_example_at_pose(context.object, self.joint, self.source, self.shape_object,
+                                                     self.shape_key, self.name)
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        self.report({"INFO"}, f"example {name!r} of {joint.name} added at the current pose")
+        self.report({"INFO"}, f"example {name!r} of {self.joint} added at the current pose")
         return {"FINISHED"}
-
-    def _rest_shape(self, garment, joint, rotation, depsgraph, name):
-        # The garment's skinning at the pose it shows: every bone's own rotation, the joint's as read.
-        pose = {b.name: tuple(b.matrix_basis.to_quaternion()) for b in garment.kimono.armature.pose.bones}
-        pose[joint.bone] = rotation
-        if self.source == "SHAPE_KEY":
-            key = garment.data.shape_keys
-            block = key.key_blocks.get(self.shape_key) if key else None
-            if block is None:
-                raise capture.ExampleFailure(f"example {name!r}: garment {garment.name!r} has no shape key {self.shape_key!r}")
-            return scene_data.key_positions(block)
-        if self.source == "OBJECT":
-            other = bpy.data.objects.get(self.shape_object)
-            if other is None or other.type != "MESH":
-                raise capture.ExampleFailure(f"example {name!r}: no mesh object named {self.shape_object!r}")
-            posed = cloth.evaluated_positions(other, depsgraph)
-            if len(posed) != len(garment.data.vertices):
-                raise capture.ExampleFailure(f"example {name!r}: {other.name!r} has {len(posed)} vertices, the garment "
-                                             f"{len(garment.data.vertices)}")
-            # Into the garment's object space, where its skinning is undone.
-            matrix = (garment.matrix_world.inverted() @ other.matrix_world)
-            posed = posed @ scene_data.matrix(matrix)[:3, :3].T + scene_data.matrix(matrix)[:3, 3]
-        else:
-            posed = cloth.evaluated_positions(garment, depsgraph)
-        return capture.to_rest(garment, pose, posed, name)
 
 
 class KIMONO_OT_add_joint(bpy.types.Operator):
@@ -306,8 +250,8 @@ class KIMONO_OT_add_joint(bpy.types.Operator):
 
     def execute(self, context):
         try:
-            joints.add_joint(context.object, self.name, self.bone, self.threshold)
-        except capture.ExampleFailure as error:
+            examples_step.add_joint(context.object, self.name, self.bone, self.threshold)
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         self.report({"INFO"}, f"joint {self.name} driven by {self.bone!r}; its region is the group {self.name!r}")
@@ -325,7 +269,7 @@ class _EditExample:
     def execute(self, context):
         try:
             message = self.edit(context.object)
-        except capture.ExampleFailure as error:
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         self.report({"INFO"}, message)
@@ -339,7 +283,7 @@ class KIMONO_OT_remove_example(_EditExample, bpy.types.Operator):
     bl_label = "Remove Example"
 
     def edit(self, garment):
-        editing.remove_example(garment, self.target)
+        examples_step.remove_example(garment, self.target)
         return f"example {self.target!r} removed"
 
 
@@ -355,7 +299,7 @@ class KIMONO_OT_rename_example(_EditExample, bpy.types.Operator):
         return context.window_manager.invoke_props_dialog(self)
 
     def edit(self, garment):
-        editing.rename_example(garment, self.target, self.new_name)
+        examples_step.rename_example(garment, self.target, self.new_name)
         return f"example {self.target!r} is {self.new_name!r} now"
 
 
@@ -366,11 +310,8 @@ class KIMONO_OT_set_example_rotation(_EditExample, bpy.types.Operator):
     bl_label = "Set Rotation to Current Pose"
 
     def edit(self, garment):
-        target = editing.example(garment, self.target)
-        joint = capture.joint_of(garment, target.joint)
-        rotation = capture.current_rotation(garment, joint, bpy.context.evaluated_depsgraph_get())
-        editing.set_rotation(garment, self.target, rotation)
-        return f"example {self.target!r} stands for {joint.name}'s current pose"
+        joint = examples_step.set_example_rotation(garment, self.target)
+        return f"example {self.target!r} stands for {joint}'s current pose"
 
 
 class KIMONO_OT_suggest_next_pose(bpy.types.Operator):
@@ -397,9 +338,9 @@ class KIMONO_OT_suggest_next_pose(bpy.types.Operator):
     def execute(self, context):
         scene = context.scene
         try:
-            found = suggest.suggestions(context.object, self.joint, range(scene.frame_start, scene.frame_end + 1,
-                                                                          self.frame_step), self.count, self.separation)
-        except capture.ExampleFailure as error:
+            found = examples_step.suggest_next_poses(context.object, self.joint, range(
+                scene.frame_start, scene.frame_end + 1, self.frame_step), self.count, self.separation)
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         ui = context.window_manager.kimono_ui
@@ -444,8 +385,8 @@ class KIMONO_OT_export_database(bpy.types.Operator):
             self.report({"ERROR"}, "choose the folder to export to")
             return {"CANCELLED"}
         try:
-            path = export.export_database(context.object, self.directory, self.space, self.overwrite)
-        except capture.ExampleFailure as error:
+            path = examples_step.export_database(context.object, self.directory, self.space, self.overwrite)
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         self.report({"INFO"}, f"wrote {len(context.object.kimono.targets)} examples and {path}")

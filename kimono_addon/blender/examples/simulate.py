@@ -179,12 +179,6 @@ def run(steps, progress=None):
                 progress(frame, frames)
 
 
-def simulate_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, progress=None,
-                     from_nearest=False, margin=part.MARGIN):
-    """Simulate and add the example (``making_example``) in one go; its name."""
-    return run(making_example(garment, joint_name, rotation, body, pins, quality, name, from_nearest, margin), progress)
-
-
 def _region(garment, joint):
     """The vertices whose settling ends a simulation: the joint's region (all when it has none)."""
     if joint.region and joint.region in garment.vertex_groups:

@@ -1,14 +1,13 @@
-"""The tab's Automatic Thresholds, Regions and Powers: thin operators over ``fit.choose``."""
+"""The tab's Automatic Thresholds, Regions and Powers: one call each into ``pipeline.fit``."""
 import bpy
 
 from ..garment import active_with_targets
-from .choose import choose_powers, choose_regions, choose_thresholds, describe, describe_regions
+from ..pipeline import fit as fit_step
 
 
 class _ChooseOperator:
     bl_options = {"REGISTER", "UNDO"}
     choose = None
-    describe = staticmethod(describe)
 
     @classmethod
     def poll(cls, context):
@@ -20,7 +19,7 @@ class _ChooseOperator:
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        self.report({"INFO"}, type(self).describe(chosen))
+        self.report({"INFO"}, chosen)
         return {"FINISHED"}
 
 
@@ -29,7 +28,7 @@ class KIMONO_OT_auto_thresholds(_ChooseOperator, bpy.types.Operator):
 
     bl_idname = "kimono.auto_thresholds"
     bl_label = "Automatic Thresholds"
-    choose = staticmethod(choose_thresholds)
+    choose = staticmethod(fit_step.auto_thresholds)
 
 
 class KIMONO_OT_auto_regions(_ChooseOperator, bpy.types.Operator):
@@ -38,8 +37,7 @@ class KIMONO_OT_auto_regions(_ChooseOperator, bpy.types.Operator):
 
     bl_idname = "kimono.auto_regions"
     bl_label = "Automatic Regions"
-    choose = staticmethod(choose_regions)
-    describe = staticmethod(describe_regions)
+    choose = staticmethod(fit_step.auto_regions)
 
 
 class KIMONO_OT_auto_powers(_ChooseOperator, bpy.types.Operator):
@@ -47,7 +45,7 @@ class KIMONO_OT_auto_powers(_ChooseOperator, bpy.types.Operator):
 
     bl_idname = "kimono.auto_powers"
     bl_label = "Automatic Powers"
-    choose = staticmethod(choose_powers)
+    choose = staticmethod(fit_step.auto_powers)
 
 
 classes = (KIMONO_OT_auto_thresholds, KIMONO_OT_auto_powers, KIMONO_OT_auto_regions)

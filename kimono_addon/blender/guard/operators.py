@@ -1,9 +1,9 @@
-"""The tab's Add Body Guard and Remove Body Guard: thin operators over ``body_guard``."""
+"""The tab's Add Body Guard and Remove Body Guard: one call each into ``pipeline.guard``."""
 import bpy
 
 from ..garment import active_with_targets
-from . import parts
-from .body_guard import RENDER, VIEWPORT, WAY_ITEMS, add_body_guard, guard_modifiers, remove_body_guard, selected_body
+from ..pipeline import guard as guard_step
+from .body_guard import RENDER, VIEWPORT, WAY_ITEMS, guard_modifiers, selected_body
 
 
 class KIMONO_OT_add_body_guard(bpy.types.Operator):
@@ -56,29 +56,13 @@ class KIMONO_OT_add_body_guard(bpy.types.Operator):
             column.prop(self, name)
 
     def execute(self, context):
-        garment = context.object
-        if not self.body:
-            self.report({"ERROR"}, "choose the body mesh the garment must stay outside of")
-            return {"CANCELLED"}
-        body = bpy.data.objects.get(self.body)
-        if body is None:
-            self.report({"ERROR"}, f"no object named {self.body!r}")
-            return {"CANCELLED"}
         try:
-            add_body_guard(garment, body, self.offset, self.regions_only, self.exposed_only, self.ray_test,
-                           self.viewport, self.render)
-        except ValueError as error:
+            message, warning = guard_step.add_body_guard(context.object, self.body, self.offset, self.regions_only,
+                                                         self.exposed_only, self.ray_test, self.viewport, self.render)
+        except ValueError as error:  # the pipeline's refusals, and body_guard's
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        where = " in the joints' regions" if self.regions_only else ""
-        if "FAST" in (self.viewport, self.render) and parts.MODIFIER not in garment.modifiers:
-            self.report({"WARNING"}, f"{garment.name!r} kept outside {body.name!r}{where} by the exact guard only: "
-                                     "the fast guard needs a body skinned by an Armature modifier and dressed in "
-                                     "the garment")
-            return {"FINISHED"}
-        viewport, render = (dict((k, n) for k, n, _ in WAY_ITEMS)[w] for w in (self.viewport, self.render))
-        self.report({"INFO"}, f"{garment.name!r} kept {self.offset * 1000:.1f} mm outside {body.name!r}{where}: "
-                              f"{viewport.lower()} guard in the viewport, {render.lower()} in renders")
+        self.report({"WARNING" if warning else "INFO"}, message)
         return {"FINISHED"}
 
 
@@ -95,8 +79,7 @@ class KIMONO_OT_remove_body_guard(bpy.types.Operator):
         return context.object is not None and bool(guard_modifiers(context.object))
 
     def execute(self, context):
-        remove_body_guard(context.object)
-        self.report({"INFO"}, f"{context.object.name!r} has no body guard now")
+        self.report({"INFO"}, guard_step.remove_body_guard(context.object))
         return {"FINISHED"}
 
 

@@ -6,11 +6,12 @@ import sys
 import bpy
 
 from ...core import manifest as manifest_io
-from ..fit import choose
 from ..guard import body_guard
+from . import fit
 from .errors import PipelineError
 from .motion import import_bvh
 from .scene import check_writable, ensure_registered, save_blend
+from .targets import import_targets
 
 
 def load_armature(path, armature_object=None, bvh_scale=None):
@@ -104,18 +105,16 @@ def build(garment, manifest, armature, out, armature_object=None, bvh_scale=None
     rig = load_armature(armature, armature_object, bvh_scale)
     mesh = load_garment(garment, manifest, armature)
     bpy.ops.object.select_all(action="DESELECT")
-    bpy.context.view_layer.objects.active = mesh
+    bpy.context.view_layer.objects.active = mesh  # saved so: the garment is what the tab shows
     mesh.select_set(True)
-    try:
-        bpy.ops.kimono.import_targets(filepath=os.path.abspath(manifest), armature_name=rig.name)
-    except RuntimeError as error:
-        raise PipelineError(str(error).removeprefix("Error: ").strip()) from None
+    for warning in import_targets(mesh, os.path.abspath(manifest), rig.name).warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     if auto_regions:
-        print("automatic regions: " + choose.describe_regions(choose.choose_regions(mesh)))
+        print("automatic regions: " + fit.auto_regions(mesh))
     if auto_thresholds:
-        print("automatic thresholds: " + choose.describe(choose.choose_thresholds(mesh)))
+        print("automatic thresholds: " + fit.auto_thresholds(mesh))
     if auto_powers:
-        print("automatic powers: " + choose.describe(choose.choose_powers(mesh)))
+        print("automatic powers: " + fit.auto_powers(mesh))
     if body_guard:
         add_body_guard(mesh, body_guard, body_guard_regions_only, body_guard_viewport, body_guard_render)
     frame_range_from_action(bpy.context.scene, rig)

@@ -1,12 +1,14 @@
-"""Operators: import targets, bake and clear, mirror, go to a target's pose."""
+"""Operators: import targets, bake and clear, mirror, go to a target's pose; each one call into
+the pipeline (``pipeline.targets``, ``pipeline.bake``)."""
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
-from ..drive import baking, runtime
 from ..garment import active as active_garment
 from ..garment import active_with_targets as garment_with_targets
-from . import importing, mirroring
+from ..pipeline import PipelineError
+from ..pipeline import bake as bake_step
+from ..pipeline import targets as targets_step
 
 
 class KIMONO_OT_import_targets(bpy.types.Operator, ImportHelper):
@@ -27,21 +29,14 @@ class KIMONO_OT_import_targets(bpy.types.Operator, ImportHelper):
 
     def execute(self, context):
         garment = active_garment(context)
-        armature = bpy.data.objects.get(self.armature_name) if self.armature_name else None
-        if self.armature_name and armature is None:
-            self.report({"ERROR"}, f"no object named {self.armature_name!r}")
-            return {"CANCELLED"}
         try:
-            plan = importing.plan_import(garment, self.filepath, armature)
-        except importing.ImportFailure as error:
+            plan = targets_step.import_targets(garment, self.filepath, self.armature_name)
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        importing.apply_import(garment, plan)
-        runtime.drive_from_pose(garment, context.evaluated_depsgraph_get())
         for warning in plan.warnings:
             self.report({"WARNING"}, warning)
-        generated = f", generated regions {', '.join(plan.generated)}" if plan.generated else ""
-        self.report({"INFO"}, f"imported {len(plan.shapes)} targets onto {garment.name!r}{generated}")
+        self.report({"INFO"}, targets_step.describe_import(garment, plan))
         return {"FINISHED"}
 
 
@@ -65,14 +60,11 @@ class KIMONO_OT_bake(bpy.types.Operator):
         return context.window_manager.invoke_props_dialog(self)
 
     def execute(self, context):
-        if self.frame_end < self.frame_start:
-            self.report({"ERROR"}, f"end frame {self.frame_end} is before start frame {self.frame_start}")
-            return {"CANCELLED"}
         wm = context.window_manager
         wm.progress_begin(0, self.frame_end - self.frame_start + 1)
         try:
-            count = baking.bake(context, active_garment(context), self.frame_start, self.frame_end, self.step,
-                                progress=lambda done, total: wm.progress_update(done))
+            count = bake_step.bake_garment(active_garment(context), self.frame_start, self.frame_end, self.step,
+                                           progress=lambda done, total: wm.progress_update(done))
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -94,7 +86,7 @@ class KIMONO_OT_clear_bake(bpy.types.Operator):
         return active_garment(context) is not None
 
     def execute(self, context):
-        removed = baking.clear(active_garment(context))
+        removed = bake_step.clear_bake(active_garment(context))
         self.report({"INFO"}, f"removed {removed} baked curves")
         return {"FINISHED"}
 
@@ -119,8 +111,8 @@ class KIMONO_OT_mirror_targets(bpy.types.Operator):
 
     def execute(self, context):
         try:
-            made = mirroring.mirror_targets(active_garment(context), self.source, self.tolerance or None)
-        except mirroring.MirrorFailure as error:
+            made = targets_step.mirror_targets(active_garment(context), self.source, self.tolerance or None)
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         self.report({"INFO"}, f"mirrored {len(made)} targets: {', '.join(made)}")
@@ -142,32 +134,12 @@ class KIMONO_OT_go_to_target_pose(bpy.types.Operator):
         return garment is not None and garment.kimono.armature is not None
 
     def execute(self, context):
-        settings = active_garment(context).kimono
-        target = settings.targets.get(self.target)
-        if target is None:
-            self.report({"ERROR"}, f"no target named {self.target!r}")
+        try:
+            targets_step.go_to_target_pose(active_garment(context), self.target)
+        except PipelineError as error:
+            self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        joint = settings.joints.get(target.joint)
-        pose_bone = settings.armature.pose.bones.get(joint.bone) if joint else None
-        if pose_bone is None:
-            self.report({"ERROR"}, f"target {target.name!r}: its joint's bone is not in the armature")
-            return {"CANCELLED"}
-        set_rotation(pose_bone, target.rotation)
         return {"FINISHED"}
-
-
-def set_rotation(pose_bone, rotation):
-    """Give a pose bone a quaternion rotation in whatever rotation mode it uses."""
-    from mathutils import Quaternion
-
-    q = Quaternion(rotation).normalized()
-    if pose_bone.rotation_mode == "QUATERNION":
-        pose_bone.rotation_quaternion = q
-    elif pose_bone.rotation_mode == "AXIS_ANGLE":
-        axis, angle = q.to_axis_angle()
-        pose_bone.rotation_axis_angle = (angle, *axis)
-    else:
-        pose_bone.rotation_euler = q.to_euler(pose_bone.rotation_mode)
 
 
 def _menu_import(self, context):
