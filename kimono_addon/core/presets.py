@@ -310,6 +310,34 @@ def detect_structure(bone_names, parents, heads):
     return Detection(STRUCTURE, "", found, [], f"no preset fits; arms found from the hierarchy ({listed})")
 
 
+def facing(bone_names, parents, heads):
+    """The character's forward (horizontal unit vector, Z up) from its rest ``heads`` (bone ->
+    world position) and ``parents``: as ``detect_structure`` finds it, from the feet's toes when
+    there are any, else Blender's front, -Y."""
+    import numpy as np
+
+    names = [n for n in bone_names if n in heads]
+    if not names:
+        return np.array([0.0, -1.0, 0.0])
+    children = {n: [] for n in names}
+    for name in names:
+        if parents.get(name) in children:
+            children[parents[name]].append(name)
+    position = {n: np.asarray(heads[n], dtype=float) for n in names}
+    roots = sorted(n for n in names if parents.get(n) not in children)
+    if not roots:
+        return np.array([0.0, -1.0, 0.0])
+    descendants = {n: 0 for n in names}
+    for name in names:  # each bone counts once for every ancestor (cycles are cut off)
+        seen, parent = {name}, parents.get(name)
+        while parent in children and parent not in seen:
+            descendants[parent] += 1
+            seen.add(parent)
+            parent = parents.get(parent)
+    root = max(roots, key=lambda n: descendants[n])  # the body's root, as detect_structure takes it
+    return _forward(names, children, position, float(position[root][2]))
+
+
 def _forward(names, children, position, low):
     """The character's forward (horizontal unit vector): the mean step from a foot to its toe
     (bones ending near the floor, below a tenth of the hips' height above the lowest head), when

@@ -28,10 +28,11 @@ The elbow's hinge (``keep_hinges``). ``R_s C`` points every bone where the sourc
 the upper arm's twist about its own direction comes from the two rests' rolls, not from the
 actor's elbow: the target's forearm then bends about an axis some way off its own hinge (about
 28 degrees on CMU capture onto the sample rig), a bend plus a twist. Where the source's elbow is
-bent enough to define a plane, the upper arm is turned about its own direction until the
-target's hinge is the normal of the plane of the source's upper arm and forearm, and the forearm
-about its own direction until its local rotation is a turn about the hinge alone; no bone's
-direction changes. Near a straight elbow (no plane) the two turns fade out to none (``HINGE_BLEND``).
+bent enough to define a plane, the upper arm is turned about its own direction until the hinge
+it carries is across the plane of the source's upper arm and forearm, and the forearm about its
+own direction until its local rotation is a turn about the hinge alone; no bone's direction
+changes. Near a straight elbow (no plane) the two turns fade out to none (``HINGE_BLEND``). The
+hinge is found from the target's rest positions and its front (``hinge_axis``), not its rolls.
 """
 import numpy as np
 
@@ -40,8 +41,9 @@ _EPS = 1e-12
 # the first: a weight rising smoothly between (no pop), where the bend's plane becomes defined.
 HINGE_BLEND = (10.0, 25.0)
 # A target rest elbow bent at least this much (degrees) has its hinge across the plane of its two
-# bones and flexes the way it is bent; a straighter one bends about the forearm's local X.
+# bones; a straighter one's is across the upper arm and the character's front (``hinge_axis``).
 HINGE_BENT_REST = 3.0
+FRONT = np.array([0.0, -1.0, 0.0])  # Blender's front, where a skeleton gives no other
 
 
 def shortest_rotation(a, b):
@@ -123,13 +125,14 @@ def local_rotations(target_rest, parents, posed_world):
     return local
 
 
-def retarget(source_rest, source_pose, target_rest, target_parents, bone_map, hinges=None):
+def retarget(source_rest, source_pose, target_rest, target_parents, bone_map, hinges=None, forward=FRONT):
     """Target local rotations (target bone -> (..., 3, 3)) following the source's world pose.
 
     ``bone_map``: source bone -> target bone; ``source_rest``/``target_rest``: bone -> world rest
     frame; ``source_pose``: source bone -> posed world frame(s). Bones the map leaves out, or
     whose source has no pose, stay at rest relative to their parent. ``hinges`` (target forearm
-    -> upper arm): elbows kept on the target's hinge (``keep_hinges``); the stack is one clip.
+    -> upper arm): elbows kept on the target's hinge (``keep_hinges``, with the target's
+    ``forward``); the stack is one clip.
     """
     posed = {}
     for source_bone, target_bone in bone_map.items():
@@ -137,27 +140,40 @@ def retarget(source_rest, source_pose, target_rest, target_parents, bone_map, hi
             correction = rest_corrections(source_rest[source_bone], target_rest[target_bone])
             posed[target_bone] = np.asarray(source_pose[source_bone], dtype=float) @ correction
     if hinges:
-        posed = keep_hinges(posed, target_rest, target_parents, hinges)
+        posed = keep_hinges(posed, target_rest, target_parents, hinges, forward)
     return local_rotations(target_rest, target_parents, posed)
 
 
-def hinge_axis(upper_rest, fore_rest, bent_rest=HINGE_BENT_REST):
-    """The target's elbow hinge from its rest frames (3, 3): ``(axis, sense)``, ``axis`` the unit
-    axis in the forearm's rest frame about which the forearm bends.
+def hinge_axis(upper_rest, fore_rest, forward=FRONT, bent_rest=HINGE_BENT_REST):
+    """The target's elbow hinge from its rest frames (3, 3) and the character's ``forward``
+    (world): the unit axis, in the forearm's rest frame, about which a positive turn flexes the
+    forearm.
 
     A rest elbow bent by at least ``bent_rest`` degrees: the normal of the plane of the two rest
-    directions (``upper x fore``), and ``sense`` is 1.0: the elbow flexes the way its rest is bent
-    (rigs are built with the elbow slightly flexed, to give its plane). A straighter rest: the
-    forearm's local X (Blender's convention, which rolls are set for; the sample rig's is within
-    2 degrees of the axis its elbow examples bend about), ``sense`` None: not known from the rest.
-    Either axis is perpendicular to both rest directions."""
+    directions (rigs are built with the elbow slightly flexed to give that plane). A straighter
+    one: the axis across the upper arm and the forward direction, ``upper x forward`` (the elbow's
+    crease faces forward in a T or A rest: it flexes towards the front), taken perpendicular to
+    the forearm. Either way the sense is the one that turns the forearm towards the front (the
+    rest bend's own sense when that bend is up or down). From rest positions only, whatever the
+    bones' rolls; an arm along ``forward`` at rest falls back to the forearm's local X."""
     upper_rest = np.asarray(upper_rest, dtype=float)
     fore_rest = np.asarray(fore_rest, dtype=float)
-    normal = np.cross(upper_rest[:, 1], fore_rest[:, 1])
+    along_u, along_f = upper_rest[:, 1], fore_rest[:, 1]
+    forward = _unit(forward)
+    normal = np.cross(along_u, along_f)
     sine = float(np.linalg.norm(normal))
-    if np.degrees(np.arctan2(sine, float(upper_rest[:, 1] @ fore_rest[:, 1]))) >= bent_rest:
-        return fore_rest.T @ (normal / sine), 1.0
-    return np.array([1.0, 0.0, 0.0]), None
+    if np.degrees(np.arctan2(sine, float(along_u @ along_f))) >= bent_rest:
+        axis = normal / sine
+        front = float(np.cross(axis, along_u) @ forward)
+        if abs(front) > 0.1 * float(np.linalg.norm(np.cross(along_u, forward))) and front < 0.0:
+            axis = -axis
+    else:
+        axis = np.cross(along_u, forward)
+        axis = axis - (axis @ along_f) * along_f
+        if np.linalg.norm(axis) < 0.1:
+            return np.array([1.0, 0.0, 0.0])
+        axis = axis / np.linalg.norm(axis)
+    return fore_rest.T @ axis
 
 
 def hinge_weight(bend, blend=HINGE_BLEND):
@@ -168,51 +184,81 @@ def hinge_weight(bend, blend=HINGE_BLEND):
     return s * s * (3.0 - 2.0 * s)
 
 
-def keep_hinge(upper, fore, upper_rest, fore_rest, axis, sense=None, blend=HINGE_BLEND):
+def keep_hinge(upper, fore, upper_rest, fore_rest, axis, blend=HINGE_BLEND):
     """The posed world frames (..., 3, 3) of an upper arm and its forearm, each turned about its
     own direction so that the forearm bends about its hinge ``axis`` (forearm rest frame,
-    ``hinge_axis``) in the plane of the two bones' directions. Returns ``(upper, fore)``.
+    ``hinge_axis``) alone. Returns ``(upper, fore)``. The stack is one clip, in time order
+    (flattened, for more than one leading axis).
 
     The forearm's local rotation, ``P^T upper^T fore`` with ``P = upper_rest^T fore_rest``, is
-    then a turn about ``axis`` alone, wherever the elbow is bent ``blend[1]`` degrees or more; the
+    then a turn about ``axis`` alone wherever the elbow is bent ``blend[1]`` degrees or more; the
     turns fade out below that (``hinge_weight``) and are none below ``blend[0]``, where the plane
-    is not defined. The hinge's world axis must be the plane's normal ``n`` or ``-n``: ``sense``
-    1.0 takes ``n`` (the forearm turns from the upper arm's direction the positive way about the
-    hinge), -1.0 ``-n``, None the one nearer the hinge as the frames already carry it on most
-    of the stack (weighted by the bend): one sense for a whole clip, so the upper arm never
-    swings half a turn while the elbow is bent (at a straight elbow the sense turns over, but
-    there the weight is nil)."""
+    of the two bones is not defined. The upper arm's turn makes the hinge it carries
+    perpendicular to the forearm's direction (across the bones' plane, for a hinge perpendicular
+    to the upper arm). There are two such turns, half a turn apart: each run of frames bent past
+    ``blend[0]`` takes the one nearer the frames as they came on most of the run (weighted by
+    the bend), and follows it continuously through the run (through a hyperextension too), so
+    that nothing pops within a run however the bend's plane moves; between runs the turns are
+    none."""
     upper = np.asarray(upper, dtype=float)
     fore = np.asarray(fore, dtype=float)
+    shape = np.broadcast_shapes(upper.shape, fore.shape)
+    upper = np.broadcast_to(upper, shape).reshape(-1, 3, 3)
+    fore = np.broadcast_to(fore, shape).reshape(-1, 3, 3)
     rest_pair = _t(np.asarray(upper_rest, dtype=float)) @ np.asarray(fore_rest, dtype=float)
-    along_u, along_f = upper[..., :, 1], fore[..., :, 1]
-    normal = np.cross(along_u, along_f)
-    sine = np.linalg.norm(normal, axis=-1)
-    weight = hinge_weight(np.arctan2(sine, np.sum(along_u * along_f, axis=-1)), blend)
+    along_u, along_f = upper[:, :, 1], fore[:, :, 1]
+    cosine = np.sum(along_u * along_f, axis=-1)
+    across = along_f - cosine[:, None] * along_u  # the forearm's direction across the upper arm
+    sine = np.linalg.norm(across, axis=-1)
+    weight = hinge_weight(np.arctan2(sine, cosine), blend)
     bent = weight > 0.0
-    normal = normal / np.maximum(sine, _EPS)[..., None]
-    hinge = upper @ (rest_pair @ np.asarray(axis, dtype=float))  # the hinge the upper arm carries now
-    if sense is None:
-        sense = 1.0 if np.sum(weight * np.sum(hinge * normal, axis=-1)) >= 0.0 else -1.0
-    wanted = sense * normal
-    upper_turn = np.where(bent, _signed_angle(hinge, wanted, along_u), 0.0)
-    upper_hinged = axis_angle_matrix(along_u, upper_turn) @ upper
-    # The forearm bent from the hinged upper arm about the hinge alone; its twist is then what
-    # the forearm's own turn about its direction must reach.
-    carried = upper_hinged @ rest_pair
-    flexion = _signed_angle(carried[..., :, 1], along_f, wanted)
-    hinged = axis_angle_matrix(wanted, flexion) @ carried
-    fore_turn = np.where(bent, _signed_angle(fore[..., :, 0], hinged[..., :, 0], along_f), 0.0)
-    return (axis_angle_matrix(along_u, weight * upper_turn) @ upper,
-            axis_angle_matrix(along_f, weight * fore_turn) @ fore)
+    across = across / np.maximum(sine, _EPS)[:, None]
+    normal = np.cross(along_u, across)
+    hinge = upper @ (rest_pair @ _unit(axis))  # the hinge the upper arm carries now
+    lean = np.sum(hinge * along_u, axis=-1)  # its part along the upper arm: the same after any turn
+    hinge_across = hinge - lean[:, None] * along_u
+    width = np.linalg.norm(hinge_across, axis=-1)
+    # The turned hinge is perpendicular to the forearm: its part across the upper arm is at
+    # angle gamma from ``across`` (90 degrees for a hinge perpendicular to the upper arm), on
+    # the side of the bones' plane ``side`` says.
+    cos_gamma = np.clip(-lean * cosine / np.maximum(width * sine, _EPS), -1.0, 1.0)
+    sin_gamma = np.sqrt(1.0 - cos_gamma * cos_gamma)
+    inside = bent & np.concatenate([[False], bent[:-1]])  # a bent frame after a bent one
+    run = np.cumsum(bent & ~inside)  # runs of bent frames, numbered from 1
+    first = np.maximum.accumulate(np.where(bent & ~inside, np.arange(len(bent)), 0))
+    # The plane's normal, its sign kept from frame to frame through each run (it turns over
+    # where the forearm passes the upper arm's line: a hyperextending elbow).
+    turns_over = np.sum(normal[1:] * normal[:-1], axis=-1) < 0.0
+    flips = np.cumprod(np.where(inside & np.concatenate([[False], turns_over]), -1.0, 1.0))
+    normal = normal * (flips * flips[first])[:, None]
+    nearer = np.bincount(run, weights=weight * np.sum(hinge_across * normal, axis=-1))
+    side = np.where(nearer[run] >= 0.0, 1.0, -1.0)
+    wanted = cos_gamma[:, None] * across + (side * sin_gamma)[:, None] * normal
+    upper_turn = _unwrap_runs(np.where(bent, _signed_angle(hinge_across, wanted, along_u), 0.0), inside, first)
+    carried = axis_angle_matrix(along_u, upper_turn) @ upper @ rest_pair
+    turned_hinge = lean[:, None] * along_u + width[:, None] * wanted
+    forearm = axis_angle_matrix(turned_hinge, _signed_angle(carried[:, :, 1], along_f, turned_hinge)) @ carried
+    fore_turn = _unwrap_runs(np.where(bent, _signed_angle(fore[:, :, 0], forearm[:, :, 0], along_f), 0.0), inside, first)
+    return ((axis_angle_matrix(along_u, weight * upper_turn) @ upper).reshape(shape),
+            (axis_angle_matrix(along_f, weight * fore_turn) @ fore).reshape(shape))
 
 
-def keep_hinges(posed, target_rest, target_parents, hinges, blend=HINGE_BLEND):
+def _unwrap_runs(angles, inside, first):
+    """``angles`` (radians, -pi..pi; 0 off the runs) made continuous along each run of frames
+    (``inside``: a frame continuing a run; ``first``: the first frame of each frame's run), each
+    run starting from its own first value."""
+    step = np.diff(angles, prepend=angles[:1])
+    fix = np.where(inside, (step + np.pi) % (2.0 * np.pi) - np.pi - step, 0.0)
+    total = np.cumsum(fix)
+    return angles + total - total[first]
+
+
+def keep_hinges(posed, target_rest, target_parents, hinges, forward=FRONT, blend=HINGE_BLEND):
     """``posed`` (target bone -> posed world frames) with each elbow of ``hinges`` (forearm ->
-    upper arm) kept on its hinge (``keep_hinge``, the hinge from ``hinge_axis``). A pair is left
-    as it is unless both bones are posed, the upper arm is above the forearm, and no bone between
-    them is posed (a bone between that stays at rest relative to its parent carries the forearm
-    as the rest does). Returns a new dict."""
+    upper arm) kept on its hinge (``keep_hinge``, the hinge from ``hinge_axis`` with the
+    character's ``forward``). A pair is left as it is unless both bones are posed, the upper arm
+    is above the forearm, and no bone between them is posed (a bone between that stays at rest
+    relative to its parent carries the forearm as the rest does). Returns a new dict."""
     out = dict(posed)
     for fore, upper in hinges.items():
         if fore not in posed or upper not in posed or fore not in target_rest or upper not in target_rest:
@@ -223,9 +269,8 @@ def keep_hinges(posed, target_rest, target_parents, hinges, blend=HINGE_BLEND):
             parent = target_parents.get(parent)
         if parent != upper or any(b in posed for b in between):
             continue
-        axis, sense = hinge_axis(target_rest[upper], target_rest[fore])
-        out[upper], out[fore] = keep_hinge(posed[upper], posed[fore], target_rest[upper], target_rest[fore], axis,
-                                           sense, blend)
+        axis = hinge_axis(target_rest[upper], target_rest[fore], forward)
+        out[upper], out[fore] = keep_hinge(posed[upper], posed[fore], target_rest[upper], target_rest[fore], axis, blend)
     return out
 
 

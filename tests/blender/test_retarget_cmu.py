@@ -132,17 +132,39 @@ def test_cli_evaluate_with_bvh_retargets_and_writes_finite_keys(kimono_scene, tm
 
 
 
-def test_cli_live_retarget_gives_the_keys_of_the_bake(kimono_scene, tmp_path):
-    keys = {}
-    for mode in ("bake", "live"):
-        out = tmp_path / f"{mode}.jsonl"
-        done = subprocess.run([sys.executable, CLI, "evaluate", kimono_scene, "--bvh", CLIP, "--retarget-mode", mode,
-                               "--frames", "1:8", "--out", str(out)], capture_output=True, text=True, timeout=300)
-        assert done.returncode == 0, done.stderr[-2000:]
-        keys[mode] = [json.loads(line)["keys"] for line in list(open(out))[1:]]
-    for baked, live in zip(keys["bake"], keys["live"]):
+def _baked_keys(kimono_scene, frames, keep_hinge):
+    """Open the scene, bake the clip over ``frames`` and read the garment's key values."""
+    from kimono_addon.blender.pipeline import motion
+
+    bpy.ops.wm.open_mainfile(filepath=kimono_scene)
+    scene = bpy.context.scene
+    garment = bpy.data.objects["Kimono"]
+    source = motion.import_bvh(CLIP, 1.0)
+    transfer.bake_retarget(scene, source, garment.kimono.armature, frames[0], frames[-1], keep_hinge=keep_hinge)
+    names = [t.name for t in garment.kimono.targets]
+    keys = []
+    for frame in frames:
+        scene.frame_set(frame)
+        keys.append({n: garment.data.shape_keys.key_blocks[n].value for n in names})
+    return keys
+
+
+def test_cli_live_retarget_gives_the_keys_of_a_bake_without_the_hinge(kimono_scene, tmp_path):
+    """Live constraints hold each bone's rest correction, a constant: they cannot keep the
+    elbow's hinge, a turn that depends on the pose. They give what a bake without it gives; the
+    bake keeps the hinge, which on this clip changes the key values."""
+    out = tmp_path / "live.jsonl"
+    done = subprocess.run([sys.executable, CLI, "evaluate", kimono_scene, "--bvh", CLIP, "--retarget-mode", "live",
+                           "--frames", "1:8", "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "(live)" in done.stderr
+    live = [json.loads(line)["keys"] for line in list(open(out))[1:]]
+    unhinged = _baked_keys(kimono_scene, range(1, 9), keep_hinge=False)
+    for baked, followed in zip(unhinged, live):
         for name, value in baked.items():
-            assert live[name] == pytest.approx(value, abs=1e-3), name
+            assert followed[name] == pytest.approx(value, abs=1e-3), name
+    hinged = _baked_keys(kimono_scene, range(1, 9), keep_hinge=True)
+    assert max(abs(a[n] - b[n]) for a, b in zip(hinged, unhinged) for n in a) > 0.05
 
 
 def _a_rest_copy(source, degrees=40.0, roll=0.7):
@@ -228,3 +250,82 @@ def test_the_clip_on_an_a_rest_skeleton_with_other_rolls_gives_the_same_ratios(k
         print(f"\n  CMU 01_01 on T rest vs A rest + rolls: largest key value gap {gap:.2e} over {len(frames)} frames")
     assert gap < 1e-3
     assert np.max(np.abs(ratios[source.name][-1] - ratios[source.name][0])) > 0.5
+
+
+HINGE_FRAMES = range(1, 145)  # the first 6 s: the arms drop from the T and the elbows bend
+
+
+@pytest.fixture(scope="module")
+def hinge_runs(kimono_scene):
+    """The clip baked over ``HINGE_FRAMES`` without the hinge and with it: the world frames of
+    the source's mapped bones and of the rig's, as evaluated, and the rig's rest and front."""
+    from kimono_addon.blender.pipeline import motion
+
+    bpy.ops.wm.open_mainfile(filepath=kimono_scene)
+    scene = bpy.context.scene
+    rig = bpy.data.objects["Kimono"].kimono.armature
+    source = motion.import_bvh(CLIP, 0.056)
+    mapping = transfer.map_for(source, rig)
+    runs = {}
+    for keep in (False, True):
+        transfer.bake_retarget(scene, source, rig, HINGE_FRAMES[0], HINGE_FRAMES[-1], bone_map=mapping, keep_hinge=keep)
+        frames = {"source": {b: [] for b in mapping}, "rig": {b: [] for b in mapping.values()}}
+        for frame in HINGE_FRAMES:
+            scene.frame_set(frame)
+            for bone, m in transfer.world_pose(source, mapping).items():
+                frames["source"][bone].append(m)
+            for bone, m in transfer.world_pose(rig, mapping.values()).items():
+                frames["rig"][bone].append(m)
+        runs[keep] = {side: {b: np.array(v) for b, v in bones.items()} for side, bones in frames.items()}
+    return {"runs": runs, "mapping": mapping, "rest": transfer.world_rest(rig), "forward": transfer.facing(rig),
+            "hinges": transfer.elbow_hinges(rig, mapping.values())}
+
+
+def _off_hinge_degrees(record, keep):
+    """Forearm -> (off-hinge angle per frame, elbow bend per frame), degrees."""
+    from kimono_addon.core import retarget as rt
+
+    rest, rig = record["rest"], record["runs"][keep]["rig"]
+    out = {}
+    for fore, upper in record["hinges"].items():
+        axis = rt.hinge_axis(rest[upper], rest[fore], record["forward"])
+        local = (rest[upper].T @ rest[fore]).T @ np.swapaxes(rig[upper], -1, -2) @ rig[fore]
+        along_u, along_f = rig[upper][:, :, 1], rig[fore][:, :, 1]
+        bend = np.arctan2(np.linalg.norm(np.cross(along_u, along_f), axis=-1), np.sum(along_u * along_f, axis=-1))
+        out[fore] = (np.degrees(rt.off_hinge_angle(local, axis)), np.degrees(bend))
+    return out
+
+
+def test_the_baked_elbows_bend_about_the_rigs_hinge(hinge_runs, capsys):
+    """On CMU 01_01 the rest correction alone bends the sample rig's forearms some 30 degrees off
+    their hinge (the upper arm's roll comes from the rests, not from the actor's elbow); the
+    bake keeps them on it: to float precision where the elbow is bent past the blend, and less
+    off than before on every frame of the blend."""
+    from kimono_addon.core import retarget as rt
+
+    assert set(hinge_runs["hinges"]) == {"LeftForeArm", "RightForeArm"}
+    before, after = _off_hinge_degrees(hinge_runs, False), _off_hinge_degrees(hinge_runs, True)
+    for fore in hinge_runs["hinges"]:
+        (old, bend), (new, _) = before[fore], after[fore]
+        with capsys.disabled():
+            print(f"\n  {fore} off its hinge: median / p95 {np.median(old):.2f} / {np.percentile(old, 95):.2f} deg before, "
+                  f"{np.median(new):.3f} / {np.percentile(new, 95):.2f} deg after")
+        assert np.median(old) > 20.0  # the clip shows what the hinge fixes
+        full = bend >= rt.HINGE_BLEND[1]
+        assert full.mean() > 0.5 and (bend < rt.HINGE_BLEND[1]).any()
+        assert new[full].max() < 0.01
+        assert np.all(new <= old + 0.01)
+        # The blend's frames (under a sixth of these) are off by at most their share of today's.
+        assert np.percentile(new, 95) < 10.0
+
+
+def test_with_the_hinge_every_bone_still_points_where_the_actors_does(hinge_runs):
+    for keep, run in hinge_runs["runs"].items():
+        for source_bone, rig_bone in hinge_runs["mapping"].items():
+            a, b = run["source"][source_bone][:, :, 1], run["rig"][rig_bone][:, :, 1]
+            chord = np.linalg.norm(a - b, axis=-1)
+            assert np.degrees(2 * np.arcsin(np.clip(chord / 2, 0, 1))).max() < 0.03, (keep, rig_bone)
+    # Only the arms' twists changed: the upper arms and forearms, not the other bones.
+    for bone in hinge_runs["mapping"].values():
+        same = np.allclose(hinge_runs["runs"][False]["rig"][bone], hinge_runs["runs"][True]["rig"][bone], atol=1e-5)
+        assert same == (bone not in ("LeftArm", "LeftForeArm", "RightArm", "RightForeArm")), bone

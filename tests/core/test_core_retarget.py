@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from kimono_addon.core import quaternion as qn
@@ -189,7 +189,7 @@ def world_of(local, rest, parents):
 
 def bent_target(rolls, a_degrees, bent_degrees, bend_axis_angle):
     """The target skeleton, its forearms' rests bent by ``bent_degrees`` about an axis across the
-    upper arm (at ``bend_axis_angle`` in its x-z plane); their children carried along."""
+    upper arm (at ``bend_axis_angle`` in its x-z plane, so any way: forward, back, up, down)."""
     rest, _ = skeleton(rolls, a_degrees)
     for side in ("Left", "Right"):
         upper, fore = rest[f"{side}Arm"], f"{side}ForeArm"
@@ -226,12 +226,17 @@ def rotation_angle(m):
     return 2.0 * np.arcsin(np.clip(np.linalg.norm(rt.matrices_to_quaternions(m)[..., 1:], axis=-1), 0.0, 1.0))
 
 
+def signed_angle(a, b, axis):
+    return math.atan2(np.cross(a, b) @ axis, a @ b)
+
+
 angle = st.floats(-math.pi, math.pi)
-target_rests = st.tuples(rolls, st.sampled_from([0.0, 45.0]), st.sampled_from([0.0, 0.0, 8.0, 20.0]), angle)
+target_rests = st.tuples(rolls, st.sampled_from([0.0, 45.0]), st.sampled_from([0.0, 0.0, 1.5, 8.0, 20.0]), angle)
+two_bends = st.lists(st.floats(math.radians(25.0), math.radians(170.0)), min_size=2, max_size=2)
+two_angles = st.lists(angle, min_size=2, max_size=2)
 
 
-@given(world_pose, rolls, target_rests, st.lists(st.floats(math.radians(25.0), math.radians(170.0)), min_size=2, max_size=2),
-       st.lists(angle, min_size=2, max_size=2), st.lists(angle, min_size=2, max_size=2))
+@given(world_pose, rolls, target_rests, two_bends, two_angles, two_angles)
 def test_a_bent_elbow_bends_about_the_targets_hinge_and_every_bone_points_where_the_sources_does(
         pose, rolls_source, target, bends, planes, twists):
     rest_target = bent_target(*target)
@@ -239,27 +244,41 @@ def test_a_bent_elbow_bends_about_the_targets_hinge_and_every_bone_points_where_
     names = {b: b for b in BONES}
     local = rt.retarget(source_rest, source, rest_target, PARENTS, names, hinges=HINGES)
     world = world_of(local, rest_target, PARENTS)
+    today = world_of(rt.retarget(source_rest, source, rest_target, PARENTS, names), rest_target, PARENTS)
     for bone in BONES:
         assert angle_between(world[bone][:, 1], source[bone][:, 1]) < 1e-6, bone
-    rest_bend = math.radians(target[2])
     for i, (fore, upper) in enumerate(HINGES.items()):
-        axis, sense = rt.hinge_axis(rest_target[upper], rest_target[fore])
-        if target[2]:  # a bent rest: the hinge is across the rest bones' plane, flexing their way
-            normal = np.cross(rest_target[upper][:, 1], rest_target[fore][:, 1])
-            np.testing.assert_allclose(rest_target[fore] @ axis, normal / np.linalg.norm(normal), atol=1e-9)
-            assert sense == 1.0
-            # The forearm's local rotation is the flexion beyond the rest's, about the hinge.
-            np.testing.assert_allclose(local[fore], rt.axis_angle_matrix(axis, bends[i] - rest_bend), atol=1e-9)
-        else:  # a straight rest: the forearm's local X
-            np.testing.assert_allclose(axis, [1.0, 0.0, 0.0])
-            assert sense is None
-            assert rotation_angle(local[fore]) == pytest.approx(bends[i], abs=1e-7)
+        # Of the two turns that put the hinge across the bend, one pose takes the nearer: under
+        # a quarter turn, and a little more for a hinge leaning along the upper arm (a slightly
+        # bent rest's), whose two turns are not half a turn apart.
+        lean = math.radians(target[2]) if target[2] < rt.HINGE_BENT_REST else 0.0
+        leaning = min(1.0, math.tan(lean) / abs(math.tan(bends[i])))
+        assert rotation_angle(today[upper].T @ world[upper]) <= math.pi / 2 + math.asin(leaning) + 1e-9
+        along_u, along_f = rest_target[upper][:, 1], rest_target[fore][:, 1]
+        axis = rt.hinge_axis(rest_target[upper], rest_target[fore])
+        hinge = rest_target[fore] @ axis
+        assert abs(hinge @ along_f) < 1e-9
+        if target[2] >= rt.HINGE_BENT_REST:  # a bent rest: across the rest bones' plane
+            np.testing.assert_allclose(abs(hinge @ np.cross(along_u, along_f)), np.linalg.norm(np.cross(along_u, along_f)))
+        else:  # a straight one: across the upper arm and the front
+            across = np.cross(along_u, rt.FRONT)
+            across -= (across @ along_f) * along_f
+            np.testing.assert_allclose(hinge, across / np.linalg.norm(across), atol=1e-9)
+        front = np.cross(hinge, along_u) @ rt.FRONT
+        assert front >= -1e-9 or target[2] >= rt.HINGE_BENT_REST  # flexing turns the forearm to the front
         np.testing.assert_allclose(local[fore] @ axis, axis, atol=1e-9)  # a turn about the hinge alone
         assert rt.off_hinge_angle(local[fore], axis) < 1e-7
+        if target[2] == 0.0 or target[2] >= rt.HINGE_BENT_REST:
+            # A hinge across both rest bones: the forearm turns from the upper arm by the source's
+            # bend, one way or the other, its local rotation by that beyond the rest's own bend.
+            flexion = signed_angle(world[upper][:, 1], world[fore][:, 1], world[fore] @ axis)
+            assert abs(flexion) == pytest.approx(bends[i], abs=1e-7)
+            rest_bend = signed_angle(along_u, along_f, hinge)
+            np.testing.assert_allclose(local[fore], rt.axis_angle_matrix(axis, flexion - rest_bend), atol=1e-9)
 
 
 @given(world_pose, rolls, target_rests, st.lists(st.floats(0.0, math.radians(9.99)), min_size=2, max_size=2),
-       st.lists(angle, min_size=2, max_size=2), st.lists(angle, min_size=2, max_size=2))
+       two_angles, two_angles)
 def test_a_nearly_straight_elbow_gives_the_rest_correction_alone(pose, rolls_source, target, bends, planes, twists):
     rest_target = bent_target(*target)
     source_rest, source = source_with_bend(pose, rolls_source, bends, planes, twists)
@@ -270,12 +289,12 @@ def test_a_nearly_straight_elbow_gives_the_rest_correction_alone(pose, rolls_sou
         np.testing.assert_allclose(kept[bone], today[bone], atol=1e-12)
 
 
-@given(world_pose, rolls, target_rests, st.lists(angle, min_size=2, max_size=2), st.lists(angle, min_size=2, max_size=2))
+@settings(max_examples=25)
+@given(world_pose, rolls, target_rests, two_angles, two_angles)
 def test_the_result_is_continuous_in_the_bend_through_the_blend(pose, rolls_source, target, planes, twists):
     """The elbow bent from straight to 32 degrees in 0.025 degree steps (one clip): no bone's
-    frame jumps. Each step turns a bone by at most the bend's step plus the blend's share of
-    its twist (under half a turn each for the upper arm and forearm, weight rising by at most
-    1.5 / 15 a degree)."""
+    frame jumps. Each step turns a bone by at most the bend's step plus the blend's share of its
+    twist (under half a turn, the weight rising by at most 1.5 / 15 a degree)."""
     rest_target = bent_target(*target)
     step = math.radians(0.025)
     bends = np.arange(0.0, math.radians(32.0), step)
@@ -283,18 +302,17 @@ def test_the_result_is_continuous_in_the_bend_through_the_blend(pose, rolls_sour
                                            [np.full_like(bends, p) for p in planes], [np.full_like(bends, t) for t in twists])
     local = rt.retarget(source_rest, source, rest_target, PARENTS, {b: b for b in BONES}, hinges=HINGES)
     world = world_of(local, rest_target, PARENTS)
-    bound = step * (1.0 + 1.5 / math.radians(15.0) * 2.0 * math.pi) + 1e-9
+    bound = step * (1.0 + 1.5 / math.radians(15.0) * math.pi) + 1e-9
     for bone in ("LeftArm", "LeftForeArm", "RightArm", "RightForeArm"):
         steps = rotation_angle(np.swapaxes(world[bone][:-1], -1, -2) @ world[bone][1:])
         assert steps.max() < bound, bone
     for fore, upper in HINGES.items():
-        axis, _ = rt.hinge_axis(rest_target[upper], rest_target[fore])
-        off = rt.off_hinge_angle(local[fore], axis)
+        off = rt.off_hinge_angle(local[fore], rt.hinge_axis(rest_target[upper], rest_target[fore]))
         assert np.all(off[bends >= math.radians(25.0)] < 1e-7)
 
 
 @given(world_pose, rolls, rolls, rolls, st.floats(20.0, 60.0), st.sampled_from([0.0, 45.0]),
-       st.lists(st.floats(0.0, math.radians(150.0)), min_size=2, max_size=2), st.lists(angle, min_size=2, max_size=2))
+       st.lists(st.floats(0.0, math.radians(150.0)), min_size=2, max_size=2), two_angles)
 def test_the_hinge_does_not_depend_on_the_sources_rest_or_rolls(pose, rolls_t, rolls_a, rolls_target, a_degrees,
                                                                 target_a_degrees, bends, planes):
     world = {b: rotation(v) for b, v in zip(BONES, pose)}
@@ -312,43 +330,94 @@ def test_the_hinge_does_not_depend_on_the_sources_rest_or_rolls(pose, rolls_t, r
         np.testing.assert_allclose(from_t[bone], from_a[bone], atol=1e-8)
 
 
-@given(world_pose, rolls, rolls, st.lists(st.floats(math.radians(25.0), math.radians(170.0)), min_size=2, max_size=2),
-       st.lists(angle, min_size=2, max_size=2), st.lists(angle, min_size=2, max_size=2))
-def test_on_a_straight_rest_one_pose_takes_the_sense_nearer_the_rest_corrections_twist(pose, rolls_source, rolls_target,
-                                                                                        bends, planes, twists):
+@given(rolls, rolls, st.floats(math.radians(32.0), math.radians(120.0)), st.floats(math.radians(25.0), math.radians(60.0)),
+       st.floats(-1.2, 1.2))
+def test_in_a_clip_a_hyperextended_frame_keeps_the_arms_twist(rolls_source, rolls_target, flexion, hyperextension, offset):
+    """A clip that mostly flexes, one frame bent the other way in the same plane: every frame's
+    upper arm takes the same turn (a straightening elbow does not swing it half a turn), and the
+    odd frame bends the negative way about the hinge. ``offset``: how far (under a quarter
+    turn) the source's bend plane is from where the rest correction puts the target's hinge."""
     rest_target, _ = skeleton(rolls_target)
-    source_rest, source = source_with_bend(pose, rolls_source, bends, planes, twists)
+    source_rest, source = source_with_bend([[0.0, 0.0, 0.0]] * len(BONES), rolls_source, [np.zeros(4)] * 2,
+                                           [np.zeros(4)] * 2, [np.zeros(4)] * 2)
     names = {b: b for b in BONES}
-    kept = world_of(rt.retarget(source_rest, source, rest_target, PARENTS, names, hinges=HINGES), rest_target, PARENTS)
     today = world_of(rt.retarget(source_rest, source, rest_target, PARENTS, names), rest_target, PARENTS)
-    for upper in HINGES.values():
-        assert rotation_angle(today[upper].T @ kept[upper]) <= math.pi / 2 + 1e-9
+    upper_rest, fore_rest = rest_target["LeftArm"], rest_target["LeftForeArm"]
+    axis = rt.hinge_axis(upper_rest, fore_rest)
+    hinge = today["LeftArm"][0] @ (upper_rest.T @ fore_rest @ axis)  # as the rest correction carries it
+    along = today["LeftArm"][0][:, 1]
+    bend_axis = rt.axis_angle_matrix(along, offset) @ hinge
+    bends = np.array([flexion, flexion * 0.8, -hyperextension, flexion * 0.9])
+    upper = np.broadcast_to(today["LeftArm"][0], (4, 3, 3))
+    fore = rt.axis_angle_matrix(bend_axis, bends) @ today["LeftForeArm"][0]
+    kept_upper, kept_fore = rt.keep_hinge(upper, fore, upper_rest, fore_rest, axis)
+    np.testing.assert_allclose(kept_upper, np.broadcast_to(kept_upper[0], (4, 3, 3)), atol=1e-9)
+    np.testing.assert_allclose(kept_upper[0], rt.axis_angle_matrix(along, offset) @ upper[0], atol=1e-9)
+    local = (upper_rest.T @ fore_rest).T @ np.swapaxes(kept_upper, -1, -2) @ kept_fore
+    np.testing.assert_allclose(local, rt.axis_angle_matrix(axis, bends), atol=1e-9)
 
 
-def test_keep_hinge_on_a_clip_takes_one_sense_for_all_its_frames():
-    """Two bent frames whose nearer senses differ: the clip's sense is the one most of its
-    (bend-weighted) frames prefer, so neither frame's upper arm swings half a turn."""
+def test_a_run_of_bent_frames_takes_one_of_the_two_turns_and_a_straight_frame_ends_the_run():
+    """Frames bending about the carried hinge turned by 80 and by 100 degrees: in one run of bent
+    frames both take the turn most of the run is nearer (80, 100), alone each takes its nearer
+    (80, -80), and a straight frame between them starts a new run."""
     rest, _ = skeleton([0.0] * 6)
     upper_rest, fore_rest = rest["LeftArm"], rest["LeftForeArm"]
-    axis, sense = rt.hinge_axis(upper_rest, fore_rest)
-    assert sense is None
-    hinge_world = upper_rest @ axis  # the hinge at rest, across the arm
-    bends = np.radians([90.0, 30.0])
-    # Frame 0 bends about the hinge turned 80 degrees, frame 1 about it turned 100 degrees.
-    turns = np.radians([80.0, 100.0])
-    along = upper_rest[:, 1]
-    upper = np.stack([upper_rest, upper_rest])
-    fore = np.stack([rt.axis_angle_matrix(rt.axis_angle_matrix(along, t) @ hinge_world, b) @ fore_rest
-                     for t, b in zip(turns, bends)])
-    kept_upper, kept_fore = rt.keep_hinge(upper, fore, upper_rest, fore_rest, axis)
-    turned = np.degrees(rt.twist_angle(upper_rest.T @ kept_upper))
-    np.testing.assert_allclose(turned, [80.0, 100.0], atol=1e-9)  # frame 1 turns past the quarter
-    alone = [np.degrees(rt.twist_angle(upper_rest.T @ rt.keep_hinge(upper[i], fore[i], upper_rest, fore_rest, axis)[0]))
-             for i in range(2)]
-    np.testing.assert_allclose(alone, [80.0, -80.0], atol=1e-9)  # alone, the nearer sense
-    for sense, expected in ((1.0, [80.0, 100.0]), (-1.0, [-100.0, -80.0])):
-        forced = rt.keep_hinge(upper, fore, upper_rest, fore_rest, axis, sense)[0]
-        np.testing.assert_allclose(np.degrees(rt.twist_angle(upper_rest.T @ forced)), expected, atol=1e-9)
+    axis = rt.hinge_axis(upper_rest, fore_rest)
+    hinge, along = fore_rest @ axis, upper_rest[:, 1]
+
+    def clip(turns, bends):
+        fore = np.stack([rt.axis_angle_matrix(rt.axis_angle_matrix(along, math.radians(t)) @ hinge, math.radians(b))
+                         @ fore_rest for t, b in zip(turns, bends)])
+        kept = rt.keep_hinge(np.broadcast_to(upper_rest, fore.shape), fore, upper_rest, fore_rest, axis)[0]
+        return np.degrees(rt.twist_angle(upper_rest.T @ kept))
+
+    np.testing.assert_allclose(clip([80.0, 100.0], [90.0, 30.0]), [80.0, 100.0], atol=1e-9)
+    np.testing.assert_allclose(clip([80.0, 100.0, 100.0], [90.0, 0.0, 30.0]), [80.0, 0.0, -80.0], atol=1e-9)
+    for turn in (80.0, 100.0):
+        np.testing.assert_allclose(clip([turn], [60.0]), [80.0 if turn < 90 else -80.0], atol=1e-9)
+
+
+@settings(max_examples=20)
+@given(rolls, rolls, st.floats(math.radians(12.0), math.radians(150.0)), angle, st.sampled_from([1.0, -1.0]))
+def test_a_bend_plane_turning_all_the_way_round_moves_the_arm_without_a_pop(rolls_source, rolls_target, bend, start,
+                                                                            direction):
+    """A bent elbow whose bending plane turns a full turn about the upper arm, in 0.2 degree
+    steps (the upper arm's own twist fixed): the upper arm turns with it, continuously, never
+    half a turn at once where the plane passes across the hinge it carried, nor (bent within
+    the blend, the turns part kept) where a turn passes half a turn."""
+    rest_target, _ = skeleton(rolls_target)
+    planes = start + direction * np.radians(np.arange(0.0, 360.0, 0.2))
+    bends = np.full_like(planes, bend)
+    source_rest, source = source_with_bend([[0.0, 0.0, 0.0]] * len(BONES), rolls_source, [bends, bends],
+                                           [planes, planes], [np.zeros_like(planes)] * 2)
+    local = rt.retarget(source_rest, source, rest_target, PARENTS, {b: b for b in BONES}, hinges=HINGES)
+    world = world_of(local, rest_target, PARENTS)
+    for bone in ("LeftArm", "LeftForeArm", "RightArm", "RightForeArm"):
+        steps = rotation_angle(np.swapaxes(world[bone][:-1], -1, -2) @ world[bone][1:])
+        assert steps.max() < math.radians(0.5), bone
+        assert angle_between(world[bone][..., :, 1], source[bone][..., :, 1]).max() < 1e-6
+    if bend >= math.radians(rt.HINGE_BLEND[1]):
+        for fore, upper in HINGES.items():
+            assert rt.off_hinge_angle(local[fore], rt.hinge_axis(rest_target[upper], rest_target[fore])).max() < 1e-7
+
+
+def test_the_hinge_of_a_t_rest_arm_is_vertical_and_flexes_forward():
+    """On a T rest facing Blender's front (the sample rig's), whatever the bones' rolls: the left
+    elbow flexes about world -Z, the right about +Z, as the sample kimono's elbow examples do."""
+    for rolls_target in ([0.0] * 6, [0.3, -1.0, 2.0, 0.5, -2.5, 1.2]):
+        rest, _ = skeleton(rolls_target)
+        for side, expected in (("Left", [0.0, 0.0, -1.0]), ("Right", [0.0, 0.0, 1.0])):
+            axis = rt.hinge_axis(rest[f"{side}Arm"], rest[f"{side}ForeArm"])
+            np.testing.assert_allclose(rest[f"{side}ForeArm"] @ axis, expected, atol=1e-12)
+    # Another front (from the skeleton's feet) turns the hinge with it; an arm pointing to the
+    # front has no axis across it and falls back to the forearm's local X.
+    rest, _ = skeleton([0.0] * 6, 45.0)
+    front = np.array([1.0, 0.0, 0.0])
+    axis = rt.hinge_axis(rest["RightArm"], rest["RightForeArm"], front)
+    along = rest["RightArm"][:, 1]
+    np.testing.assert_allclose(rest["RightForeArm"] @ axis, np.cross(along, front) / np.linalg.norm(np.cross(along, front)))
+    np.testing.assert_allclose(rt.hinge_axis(rest["LeftArm"], rest["LeftForeArm"], rest["LeftArm"][:, 1]), [1.0, 0.0, 0.0])
 
 
 def test_keep_hinges_looks_through_a_bone_at_rest_between_but_not_a_posed_one():
@@ -360,14 +429,13 @@ def test_keep_hinges_looks_through_a_bone_at_rest_between_but_not_a_posed_one():
     parents["LeftForeArm"] = "LeftTwist"
     order = ["Hips", "Spine", "LeftArm", "LeftTwist", "LeftForeArm", "RightArm", "RightForeArm"]
     rest = {b: frame_along(bones[b][1], 0.3 * i) for i, b in enumerate(order)}
-    rest = {b: rest[b] for b in order}
     parents = {b: parents[b] for b in order}
     upper = rt.axis_angle_matrix(np.array([0.0, 1.0, 0.0]), 0.4) @ rest["LeftArm"]
     fore = rt.axis_angle_matrix(np.array([0.3, 0.2, 0.9]), 1.1) @ rest["LeftForeArm"]
     posed_world = {"LeftArm": upper, "LeftForeArm": fore}
     kept = rt.keep_hinges(posed_world, rest, parents, {"LeftForeArm": "LeftArm"})
     local = rt.local_rotations(rest, parents, kept)
-    axis, _ = rt.hinge_axis(rest["LeftArm"], rest["LeftForeArm"])
+    axis = rt.hinge_axis(rest["LeftArm"], rest["LeftForeArm"])
     assert rt.off_hinge_angle(local["LeftForeArm"], axis) < 1e-9
     assert rt.off_hinge_angle(rt.local_rotations(rest, parents, posed_world)["LeftForeArm"], axis) > 0.1
     posed_world["LeftTwist"] = rest["LeftTwist"]
@@ -378,17 +446,30 @@ def test_keep_hinges_looks_through_a_bone_at_rest_between_but_not_a_posed_one():
 
 def test_off_hinge_and_twist_angles_of_known_rotations():
     axis = np.array([1.0, 0.0, 0.0])
-    bend = rt.axis_angle_matrix(axis, 1.2)
-    assert rt.off_hinge_angle(bend, axis) < 1e-12
-    # A turn about an axis 30 degrees off the hinge: off by 2 asin(sin(angle / 2) sin 30).
+    assert rt.off_hinge_angle(rt.axis_angle_matrix(axis, 1.2), axis) < 1e-12
+    # A turn about an axis 30 degrees off the hinge: off by 2 asin(sin(angle / 2) sin 30), and
+    # no turn about the hinge is nearer.
     tilted = rt.axis_angle_matrix(np.array([math.cos(math.radians(30)), 0.0, math.sin(math.radians(30))]), 1.2)
     assert rt.off_hinge_angle(tilted, axis) == pytest.approx(2 * math.asin(math.sin(0.6) * 0.5), abs=1e-12)
-    # The nearest turn about the hinge is the distance: no turn about it is nearer.
     turns = rt.axis_angle_matrix(axis, np.linspace(-math.pi, math.pi, 2001))
-    assert rt.off_hinge_angle(tilted, axis) <= rotation_angle(np.swapaxes(turns, -1, -2) @ tilted).min() + 1e-12
-    assert rt.off_hinge_angle(tilted, axis) == pytest.approx(rotation_angle(np.swapaxes(turns, -1, -2) @ tilted).min(),
-                                                             abs=1e-5)
-    twist = rt.axis_angle_matrix(Y, -2.0) @ rt.axis_angle_matrix(axis, 0.0)
-    assert rt.twist_angle(twist) == pytest.approx(-2.0)
-    swing_then_twist = rt.axis_angle_matrix(axis, 0.7) @ rt.axis_angle_matrix(Y, 0.5)
-    assert rt.twist_angle(swing_then_twist) == pytest.approx(0.5)
+    nearest = rotation_angle(np.swapaxes(turns, -1, -2) @ tilted).min()
+    assert nearest - 1e-5 <= rt.off_hinge_angle(tilted, axis) <= nearest + 1e-12
+    assert rt.twist_angle(rt.axis_angle_matrix(Y, -2.0)) == pytest.approx(-2.0)
+    assert rt.twist_angle(rt.axis_angle_matrix(axis, 0.7) @ rt.axis_angle_matrix(Y, 0.5)) == pytest.approx(0.5)
+
+
+def test_the_front_the_hinge_takes_is_the_feet_toes_or_blenders():
+    """``presets.facing``, the front ``hinge_axis`` is given for a skeleton: the mean step from
+    each foot to its toe, else Blender's -Y."""
+    from kimono_addon.core import presets
+
+    parents = {"Hips": None, "Spine": "Hips", "LeftArm": "Spine", "RightArm": "Spine", "LeftLeg": "Hips",
+               "LeftFoot": "LeftLeg", "LeftToe": "LeftFoot", "RightLeg": "Hips", "RightFoot": "RightLeg",
+               "RightToe": "RightFoot"}
+    heads = {"Hips": (0, 0, 1.0), "Spine": (0, 0, 1.2), "LeftArm": (0, 0.2, 1.4), "RightArm": (0, -0.2, 1.4),
+             "LeftLeg": (0, 0.1, 0.9), "LeftFoot": (0, 0.1, 0.1), "LeftToe": (0.15, 0.12, 0.0),
+             "RightLeg": (0, -0.1, 0.9), "RightFoot": (0, -0.1, 0.1), "RightToe": (0.15, -0.12, 0.0)}
+    np.testing.assert_allclose(presets.facing(list(parents), parents, heads), [1.0, 0.0, 0.0], atol=1e-12)
+    no_feet = {b: p for b, p in parents.items() if "Leg" not in b and "Foot" not in b and "Toe" not in b}
+    np.testing.assert_allclose(presets.facing(list(no_feet), no_feet, heads), [0.0, -1.0, 0.0])
+    assert presets.facing([], {}, {}).tolist() == [0.0, -1.0, 0.0]

@@ -1,6 +1,7 @@
 """Making the kimono's armature follow another armature (or a Kinect recording) through a bone
 map, corrected for the difference of rest poses and bone rolls (``core.retarget``): baked to an
-action, or kept live with Copy Rotation constraints."""
+action, the elbows kept on the kimono rig's hinge, or kept live with Copy Rotation constraints
+(which hold a constant correction per bone, so they cannot keep the hinge)."""
 import numpy as np
 from bpy.utils import escape_identifier
 
@@ -91,6 +92,23 @@ def map_for(source, target):
     return mapping
 
 
+def facing(armature):
+    """The character's forward in the world (``presets.facing``: from the feet's toes, else -Y)."""
+    return presets.facing(*skeleton(armature))
+
+
+def elbow_hinges(target, followed):
+    """Forearm -> upper arm of the target's elbows (``presets.detect``: a preset's roles or the
+    arms found from the hierarchy) whose two bones are both among ``followed``; {} for a
+    skeleton whose arms are not found."""
+    found = detect(target)
+    if not found.preset:
+        return {}
+    followed = set(followed)
+    pairs = ((found.bones.get(f"Elbow{side}"), found.bones.get(f"Shoulder{side}")) for side in presets.SIDES)
+    return {fore: upper for fore, upper in pairs if fore in followed and upper in followed}
+
+
 def _hierarchy(target):
     names, parents, _, _ = scene_data.bone_hierarchy(target)
     return names, {name: (names[p] if p >= 0 else None) for name, p in zip(names, parents)}
@@ -119,8 +137,10 @@ def sample_source(scene, source, bones, frames, progress=None):
     return out
 
 
-def bake_retarget(scene, source, target, frame_start, frame_end, progress=None, bone_map=None):
-    """Key the target's bones so that each mapped bone follows its source bone's world pose.
+def bake_retarget(scene, source, target, frame_start, frame_end, progress=None, bone_map=None, keep_hinge=True):
+    """Key the target's bones so that each mapped bone follows its source bone's world pose,
+    the elbows on the target's hinge (``core.retarget.keep_hinges``) unless ``keep_hinge`` is
+    False (each bone's twist from the rest correction alone, as live constraints give).
 
     Returns the target bones that follow the source.
     """
@@ -130,21 +150,24 @@ def bake_retarget(scene, source, target, frame_start, frame_end, progress=None, 
     target_rest = world_rest(target)
     frames = list(range(frame_start, frame_end + 1))
     source_frames = sample_source(scene, source, list(mapping), frames, progress)
-    local = rt.retarget(world_rest(source), source_frames, {n: target_rest[n] for n in names}, parents, mapping)
+    hinges = elbow_hinges(target, mapping.values()) if keep_hinge else None
+    local = rt.retarget(world_rest(source), source_frames, {n: target_rest[n] for n in names}, parents, mapping,
+                        hinges=hinges, forward=facing(target))
     followed = [mapping[s] for s in mapping]
     key_rotations(target, {b: local[b] for b in followed}, frames, reset_others=True)
     scene.frame_set(frame_start)
     return followed
 
 
-def bake_directions(scene, target, directions, frame_start, progress=None, frames=None, rest_index=0):
+def bake_directions(scene, target, directions, frame_start, progress=None, frames=None, rest_index=0, keep_hinge=True):
     """Key the target's bones to point along per-frame world ``directions`` (target bone ->
     (frames, 3)), each swung from its rest without twist (a source with joint positions only).
 
     ``frames`` (target bone -> (frames, 3, 3) world frames, e.g. from Kinect orientations) adds
     the twist: those bones follow the frames through the rest correction, the frame at
     ``rest_index`` standing for the source's rest (only the twist depends on that choice: the
-    directions are followed exactly whatever it is)."""
+    directions are followed exactly whatever it is). Then, unless ``keep_hinge`` is False, the
+    elbows are kept on the target's hinge, as ``bake_retarget`` does."""
     remove_live(target)
     names, parents = _hierarchy(target)
     target_rest = world_rest(target)
@@ -152,7 +175,10 @@ def bake_directions(scene, target, directions, frame_start, progress=None, frame
     for bone, source in (frames or {}).items():
         correction = rt.rest_corrections(source[rest_index], target_rest[bone])
         posed[bone] = source @ correction
-    local = rt.local_rotations({n: target_rest[n] for n in names}, parents, posed)
+    rests = {n: target_rest[n] for n in names}
+    if keep_hinge:
+        posed = rt.keep_hinges(posed, rests, parents, elbow_hinges(target, posed), facing(target))
+    local = rt.local_rotations(rests, parents, posed)
     count = len(next(iter(posed.values())))
     frame_numbers = list(range(frame_start, frame_start + count))
     key_rotations(target, {b: local[b] for b in posed}, frame_numbers, reset_others=True)
