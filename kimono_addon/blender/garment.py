@@ -162,7 +162,8 @@ def taken_names(garment):
 # ---------------------------------------------------------------------------------------------
 # Writing
 
-SETTINGS = ("enabled", "armature", "mode", "fallback", "backend")  # the garment's own, besides joints and targets
+# The garment's own settings, besides its joints and targets (the guard's ways live on its modifiers).
+SETTINGS = ("enabled", "armature", "mode", "fallback", "backend", "guard_viewport", "guard_render")
 
 
 def configure(garment, **settings):

@@ -22,7 +22,7 @@ def bake(context, garment, frame_start, frame_end, step=1, progress=None):
     clear(garment, keep_live=True)
     original_frame = scene.frame_current, scene.frame_subframe
     frames = list(range(frame_start, frame_end + 1, step))
-    garment.kimono.enabled = True
+    garment_model.configure(garment, enabled=True)
     played = []
     try:
         for done, frame in enumerate(frames):
@@ -32,7 +32,7 @@ def bake(context, garment, frame_start, frame_end, step=1, progress=None):
             if progress:
                 progress(done + 1, len(frames))
     finally:
-        garment.kimono.enabled = False  # also frees the keys of the handler's drivers
+        garment_model.configure(garment, enabled=False)  # also frees the keys of the handler's drivers
     # Keyframed once live driving is off: a key value with a driver cannot take keyframes.
     for frame, values in zip(frames, played):
         for name, value in zip(names, values):
@@ -62,6 +62,6 @@ def clear(garment, keep_live=False):
             curves.remove(curve)
             removed += 1
     if not keep_live:
-        garment.kimono.enabled = True
+        garment_model.configure(garment, enabled=True)
     garment_model.changed(garment)
     return removed

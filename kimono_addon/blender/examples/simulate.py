@@ -17,6 +17,7 @@ import numpy as np
 
 from ...core import coverage
 from ...core import quaternion as qn
+from .. import garment as garment_model
 from .. import interrupts, posing, scene_data
 from . import capture, cloth, part
 
@@ -223,7 +224,7 @@ def _simulating(garment, armature, body, pins, quality, frames, keep=None):
     try:
         with posing.rest_pose(armature):
             try:
-                settings.enabled = False
+                garment_model.configure(garment, enabled=False)
                 if key is not None:
                     for block in key.key_blocks:
                         block.value = 0.0
@@ -264,7 +265,7 @@ def _simulating(garment, armature, body, pins, quality, frames, keep=None):
         if key is not None:
             for block, value in zip(key.key_blocks, saved["values"]):
                 block.value = value
-        settings.enabled = saved["enabled"]
+        garment_model.configure(garment, enabled=saved["enabled"])
         current, start, end = saved["frame"]
         scene.frame_start, scene.frame_end = start, end
         scene.frame_set(current)

@@ -21,6 +21,7 @@ import numpy as np
 
 from ...core import limits
 from ...core.png_header import PngError, read_header, read_whole
+from .. import garment as garment_model
 from ..drive import baking, native_backend
 from . import render
 from .errors import PipelineError, Progress
@@ -125,11 +126,11 @@ def prepare(scene, garments, frames, out, drive="bake", engine="CYCLES", resolut
             print(f"baked {count} frames of {garment.name!r}", file=sys.stderr)
         else:
             try:
-                garment.kimono.backend = "drivers"
+                garment_model.configure(garment, backend="drivers")
                 native_backend.compile_drivers(garment)
             except ValueError as error:
                 raise PipelineError(f"{garment.name}: {error}") from None
-            garment.kimono.enabled = True
+            garment_model.configure(garment, enabled=True)
     render.configure(scene, engine, resolution, samples)
     render.ensure_camera_and_light(scene, garments)
     scene.frame_start, scene.frame_end, scene.frame_step = start, end, step

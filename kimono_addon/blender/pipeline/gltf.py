@@ -64,7 +64,7 @@ def export_gltf(scene, garment, frames, out, overwrite=False):
         if baked:
             baking.clear(garment)
         scene.frame_start, scene.frame_end, scene.frame_step = saved[:3]
-        garment.kimono.enabled = saved[4]
+        garment_model.configure(garment, enabled=saved[4])
         scene.frame_set(saved[3])
     print(f"wrote {out}: {garment.name!r} with {len(indices)} morph targets, frames {start}-{end}", file=sys.stderr)
     return out

@@ -6,6 +6,7 @@ import os
 import bpy
 
 from .. import compat, interrupts
+from .. import garment as garment_model
 from .errors import PipelineError, Progress
 from .scene import check_writable, written_whole
 
@@ -19,10 +20,8 @@ def skinning_only(garments):
     """Skinning alone, for comparison: live driving off, every target at 0 and the body guard
     off (what the garment does without this add-on)."""
     for garment in garments:
-        settings = garment.kimono
-        settings.enabled = False
-        settings.guard_viewport = settings.guard_render = "OFF"
-        for target in settings.targets:
+        garment_model.configure(garment, enabled=False, guard_viewport="OFF", guard_render="OFF")
+        for target in garment.kimono.targets:
             garment.data.shape_keys.key_blocks[target.name].value = 0.0
 
 
