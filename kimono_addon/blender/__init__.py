@@ -1,7 +1,9 @@
-"""Blender glue, by feature: ``drive`` (how a frame is driven, both backends), ``guard`` (the body
+"""Blender glue, by feature: ``garment`` (the garment model: the one writer of a garment's data,
+and its ``changed`` signal), ``drive`` (how a frame is driven, both backends), ``guard`` (the body
 guard), ``fit`` (automatic thresholds, powers, regions), ``targets`` (import, mirror, the tab's
-operators), ``retarget`` (motion from other skeletons), ``gltf`` (Export glTF), ``pipeline`` and ``cli``
-(the command line); settings (``properties``) and the tab (``panel``). Registered together here.
+operators), ``examples`` (making examples), ``retarget`` (motion from other skeletons), ``gltf``
+(Export glTF), ``pipeline`` (what a user does, under every operator and command) and ``cli`` (the
+command line); settings (``properties``) and the tab (``panel``). Registered together here.
 
 Each module in ``MODULES`` may define ``classes`` (registered in order) and ``register_extra``
 / ``unregister_extra`` for what is not a class (properties on Blender types, menus, handlers).
