@@ -233,3 +233,153 @@ def test_a_broken_source_frame_is_held_not_passed_on(driven_example):
         held[frame] = transfer.world_pose(example.rig, ["LeftArm"])["LeftArm"]  # the world frame is held
         assert all(math.isfinite(v) for v in example.key_values().values())
     np.testing.assert_allclose(held[5], held[4], atol=1e-5)
+
+
+# The elbow's hinge on a kimono rig of any convention: found from the rig's rest and front
+# (``core.retarget.hinge_axis``), whatever its names, rolls or rest. A skeleton with hands, so
+# that the structure finds its arms too: role -> (parent role, head, tail), T pose, facing -Y.
+TARGET = {
+    "SpineBase": (None, (0, 0, 0.95), (0, 0, 1.1)),
+    "SpineMid": ("SpineBase", (0, 0, 1.1), (0, 0, 1.25)),
+    "SpineShoulder": ("SpineMid", (0, 0, 1.25), (0, 0, SHOULDER)),
+    "Neck": ("SpineShoulder", (0, 0, SHOULDER), (0, 0, 1.55)),
+    "ShoulderLeft": ("SpineShoulder", (0.18, 0, SHOULDER), (0.46, 0, SHOULDER)),
+    "ElbowLeft": ("ShoulderLeft", (0.46, 0, SHOULDER), (0.72, 0, SHOULDER)),
+    "WristLeft": ("ElbowLeft", (0.72, 0, SHOULDER), (0.8, 0, SHOULDER)),
+    "ShoulderRight": ("SpineShoulder", (-0.18, 0, SHOULDER), (-0.46, 0, SHOULDER)),
+    "ElbowRight": ("ShoulderRight", (-0.46, 0, SHOULDER), (-0.72, 0, SHOULDER)),
+    "WristRight": ("ElbowRight", (-0.72, 0, SHOULDER), (-0.8, 0, SHOULDER)),
+}
+SOURCE_TILT = 30.0  # degrees: the source's elbows bend about an axis this far round the arm from the rig's hinge
+
+
+def _target_rig(convention, a_rest):
+    """A kimono rig named by ``convention`` (a preset, or "STRUCTURE": names no preset knows), on
+    the T rest with no roll or on an A rest (arms 45 degrees down) with other rolls, its object
+    turned and moved (the character with it: it faces the object's -Y)."""
+    if convention == "STRUCTURE":
+        names = {role: f"Xb{i:02d}" for i, role in enumerate(TARGET)}
+    else:
+        preset = presets.PRESETS[convention]
+        names = {role: preset.prefixes[0] + preset.roles[role] for role in TARGET}
+    object_matrix = (Matrix.Translation((1.0, -2.0, 0.0)) @ Matrix.Rotation(math.radians(25), 4, "Z") if a_rest
+                     else Matrix.Identity(4))
+    data = bpy.data.armatures.new(f"Kimono{convention}")
+    rig = bpy.data.objects.new(data.name, data)
+    bpy.context.scene.collection.objects.link(rig)
+    rig.matrix_world = object_matrix
+    bpy.context.view_layer.objects.active = rig
+    bpy.ops.object.mode_set(mode="EDIT")
+    for i, (role, (parent, head, tail)) in enumerate(TARGET.items()):
+        bone = data.edit_bones.new(names[role])
+        side = "Left" if role.endswith("Left") else "Right" if role.endswith("Right") else None
+        turn = Matrix.Rotation(math.radians(45.0 if side == "Left" else -45.0), 3, "Y") if a_rest and side else Matrix.Identity(3)
+        origin = Vector(TARGET[f"Shoulder{side}"][1]) if side else Vector(head)
+        bone.head, bone.tail = (origin + turn @ (Vector(p) - origin) for p in (head, tail))
+        bone.roll = 0.6 * (i % 4) - 0.7 if a_rest else 0.0
+        if parent:
+            bone.parent = data.edit_bones[names[parent]]
+    bpy.ops.object.mode_set(mode="OBJECT")
+    return rig, names
+
+
+def _source_off_the_hinge():
+    """A T-rest source (Rigify names) whose arms drop, twist and bend, each forearm about an axis
+    ``SOURCE_TILT`` degrees round its upper arm from the rig's hinge (as CMU's elbows are about
+    28 degrees from the sample rig's), to 80 degrees."""
+    rig = _build("SourceHinge", 0, False, Matrix.Identity(4))
+    names = _names(0)
+    for frame in FRAMES:
+        s = (frame - 1) / (len(FRAMES) - 1)
+        for role in BONES:
+            motion = _motion(role, frame)
+            if role.startswith("fore"):
+                left = role.endswith(".L")
+                along = Vector((1.0 if left else -1.0, 0.0, 0.0))
+                hinge = Matrix.Rotation(math.radians(SOURCE_TILT), 3, along) @ Vector((0.0, 0.0, -1.0 if left else 1.0))
+                motion = _motion(f"arm.{role[-1]}", frame) @ Matrix.Rotation(math.radians(80.0 * s), 3, hinge)
+            set_world_rotation(rig, rig.pose.bones[names[role]], motion @ rig.data.bones[names[role]].matrix_local.to_3x3())
+        for pose_bone in rig.pose.bones:
+            pose_bone.keyframe_insert("rotation_quaternion", frame=frame)
+    return rig
+
+
+def _arms(rig, names):
+    """Per frame of ``FRAMES``: role -> world frame of the rig's arm bones."""
+    roles = ("ShoulderLeft", "ElbowLeft", "ShoulderRight", "ElbowRight")
+    frames = []
+    for frame in FRAMES:
+        bpy.context.scene.frame_set(frame)
+        posed = transfer.world_pose(rig, [names[r] for r in roles])
+        frames.append({r: posed[names[r]] for r in roles})
+    return {r: np.array([f[r] for f in frames]) for r in roles}
+
+
+def _off_hinge(rig, names, arms):
+    """Side -> (off-hinge angle, elbow bend) per frame in degrees, and the hinge at rest (world)."""
+    from kimono_addon.core import retarget as rt
+
+    rest = transfer.world_rest(rig)
+    out = {}
+    for side in ("Left", "Right"):
+        upper, fore = names[f"Shoulder{side}"], names[f"Elbow{side}"]
+        axis = rt.hinge_axis(rest[upper], rest[fore], transfer.facing(rig))
+        u, f = arms[f"Shoulder{side}"], arms[f"Elbow{side}"]
+        local = (rest[upper].T @ rest[fore]).T @ np.swapaxes(u, -1, -2) @ f
+        bend = np.arctan2(np.linalg.norm(np.cross(u[:, :, 1], f[:, :, 1]), axis=-1), np.sum(u[:, :, 1] * f[:, :, 1], axis=-1))
+        out[side] = (np.degrees(rt.off_hinge_angle(local, axis)), np.degrees(bend), rest[fore] @ axis)
+    return out
+
+
+@pytest.mark.parametrize("a_rest", [False, True], ids=["T", "A"])
+@pytest.mark.parametrize("convention", list(presets.PRESETS) + ["STRUCTURE"])
+def test_every_convention_as_the_kimono_rig_keeps_its_elbows_hinge(blank, convention, a_rest):
+    source = _source_off_the_hinge()
+    rig, names = _target_rig(convention, a_rest)
+    found = transfer.detect(rig)
+    assert found.preset == convention and found.bones["ElbowLeft"] == names["ElbowLeft"]
+    world = np.array(rig.matrix_world.to_3x3().normalized())
+    source_names = _names(0)
+    scene = bpy.context.scene
+    offs = {}
+    for keep in (False, True):
+        transfer.bake_retarget(scene, source, rig, FRAMES[0], FRAMES[-1], keep_hinge=keep)
+        arms = _arms(rig, names)
+        source_arms = _arms(source, {"ShoulderLeft": source_names["arm.L"], "ElbowLeft": source_names["fore.L"],
+                                     "ShoulderRight": source_names["arm.R"], "ElbowRight": source_names["fore.R"]})
+        for role, frames in arms.items():  # every arm bone points where the source's does
+            chord = np.linalg.norm(frames[:, :, 1] - source_arms[role][:, :, 1], axis=-1)
+            assert np.degrees(2 * np.arcsin(np.clip(chord / 2, 0, 1))).max() < 0.03, (keep, role)
+        offs[keep] = _off_hinge(rig, names, arms)
+    for side, sign in (("Left", -1.0), ("Right", 1.0)):
+        (before, bend, hinge), (after, _, _) = offs[False][side], offs[True][side]
+        # The hinge at rest: vertical on the T, turned down with the arm on the A, whatever the
+        # rolls, and turned with the object (its front, -Y): the elbow flexes forward.
+        turn = Matrix.Rotation(math.radians(45.0 if side == "Left" else -45.0), 3, "Y") if a_rest else Matrix.Identity(3)
+        np.testing.assert_allclose(hinge, world @ np.array(turn @ Vector((0.0, 0.0, sign))), atol=1e-6)
+        full = bend >= 25.0
+        assert full.sum() >= len(FRAMES) // 2
+        assert before[full].min() > 5.0  # the source's bend is off the rig's hinge
+        assert after[full].max() < 0.01, side
+
+
+def test_directions_alone_keep_the_hinge_too(blank):
+    """A source of joint positions only (a Kinect table): each bone swung from its rest without
+    twist, then the elbows put on the hinge, the directions unchanged."""
+    source = _source_off_the_hinge()
+    rig, names = _target_rig("STRUCTURE", True)
+    source_names = _names(0)
+    roles = {"ShoulderLeft": "arm.L", "ElbowLeft": "fore.L", "ShoulderRight": "arm.R", "ElbowRight": "fore.R"}
+    source_arms = _arms(source, {role: source_names[r] for role, r in roles.items()})
+    directions = {names[role]: frames[:, :, 1] for role, frames in source_arms.items()}
+    offs = {}
+    for keep in (False, True):
+        transfer.bake_directions(bpy.context.scene, rig, directions, FRAMES[0], keep_hinge=keep)
+        arms = _arms(rig, names)
+        for role, frames in arms.items():
+            np.testing.assert_allclose(frames[:, :, 1], source_arms[role][:, :, 1], atol=5e-4)
+        offs[keep] = _off_hinge(rig, names, arms)
+    for side in ("Left", "Right"):
+        (before, bend, _), (after, _, _) = offs[False][side], offs[True][side]
+        assert before[bend >= 25.0].max() > 1.0
+        assert after[bend >= 25.0].max() < 0.01

@@ -93,8 +93,13 @@ def map_for(source, target):
 
 
 def facing(armature):
-    """The character's forward in the world (``presets.facing``: from the feet's toes, else -Y)."""
-    return presets.facing(*skeleton(armature))
+    """The character's forward in the world: ``presets.facing`` in the armature's own space
+    (from the feet's toes, else the armature's -Y), turned with the object."""
+    bones = armature.data.bones
+    parents = {b.name: (b.parent.name if b.parent else None) for b in bones}
+    heads = {b.name: np.array(b.head_local, dtype=float) for b in bones}
+    forward = _rotation(armature.matrix_world) @ presets.facing([b.name for b in bones], parents, heads)
+    return forward / max(float(np.linalg.norm(forward)), 1e-12)
 
 
 def elbow_hinges(target, followed):
