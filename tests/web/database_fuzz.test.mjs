@@ -1,4 +1,4 @@
-// The glTF extras reader against hostile databases: the fixtures' databases (tests/web/fixtures.json)
+// The glTF extras reader against hostile databases: the databases of the ratio cases (tests/ratio_cases.json)
 // with a field set to a wrong type, NaN, Infinity, a huge number or size, a name every object
 // inherits, or taken away. The runtime either refuses the database with one KimonoDatabaseError
 // naming the field, or accepts it and then evaluates to finite weights in [0, 1] (at most 1 a
@@ -6,13 +6,8 @@
 // has a time-out so that a hang fails instead of stalling the suite.
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import fs from "node:fs";
-import path from "node:path";
-import { fileURLToPath } from "node:url";
 import { KimonoDatabase, KimonoDatabaseError, KimonoDriver, LIMITS } from "../../web/kimono-runtime.js";
-
-const here = path.dirname(fileURLToPath(import.meta.url));
-const { cases } = JSON.parse(fs.readFileSync(path.join(here, "fixtures.json"), "utf8"));
+import { cases } from "./ratio_cases.mjs";
 const LIMIT = { timeout: 120_000 };
 
 function generator(seed) {

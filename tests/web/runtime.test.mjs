@@ -1,26 +1,17 @@
-// The JavaScript runtime's math against the Python core (tests/web/fixtures.json, written by
-// kimono_lab.web_fixtures): every mode, fallback and distance; and its three.js glue on a
-// stand-in scene. Run with `node --test tests/web/`.
+// The JavaScript runtime's math against the one table of ratio cases (tests/ratio_cases.json,
+// written by kimono_lab.ratio_cases): every row, so every mode, fallback, distance and edge case;
+// and its three.js glue on a stand-in scene. Run with `node --test tests/web/`.
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import fs from "node:fs";
-import path from "node:path";
-import { fileURLToPath } from "node:url";
 import { KimonoDatabase, KimonoDriver, poseDistance, sanitizeNodeName, swingTwistDistance, unit } from "../../web/kimono-runtime.js";
+import { cases, rows, schemaOf } from "./ratio_cases.mjs";
 
-const here = path.dirname(fileURLToPath(import.meta.url));
-const { cases } = JSON.parse(fs.readFileSync(path.join(here, "fixtures.json"), "utf8"));
-
-for (const c of cases) {
-  test(`${c.mode} / ${c.fallback} / ${c.distance}: the core's distances and ratios`, () => {
-    const database = new KimonoDatabase(c.schema);
-    let worst = 0;
-    for (const frame of c.frames) {
-      const { distances, ratios } = database.evaluate(frame.rotations);
-      frame.ratios.forEach((r, k) => { worst = Math.max(worst, Math.abs(r - ratios[k])); });
-      frame.distances.forEach((d, k) => { worst = Math.max(worst, Math.abs(d - distances[k])); });
-    }
-    assert.ok(worst <= 1e-12, `largest difference ${worst}`);
+for (const row of rows) {
+  test(`${row.mode} / ${row.fallback} / ${row.distance}: ${row.name}`, () => {
+    const { distances, ratios } = new KimonoDatabase(schemaOf(row)).evaluate(row.rotations);
+    assert.equal(ratios.length, row.ratios.length);
+    row.ratios.forEach((r, k) => assert.ok(Math.abs(r - ratios[k]) <= 1e-12, `ratio ${k}: ${ratios[k]}, not ${r}`));
+    row.distances.forEach((d, k) => assert.ok(Math.abs(d - distances[k]) <= 1e-12, `distance ${k}: ${distances[k]}, not ${d}`));
   });
 }
 
