@@ -9,8 +9,8 @@ import sys
 # The checkout's packages, for any Python that has bpy: a Blender binary, a bpy wheel's venv.
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from kimono_addon.blender import cli  # noqa: E402
+from kimono_addon.blender.process import exit_process  # noqa: E402
 from kimono_lab import hinge_check  # noqa: E402
 
 if __name__ == "__main__":
-    cli.exit_process(hinge_check.main())
+    exit_process(hinge_check.main())

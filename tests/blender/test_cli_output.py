@@ -52,3 +52,13 @@ def test_a_clips_unit_is_found_and_said_and_leaves_the_rotations_alone(scene, tm
         return [json.loads(line).get("keys") for line in open(path)][1:]
     a, b = keys(tmp_path / "found.jsonl"), keys(tmp_path / "cm.jsonl")
     assert a and all(abs(x[n] - y[n]) < 1e-6 for x, y in zip(a, b) for n in x)
+
+
+def test_export_gltf_says_it_leaves_the_body_guard_out(tmp_path):
+    kimono = os.path.join(REPO, "assets", "kimono")
+    guarded = tmp_path / "guarded.blend"
+    cli("build", "--garment", "Kimono", "--manifest", os.path.join(kimono, "manifest.json"), "--armature",
+        os.path.join(kimono, "base.blend"), "--body-guard", "Body", "--out", guarded)
+    done = cli("export-gltf", guarded, "--bvh", CLIP, "--frames", "1:2", "--out", tmp_path / "g.glb")
+    warned = [line for line in done.stderr.splitlines() if line.startswith("warning:") and "body guard" in line]
+    assert len(warned) == 1 and (tmp_path / "g.glb").is_file()

@@ -12,6 +12,7 @@ from ...core import glb, gltf_schema
 from .. import garment as garment_model
 from .. import interrupts
 from ..drive import baking
+from ..guard import body_guard
 from .errors import PipelineError, Progress
 from .scene import check_writable, written_whole
 
@@ -66,6 +67,10 @@ def export_gltf(scene, garment, frames, out, overwrite=False):
         scene.frame_start, scene.frame_end, scene.frame_step = saved[:3]
         garment_model.configure(garment, enabled=saved[4])
         scene.frame_set(saved[3])
+    if body_guard.guard_modifiers(garment):
+        # glTF carries no modifiers but the armature: an engine shows the garment unguarded (docs/web.md).
+        print(f"warning: {out}: the body guard of {garment.name!r} (geometry nodes and modifiers) is not in the "
+              "file: an engine shows the garment without it, so the body can show through", file=sys.stderr)
     print(f"wrote {out}: {garment.name!r} with {len(indices)} morph targets, frames {start}-{end}", file=sys.stderr)
     return out
 
