@@ -106,6 +106,44 @@ def test_the_helpers_leave_the_body_and_its_shape_keys_as_they_were(dressed):
                                np.sort(before[indices], axis=0))
 
 
+def test_the_parts_follow_whatever_deforms_the_body_after_its_armature(dressed):
+    # A body smoothed after its skinning (the sample body's Corrective Smooth) and breathing by a
+    # shape key: the parts must be where the evaluated body is, or the guard would push the
+    # garment out of skin that is not there.
+    garment, body = dressed
+    _turn_spine(garment)
+    body.shape_key_add(name="Basis")
+    breathe = body.shape_key_add(name="Breathe")
+    rest = scene_data.vertex_positions(body.data)
+    middle = rest.mean(axis=0)
+    breathe.data.foreach_set("co", (middle + (rest - middle) * 1.25).ravel())  # the sphere 25% larger
+    breathe.value = 1.0
+    swell = body.modifiers.new("Swell", "DISPLACE")  # after the Armature modifier, as a Corrective Smooth is
+    swell.strength, swell.mid_level = 0.01, 0.0
+    before = _positions(garment)
+    body_guard.add_body_guard(garment, body, 0.003)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    posed = scene_data.vertex_positions(body.evaluated_get(depsgraph).data)
+    helpers = parts.helpers_of(garment)
+    (name, indices), = parts.parts(garment, body)
+    part = scene_data.vertex_positions(helpers[0].evaluated_get(depsgraph).data)
+    np.testing.assert_allclose(part, posed[indices], atol=1e-6)
+    # The garment is pushed out of the larger body: to its radius, not the plain sphere's.
+    radius = SPHERE_RADIUS * 1.25 + 0.01
+    start = _radii(garment, body, before)
+    inside = (start > radius - 0.05) & (start < radius - 0.005)  # not as deep as the guard gives up at
+    assert (inside & (start > SPHERE_RADIUS + 0.005)).sum() >= 5  # outside the sphere as it was modelled
+    assert _radii(garment, body, _positions(garment))[inside].min() > radius - 0.004
+
+
+def test_a_body_whose_modifiers_change_its_vertices_gets_the_exact_guard_only(dressed):
+    garment, body = dressed
+    body.modifiers.new("Subdivision", "SUBSURF").levels = 1  # the parts take the body's vertices by index
+    body_guard.add_body_guard(garment, body, 0.003)
+    assert parts.MODIFIER not in garment.modifiers and not parts.helpers_of(garment)
+    assert body_guard.ways(garment) == ("EXACT", "EXACT")
+
+
 def test_regions_only_limits_the_fast_guard_too(dressed):
     garment, body = dressed
     # The sphere moved onto the edge of the joints' regions, so that it takes in both kinds.

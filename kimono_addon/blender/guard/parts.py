@@ -3,8 +3,10 @@
 The exact guard (``body_guard``: a Shrinkwrap and a ray test) searches the whole posed body, and
 Blender builds that search's tree again every frame: most of its cost. Here the body is cut
 into overlapping parts by its weights (``kimono_addon.core.body_parts``), and only the parts the
-garment covers are kept. Each part is a hidden helper object holding that skin and a copy of the
-body's Armature modifier, so that it is posed as the body is. A geometry nodes modifier after the
+garment covers are kept. Each part is a hidden helper object holding that skin, whose geometry
+nodes put each of its vertices where the evaluated body has it (``_build_skin``): posed as the body
+is, by whatever deforms it (its Armature modifier, a Corrective Smooth after it, shape keys). A
+geometry nodes modifier after the
 garment's skinning takes, per part and for the garment vertices near the posed part's bounding
 box, the part's nearest vertex, and moves a vertex behind that vertex's tangent plane out along
 its normal to ``Offset`` in front of it, where the plane answers for it (``fits``). All the
@@ -33,6 +35,9 @@ ASIDE, ASIDE_SLOPE = 0.015, 0.5
 BOX_MARGIN = 0.01  # metres: a part searches the garment vertices this near its posed bounding box
 MAX_DEPTH = 0.12  # metres: half a body's depth; deeper behind a part is beyond it
 START = "kimono_guard_start"  # the positions before the first pass, for the second
+BODY_INDEX = "kimono_body_index"  # on a helper's mesh: each of its vertices' index in the body
+SKIN_MODIFIER = "KimonoBodyGuardPartSkin"  # a helper's modifier: its vertices where the posed body's are
+SKIN_TREE, SKIN_TAG, SKIN_VERSION = "KimonoBodyGuardPartSkin", "kimono_guard_part_skin", 1
 
 
 def body_armature(body):
@@ -46,6 +51,9 @@ def parts(garment, body, shared=body_parts.SHARED, covered_only=True):
     skinning = body_armature(body)
     if skinning is None:
         raise ValueError(f"'{body.name}' has no Armature modifier: the fast guard's parts follow its bones")
+    evaluated = body.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    if len(evaluated.data.vertices) != len(body.data.vertices):  # the helpers take its vertices by index
+        raise ValueError(f"'{body.name}''s modifiers change its vertices: the fast guard's parts follow them one by one")
     bones = skinning.object.data.bones
     parents = {b.name: (b.parent.name if b.parent else None) for b in bones if b.use_deform}
     names = [g.name for g in body.vertex_groups]
@@ -63,17 +71,20 @@ def parts(garment, body, shared=body_parts.SHARED, covered_only=True):
 
 def make_helpers(garment, body, kept):
     """Per part of ``kept``, a hidden helper object (made again): the body's mesh keeping the
-    part's vertices, a child of the body deformed by the body's armature as the body is.
+    part's vertices, a child of the body, posed as the evaluated body is (``_build_skin``).
     Returns [(bone name, helper)]."""
     remove_helpers(garment)
-    skinning = body_armature(body)
+    tree = node_groups.tagged_tree(SKIN_TREE, SKIN_TAG, SKIN_VERSION, [("Geometry", "NodeSocketGeometry"),
+                                                                      ("Body", "NodeSocketObject")], _build_skin)
     helpers = []
     for name, indices in kept:
         mesh = body.data.copy()
         mesh.name = f"{body.name} Part {name}"
         helper = bpy.data.objects.new(mesh.name, mesh)
-        if mesh.shape_keys is not None:  # the part is posed by the bones alone, from the basis
+        if mesh.shape_keys is not None:  # the evaluated body's positions stand for them
             helper.shape_key_clear()
+        index = mesh.attributes.new(BODY_INDEX, "INT", "POINT")
+        index.data.foreach_set("value", np.arange(len(mesh.vertices), dtype=np.int32))
         drop = np.ones(len(mesh.vertices), dtype=bool)
         drop[indices] = False
         editable = bmesh.new()
@@ -90,14 +101,26 @@ def make_helpers(garment, body, kept):
         helper.parent = body
         helper.matrix_parent_inverse.identity()
         helper.matrix_basis.identity()
-        for group in body.vertex_groups:
-            helper.vertex_groups.new(name=group.name)
-        deform = helper.modifiers.new("Armature", "ARMATURE")
-        for setting in ("object", "use_deform_preserve_volume", "use_multi_modifier", "use_bone_envelopes",
-                        "use_vertex_groups"):
-            setattr(deform, setting, getattr(skinning, setting))
+        skin = helper.modifiers.new(SKIN_MODIFIER, "NODES")
+        skin.node_group = tree
+        compat.set_modifier_input(skin, node_groups.input_identifier(tree, "Body"), body)
         helpers.append((name, helper))
     return helpers
+
+
+def _build_skin(tree):
+    """A helper's geometry nodes: each of its vertices moved to where the evaluated body (its Body input)
+    has the body vertex it was cut from (its ``BODY_INDEX``), so that every deformation of the
+    body reaches the part as Blender evaluates it, in C."""
+    nodes, link = tree.nodes, tree.links.new
+    group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    body = node_groups.object_geometry(nodes, group_in.outputs["Body"])
+    posed = node_groups.sample_index(nodes, body, "FLOAT_VECTOR", nodes.new("GeometryNodeInputPosition").outputs[0],
+                                     node_groups.named_attribute(nodes, "INT", BODY_INDEX))
+    moved = nodes.new("GeometryNodeSetPosition")
+    link(group_in.outputs["Geometry"], moved.inputs["Geometry"])
+    link(posed, moved.inputs["Position"])
+    link(moved.outputs[0], group_out.inputs[0])
 
 
 def helpers_of(garment):
