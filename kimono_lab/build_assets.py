@@ -7,12 +7,17 @@ shapes, manifest, base.blend) deterministically with headless Blender (bpy wheel
     python scripts/build_assets.py --only ShoulderLeft_39 --only V3_A45
     python scripts/build_assets.py --render-only      # contact sheets of what is built
     python scripts/build_assets.py --refresh-base     # base.blend's collar edge and bone weights only
+    python scripts/build_assets.py --fix-body         # base.blend's body smoothing only, the kimono untouched
+    python scripts/build_assets.py --body-sheet       # docs/body_arms_down.png: the body at the arm-down examples
+    python scripts/build_assets.py --real-validation [--pick-only]
+                                                     # validation_real.json (and its shapes)
     python scripts/build_assets.py --from-anny-wheel anny-0.6.2-py3-none-any.whl
                                                      # re-derive assets/kimono/body/
 """
 import argparse
 import gzip
 import json
+import math
 import os
 import sys
 import tempfile
@@ -21,7 +26,7 @@ import time
 import bpy
 import numpy as np
 
-from kimono_addon.blender import scene_data
+from kimono_addon.blender import posing, scene_data
 from kimono_addon.blender.drive import pose_reading
 from kimono_addon.blender.examples import cloth, export, simulate
 from kimono_addon.blender.pipeline import build, motion, scene
@@ -146,10 +151,100 @@ def refresh_base():
     log("base.blend: eri edge and bone weights refreshed")
 
 
+def refuse_broken(poses):
+    """Stop the build (status 2), one line on stderr per pose of ``poses`` ([(name, {bone:
+    w x y z})]) that the body of the open scene does not hold (``check.BodyBound``: the arm
+    inside the body, the shoulder's skin overstretched), naming the pose and the figure: cloth
+    simulated there would be torn by the body, not shaped by the pose."""
+    from .assets import check
+
+    broken = check.poses_the_body_breaks(bpy.data.objects["Body"], bpy.data.objects["Armature"], poses)
+    for name, why in broken:
+        print(f"build_assets: the body does not hold pose {name}: {why}", file=sys.stderr)
+    if broken:
+        sys.exit(2)
+
+
+def fingerprint(objects):
+    """A digest of what the build must leave exactly as it is in ``objects`` (meshes and
+    armatures): vertices, faces, edges, vertex groups and their weights, attributes, materials,
+    shape keys, modifiers, transforms, bones."""
+    import hashlib
+
+    digest = hashlib.sha256()
+
+    def add(*parts):
+        for part in parts:
+            digest.update(part.tobytes() if isinstance(part, np.ndarray) else repr(part).encode())
+
+    for ob in objects:
+        add(ob.name, ob.type, [tuple(r) for r in ob.matrix_world], ob.parent.name if ob.parent else None)
+        if ob.type == "ARMATURE":
+            add([(b.name, tuple(b.head_local), tuple(b.tail_local), [tuple(r) for r in b.matrix_local],
+                  b.parent.name if b.parent else None) for b in ob.data.bones])
+            continue
+        me = ob.data
+        for collection, field, kind, width in ((me.vertices, "co", np.float32, 3), (me.edges, "vertices", np.int32, 2),
+                                               (me.polygons, "loop_total", np.int32, 1),
+                                               (me.polygons, "material_index", np.int32, 1),
+                                               (me.loops, "vertex_index", np.int32, 1)):
+            values = np.empty(len(collection) * width, dtype=kind)
+            collection.foreach_get(field, values)
+            add(values)
+        names = [g.name for g in ob.vertex_groups]
+        add(names, scene_data.group_weights(ob, names).astype(np.float32))
+        for attribute in sorted(me.attributes, key=lambda a: a.name):
+            if attribute.name.startswith(".") or not len(attribute.data):
+                continue
+            field = next(f for f in ("vector", "color", "value") if hasattr(attribute.data[0], f))
+            first = getattr(attribute.data[0], field)
+            values = [0] * (len(attribute.data) * (len(first) if hasattr(first, "__len__") else 1))
+            attribute.data.foreach_get(field, values)
+            add(attribute.name, attribute.domain, attribute.data_type, values)
+        add([(m.name, tuple(m.diffuse_color), sorted(n.bl_idname for n in m.node_tree.nodes) if m.node_tree else None)
+             for m in me.materials], me.shape_keys is not None,
+            [(m.name, m.type, getattr(getattr(m, "object", None), "name", None)) for m in ob.modifiers])
+    return digest.hexdigest()
+
+
+def fix_body():
+    """The body's joint smoothing (``bodylib.add_joint_smoothing``) put on the existing base.blend
+    and nothing else: the target shapes were simulated on this file's kimono, so its geometry,
+    its weights and the rest of the garment must stay exactly as they are (checked on the file
+    written, before it replaces base.blend), and so must the body's rest (the T rest of the
+    smoothed body is checked to be the rest mesh)."""
+    from .assets import check
+
+    path = os.path.join(OUT, "base.blend")
+    bpy.ops.wm.open_mainfile(filepath=path)
+    bpy.context.preferences.filepaths.save_version = 0  # no .blend1 backups
+    kept = [bpy.data.objects[n] for n in ("Kimono", "Armature")]
+    before = fingerprint(kept)
+    body, arm = bpy.data.objects["Body"], bpy.data.objects["Armature"]
+    rest = scene_data.vertex_positions(body.data)
+    bodylib.add_joint_smoothing(body, arm)
+    with posing.rest_pose(arm):
+        bpy.context.view_layer.update()
+        at_rest = scene_data.vertex_positions(body.evaluated_get(bpy.context.evaluated_depsgraph_get()).data)
+    moved = float(np.abs(at_rest - rest).max())
+    if moved > check.REST_TOLERANCE:
+        sys.exit(f"build_assets: the smoothed body moves {moved * 1000:.3f} mm at rest: not saved")
+    temporary = os.path.join(OUT, "base.fixing.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=temporary, compress=True, copy=True)
+    bpy.ops.wm.open_mainfile(filepath=temporary)
+    after = fingerprint([bpy.data.objects[n] for n in ("Kimono", "Armature")])
+    if after != before:
+        os.remove(temporary)
+        sys.exit("build_assets: the kimono or the armature changed in the file written: base.blend left as it was")
+    os.replace(temporary, path)
+    log(f"base.blend: the body's joint smoothing added (at rest within {moved * 1000:.4f} mm); the kimono unchanged")
+
+
 def build_base(quality):
     reset_scene()
     data = bodylib.BodyData(BODY_DIR)
     arm, body = bodylib.build_body_and_armature(bpy, data)
+    bodylib.add_joint_smoothing(body, arm)
     body.data.materials.append(material("Skin", (0.80, 0.62, 0.52, 1.0)))
     log(f"body: {len(body.data.vertices)} verts, {len(body.data.polygons)} faces; "
         f"armature: {len(arm.data.bones)} bones (T rest)")
@@ -228,6 +323,7 @@ def simulate_pose(name, pose, quality, rel_path, faces=True):
     compresses to about half of micrometres)."""
     scene.ensure_registered()
     bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+    refuse_broken([(name, pose)])
     arm, body, ob = bpy.data.objects["Armature"], bpy.data.objects["Body"], bpy.data.objects["Kimono"]
     t = time.time()
     steps = []
@@ -261,18 +357,35 @@ def real_rotations():
     return frames, {b: np.array(v) for b, v in rotations.items()}
 
 
-def build_real_validation(quality, redo=False):
-    """validation_real.json and its shapes: ``poselib.real_validation`` of the sample clip, each
-    simulated unless its file is there already (so a long build resumes where it stopped)."""
+def build_real_validation(quality, redo=False, pick_only=False):
+    """validation_real.json and its shapes: ``poselib.real_validation`` of the sample clip, of the
+    poses the body holds (``check.BodyBound``, with ``check.MARGIN`` to spare), each simulated unless its file is there already
+    (so a long build resumes where it stopped); with ``pick_only``, the poses only."""
+    from .assets import check
+
     frames, rotations = real_rotations()
-    poses = poselib.real_validation(rotations, frames)
+    bound = check.BodyBound(bpy.data.objects["Body"], bpy.data.objects["Armature"])
+    refused = []
+
+    def holds(pose):
+        broken = check.bound_breaks(bound.measure(pose), check.MARGIN)
+        if broken:
+            refused.append(broken)
+        return not broken
+
+    poses = poselib.real_validation(rotations, frames, holds=holds)
+    log(f"real validation: {len(poses)} poses picked; {len(refused)} frames passed over that the body does not hold")
     document = poselib.validation_json(poses)
     document["note"] = (f"Poses of real capture ({poselib.REAL_CLIP}, frames picked by kimono_lab.assets.poses."
-                        "spread_frames) that are NOT in manifest.json; bones not listed are at rest. "
-                        "Quaternions: pose_bone.rotation_quaternion (w x y z).")
-    with open(os.path.join(OUT, "validation_real.json"), "w") as fh:
+                        "spread_frames among those the body holds) that are NOT in manifest.json; bones not listed "
+                        "are at rest. Quaternions: pose_bone.rotation_quaternion (w x y z).")
+    path = os.path.join(OUT, "validation_real.json")
+    with open(path + ".tmp", "w") as fh:
         json.dump(document, fh, indent=1)
         fh.write("\n")
+    os.replace(path + ".tmp", path)
+    if pick_only:
+        return
     report_path = os.path.join(OUT, "build_report.json")
     report = json.load(open(report_path)) if os.path.exists(report_path) else {}
     for pose in poses:
@@ -287,12 +400,13 @@ def build_real_validation(quality, redo=False):
 REACH = os.path.join(OUT, "reach")
 
 
-def reach_order(plan):
+def reach_order(plan, arm):
     """The order the reach database is simulated in, so that a build stopped half-way has the
     poses that matter most: the shoulder within 45 degrees of hanging down (the plan's first
     rings), then the elbow, then the rest of the shoulder."""
     shoulder = [t for t in plan if t["joint"].startswith("Shoulder")]
-    return shoulder[:19] + [t for t in plan if t["joint"].startswith("Elbow")] + shoulder[19:]
+    low = [t for t in shoulder if -poselib.arm_direction(arm, t["rotation"]).z >= math.cos(math.radians(45.0)) - 1e-6]
+    return low + [t for t in plan if t["joint"].startswith("Elbow")] + [t for t in shoulder if t not in low]
 
 
 def reach_manifest(plan, made):
@@ -314,7 +428,9 @@ def build_reach(quality, redo=False, limit=None):
     hours spans several runs), the manifest rewritten after each."""
     os.makedirs(os.path.join(REACH, "targets"), exist_ok=True)
     bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
-    plan = reach_order(poselib.reach_database(bpy.data.objects["Armature"]))
+    arm = bpy.data.objects["Armature"]
+    plan = reach_order(poselib.reach_database(arm), arm)
+    refuse_broken([(t["name"], t["pose"]) for t in plan])
     report_path = os.path.join(REACH, "build_report.json")
     report = json.load(open(report_path)) if os.path.exists(report_path) else {}
     done = 0
@@ -369,6 +485,14 @@ def main():
     ap.add_argument("--refresh-base", action="store_true",
                     help="only make the eri's colour edge and the bone weights again in the existing "
                          "base.blend (see refresh_base)")
+    ap.add_argument("--fix-body", action="store_true",
+                    help="only add the body's joint smoothing to the existing base.blend, the kimono left exactly "
+                         "as it is (see fix_body)")
+    ap.add_argument("--body-sheet", action="store_true",
+                    help="only the contact sheet of the body at the reach database's arm-down examples "
+                         "(docs/body_arms_down.png)")
+    ap.add_argument("--pick-only", action="store_true",
+                    help="with --real-validation: write validation_real.json's poses, simulate none")
     ap.add_argument("--real-validation", action="store_true",
                     help="only the validation poses from real capture (validation_real.json): pick them "
                          "from the sample clip and simulate those whose shape is missing (resumable)")
@@ -383,8 +507,16 @@ def main():
     if a.refresh_base:
         refresh_base()
         return
+    if a.fix_body:
+        fix_body()
+        return
+    if a.body_sheet:
+        from .assets import check
+        with tempfile.TemporaryDirectory() as work:
+            check.render_body_sheet(bpy, OUT, os.path.join(ROOT, "docs", "body_arms_down.png"), work, log)
+        return
     if a.real_validation:
-        build_real_validation(a.quality, a.redo)
+        build_real_validation(a.quality, a.redo, a.pick_only)
         return
     if a.reach:
         build_reach(a.quality, a.redo, a.limit)
@@ -428,6 +560,7 @@ def main():
             fh.write("\n")
         jobs = [(t["name"], t["pose"], t["shape"]) for t in targets] + \
                [(v["name"], v["pose"], v["shape"]) for v in valid]
+        refuse_broken([(name, pose) for name, pose, _ in jobs if not a.only or name in a.only])
         log(f"simulating {len(jobs)} shapes ({a.quality}, {MOVE_FRAMES}+{HOLD_FRAMES} frames)")
         for name, pose, shape in jobs:
             if a.only and name not in a.only:

@@ -219,3 +219,47 @@ def world_to_local_rotation(bone, q_world):
     head, assuming all its parents are at rest (armature object at identity)."""
     R = bone.matrix_local.to_quaternion()
     return R.inverted() @ q_world @ R
+
+
+# The body's joints smoothed as they bend: a Corrective Smooth (delta mush) after the skinning,
+# limited to a vertex group that fades out from each shoulder and elbow. Linear blend skinning
+# stretches the skin on the shoulder's top up to 1.9x with the arm down and pinches the elbow's
+# crease; smoothing the posed skin and adding back the rest's own detail (its rest is the
+# mesh's original coordinates, so the T rest is unchanged) spreads the bend over the joint.
+# The settings are the ones measured best on the sample body's example and validation poses
+# (assets/kimono/README.md, "The body at a pose"); tests/assets holds the bound at every pose.
+SMOOTH = "CorrectiveSmooth"  # the modifier's name and its vertex group's
+SMOOTH_SETTINGS = dict(iterations=60, factor=0.7, smooth_type="LENGTH_WEIGHTED", rest_source="ORCO", scale=1.0,
+                       use_only_smooth=False, use_pin_boundary=False)
+# Metres: the group is 1 at the joint (the bone's head at rest) and fades linearly to 0 this far.
+SMOOTH_REACH = {"Arm": 0.25, "ForeArm": 0.12}
+
+
+def smooth_weights(rest_positions, armature):
+    """The Corrective Smooth group's weight at each of the body's ``rest_positions``: the largest
+    of its fades from each side's shoulder and elbow (``SMOOTH_REACH``)."""
+    rest_positions = np.asarray(rest_positions, dtype=float)
+    weights = np.zeros(len(rest_positions))
+    for side in ("Left", "Right"):
+        for bone, reach in SMOOTH_REACH.items():
+            joint = np.array(armature.data.bones[side + bone].head_local)
+            weights = np.maximum(weights, np.clip(1.0 - np.linalg.norm(rest_positions - joint, axis=1) / reach, 0.0, 1.0))
+    return weights
+
+
+def add_joint_smoothing(body, armature):
+    """The Corrective Smooth on ``body`` (made again when it has one), right after its Armature
+    modifier, and its vertex group. Returns the modifier."""
+    from kimono_addon.blender import scene_data
+
+    scene_data.set_group_weights(body, SMOOTH, smooth_weights(scene_data.vertex_positions(body.data), armature))
+    modifier = body.modifiers.get(SMOOTH)
+    if modifier is not None:
+        body.modifiers.remove(modifier)
+    if [m.type for m in body.modifiers][-1:] != ["ARMATURE"]:
+        raise ValueError(f"'{body.name}' has modifiers after its Armature modifier: the smoothing goes right after it")
+    modifier = body.modifiers.new(SMOOTH, "CORRECTIVE_SMOOTH")
+    for name, value in SMOOTH_SETTINGS.items():
+        setattr(modifier, name, value)
+    modifier.vertex_group = SMOOTH
+    return modifier

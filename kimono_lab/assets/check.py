@@ -1,12 +1,196 @@
-"""Render every target and validation shape (front + side, Workbench) on the posed body
-and assemble contact sheets in out/asset_check/."""
+"""Checks of the sample assets: the body's bound at a pose (``BodyBound``: does the body hold up
+there, for cloth to be simulated against it), and renders of every target and validation shape
+(front + side, Workbench) on the posed body, as contact sheets in out/asset_check/."""
 import gzip
 import json
 import os
 
 import numpy as np
 
+from . import inside as insidelib
 from . import render as R
+
+# ---------------------------------------------------------------- the body's bound at a pose
+# Cloth simulated against the body is only as clean as the body: where the skin of the shoulder
+# stretches, the sleeve's shoulder stretches with it, and where an arm sinks into the torso the
+# cloth caught between them is torn. A pose is one the body holds when
+MAX_ARM_DEPTH = 0.002  # m: no vertex of an arm is deeper than this inside the rest of the body,
+MAX_SHOULDER_STRETCH = 1.5  # no body edge near a shoulder is stretched past this against the T rest,
+P999_SHOULDER_STRETCH = 1.4  # and 99.9% of them no further than this;
+SHOULDER_REACH = 0.20  # m: "near": both ends this close to the shoulder joint (the upper arm's head) at rest.
+ARM_WEIGHT = 0.5  # an arm's vertices: those its bones (the upper arm and all below it) weigh at least this
+SIDES = ("Left", "Right")
+REST_TOLERANCE = 1e-5  # m: the body at rest, evaluated, is its rest mesh within this
+OFF_SKIN = 5e-4  # m: how far off its own skin an arm's vertex is asked whether another part is around it
+
+
+class BodyBound:
+    """The bound of ``body`` (skinned by ``armature``'s bones ``<side>Arm`` and below) at poses:
+    what it needs of the body at rest, found once.
+
+    An arm's vertex is inside the rest of the body when two winding numbers (exact, wherever the
+    posed skin overlaps itself: ``inside.winding_numbers``) say so: the whole body's, a hair
+    outside the vertex along its normal (it is inside some other part of the body: not the
+    arm's own skin folding at the shoulder, which stays inside the arm), and that of the rest of
+    the body (the body without the arm's faces, those with a vertex of the arm, closed where the
+    arm was cut off by a fan from the middle of the cut's rim) at the vertex (the part it is in
+    is not the arm itself: not the forearm folded onto the upper arm at a bent elbow). Its depth
+    is the distance to the skin of the rest of the body."""
+
+    def __init__(self, body, armature):
+        from kimono_addon.blender import scene_data
+
+        mesh = body.data
+        self.body, self.armature = body, armature
+        self.rest = scene_data.vertex_positions(mesh)
+        edges = np.empty(len(mesh.edges) * 2, dtype=np.int64)
+        mesh.edges.foreach_get("vertices", edges)
+        self.edges = edges.reshape(-1, 2)
+        self.rest_lengths = np.linalg.norm(self.rest[self.edges[:, 0]] - self.rest[self.edges[:, 1]], axis=1)
+        mesh.calc_loop_triangles()
+        triangles = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int64)
+        mesh.loop_triangles.foreach_get("vertices", triangles)
+        self.triangles = triangles = triangles.reshape(-1, 3)
+        of_face = np.empty(len(mesh.loop_triangles), dtype=np.int64)
+        mesh.loop_triangles.foreach_get("polygon_index", of_face)
+        corners = np.empty(len(mesh.loops), dtype=np.int64)
+        mesh.loops.foreach_get("vertex_index", corners)
+        sizes = np.empty(len(mesh.polygons), dtype=np.int64)
+        mesh.polygons.foreach_get("loop_total", sizes)
+        face_of_corner = np.repeat(np.arange(len(sizes)), sizes)
+        names = [g.name for g in body.vertex_groups]
+        weights = scene_data.group_weights(body, names)
+        self.sides = {}
+        for side in SIDES:
+            bone = armature.data.bones.get(side + "Arm")
+            if bone is None:
+                continue
+            chain = {bone.name} | {b.name for b in bone.children_recursive}
+            arm = weights[:, [k for k, n in enumerate(names) if n in chain]].sum(axis=1) >= ARM_WEIGHT
+            on_arm = np.zeros(len(sizes), dtype=bool)
+            np.logical_or.at(on_arm, face_of_corner, arm[corners])
+            kept = triangles[~on_arm[of_face]]
+            head = np.array(bone.head_local)
+            near = np.all(np.linalg.norm(self.rest[self.edges] - head, axis=2) < SHOULDER_REACH, axis=1)
+            self.sides[side] = dict(arm=np.flatnonzero(arm), near=np.flatnonzero(near), kept=kept,
+                                    rims=_rims(kept))
+
+    def closed_rest(self, side, positions):
+        """The rest of the body for ``side``'s arm at ``positions``, closed: (vertices, triangles)."""
+        part = self.sides[side]
+        vertices, triangles = [positions], [part["kept"]]
+        for rim in part["rims"]:  # a fan from the rim's middle, facing out as the body's faces do
+            middle = len(positions) + len(vertices) - 1
+            vertices.append(positions[np.unique(rim)].mean(axis=0)[None])
+            triangles.append(np.stack([rim[:, 1], rim[:, 0], np.full(len(rim), middle)], axis=1))
+        return np.vstack(vertices), np.vstack(triangles)
+
+    def figures(self, positions, normals):
+        """The bound's figures of the body at ``positions`` (its evaluated vertices, body space)
+        with vertex ``normals``, per side: the worst and the 99.9th percentile stretch of the
+        edges near the shoulder, how many of the arm's vertices are inside the rest of the body
+        and the deepest (m)."""
+        from mathutils import Vector
+        from mathutils.bvhtree import BVHTree
+
+        positions, normals = np.asarray(positions, dtype=float), np.asarray(normals, dtype=float)
+        ratio = np.linalg.norm(positions[self.edges[:, 0]] - positions[self.edges[:, 1]], axis=1) / self.rest_lengths
+        out = {}
+        for side, part in self.sides.items():
+            near = ratio[part["near"]]
+            points = positions[part["arm"]]
+            # The rest of the body first: it finds few, and the whole body is then asked only of those.
+            found = np.flatnonzero(insidelib.winding_numbers(points, *self.closed_rest(side, positions)) > 0)
+            if len(found):
+                off_skin = points[found] + OFF_SKIN * normals[part["arm"][found]]
+                found = found[insidelib.winding_numbers(off_skin, positions, self.triangles) > 0]
+            deepest = 0.0
+            if len(found):
+                tree = BVHTree.FromPolygons(positions.tolist(), part["kept"].tolist(), all_triangles=True)
+                deepest = max(tree.find_nearest(Vector(points[k]))[3] for k in found)
+            out[side] = dict(stretch=float(near.max()), stretch_p999=float(np.percentile(near, 99.9)),
+                             inside=int(len(found)), depth=float(deepest))
+        return out
+
+    def measure(self, pose):
+        """``figures`` with the armature at ``pose`` ({bone: w x y z}, the others at rest), the body
+        evaluated once; the armature is put back as it was."""
+        import bpy
+
+        from kimono_addon.blender import posing, scene_data
+
+        with posing.rest_pose(self.armature) as bones:
+            for name, rotation in pose.items():
+                bones[name].rotation_quaternion = tuple(rotation)
+            bpy.context.view_layer.update()
+            evaluated = self.body.evaluated_get(bpy.context.evaluated_depsgraph_get())
+            positions = scene_data.vertex_positions(evaluated.data)
+            normals = np.empty(len(evaluated.data.vertices) * 3)
+            evaluated.data.vertices.foreach_get("normal", normals)
+        bpy.context.view_layer.update()
+        return self.figures(positions, normals.reshape(-1, 3))
+
+
+def _rims(triangles):
+    """The rims of an open triangle mesh: per loop, its boundary edges as the faces run them."""
+    half = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    size = int(half.max()) + 1
+    code = half[:, 0] * size + half[:, 1]
+    rim = half[~np.isin(half[:, 1] * size + half[:, 0], code)]
+    if len(rim) == 0:
+        return []
+    # The loops: each vertex of a rim starts one edge; follow them round.
+    starts = {int(a): int(b) for a, b in rim}
+    loops, left = [], set(starts)
+    while left:
+        first = vertex = min(left)
+        loop = []
+        while vertex in left:
+            left.discard(vertex)
+            loop.append((vertex, starts[vertex]))
+            vertex = starts[vertex]
+        loops.append(np.array(loop, dtype=np.int64))
+        if vertex != first:
+            raise ValueError("the rest of the body's rim is not a loop: the arm is not cut off cleanly")
+    return loops
+
+
+# Picking poses to ship (the real validation poses), the bound less this much, so that they hold
+# on every Blender version the tests run, whose skinning may differ in the last digits.
+MARGIN = dict(depth=0.0005, stretch=0.01, stretch_p999=0.005)
+
+
+def bound_breaks(figures, margin=None):
+    """What of the bound ``figures`` (``BodyBound.figures``) break, as sentences ([] when none);
+    with ``margin`` (like ``MARGIN``), the bound less that much."""
+    margin = margin or {}
+    depth = MAX_ARM_DEPTH - margin.get("depth", 0.0)
+    stretch = MAX_SHOULDER_STRETCH - margin.get("stretch", 0.0)
+    p999 = P999_SHOULDER_STRETCH - margin.get("stretch_p999", 0.0)
+    out = []
+    for side, f in figures.items():
+        arm = f"the {side.lower()} arm"
+        if f["depth"] > depth:
+            out.append(f"{arm} is {f['depth'] * 1000:.1f} mm inside the body ({f['inside']} of its vertices inside; "
+                       f"at most {depth * 1000:g} mm)")
+        if f["stretch"] > stretch:
+            out.append(f"the skin by {arm}'s shoulder stretches {f['stretch']:.3f}x (at most {stretch:g}x)")
+        if f["stretch_p999"] > p999:
+            out.append(f"the skin by {arm}'s shoulder stretches {f['stretch_p999']:.3f}x at its 99.9th percentile "
+                       f"(at most {p999:g}x)")
+    return out
+
+
+def poses_the_body_breaks(body, armature, poses, bound=None):
+    """Of ``poses`` ([(name, {bone: w x y z})]), those the body does not hold: [(name, what
+    breaks, as one sentence)]. ``bound``: the body's ``BodyBound``, when made already."""
+    bound = bound or BodyBound(body, armature)
+    out = []
+    for name, pose in poses:
+        broken = bound_breaks(bound.measure(pose))
+        if broken:
+            out.append((name, "; ".join(broken)))
+    return out
 
 
 def read_obj_verts(path):
@@ -126,3 +310,45 @@ def render_all(bpy, asset_dir, out_dir, log, res=480):
 
 PREVIEW = ["Rest", "ShoulderLeft_39", "ShoulderLeft_65", "ShoulderRight_52", "ElbowLeft_80",
            "ElbowRight_40", "V3_A45", "V4_A45_E30", "V6_L30E50_R50", "V9_A62_E45"]
+
+
+def render_body_sheet(bpy, asset_dir, out_path, work_dir, log, res=360):
+    """A contact sheet of the body alone (the kimono hidden) at the reach database's arm-down
+    examples (the shoulder within 45 degrees of hanging down), both arms posed alike (the right
+    one mirrored, as the database is), front and left side (Workbench), into ``out_path``."""
+    from kimono_lab import contact_sheet
+
+    from . import poses as poselib
+
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(asset_dir, "base.blend"))
+    arm = bpy.data.objects["Armature"]
+    bpy.data.objects["Kimono"].hide_render = True
+    cam = R.setup_render(bpy, res)
+    cam.data.ortho_scale = 1.15  # the torso and the arms, not the legs
+    left, right = poselib.reach_shoulder(arm, "Left"), poselib.reach_shoulder(arm, "Right")
+    low = [(q, mirrored) for q, mirrored in zip(left, right)
+           if -poselib.arm_direction(arm, q).z >= np.cos(np.radians(45.0)) - 1e-6]
+    os.makedirs(work_dir, exist_ok=True)
+    tiles = {"front": [], "side": []}
+    for index, (q, mirrored) in enumerate(low):
+        d = poselib.arm_direction(arm, q)
+        down = np.degrees(np.arccos(np.clip(-d.z, -1.0, 1.0)))
+        azimuth = np.degrees(np.arctan2(-d.y, d.x))
+        label = f"{int(round(down))} deg from down, az {int(round(azimuth)):+d}"  # az: from out (0) to forward (90)
+        for pb in arm.pose.bones:
+            pb.rotation_mode = "QUATERNION"
+            pb.rotation_quaternion = {"LeftArm": q, "RightArm": mirrored}.get(pb.name, (1, 0, 0, 0))
+        bpy.context.view_layer.update()
+        for view in ("front", "side"):
+            cam.location = (R.VIEWS[view][0][0], R.VIEWS[view][0][1], 1.15)
+            cam.rotation_euler = R.VIEWS[view][1]
+            path = os.path.join(work_dir, f"{index:02d}_{label} ({view}).png")
+            bpy.context.scene.render.filepath = path
+            bpy.ops.render.render(write_still=True)
+            tiles[view].append(path)
+    half = (len(low) + 1) // 2
+    rows = [(f"{view} {part + 1}", tiles[view][part * half:(part + 1) * half]) for part in range(2) for view in ("front", "side")]
+    contact_sheet.contact_sheet([row for row in rows if row[1]], out_path, columns=half,
+                                title="The sample body at the reach database's arm-down examples (Corrective Smooth on)")
+    log(f"body sheet: {len(low)} poses into {out_path}")
+    return out_path

@@ -138,11 +138,13 @@ REAL_BONES = ("LeftArm", "RightArm", "LeftForeArm", "RightForeArm")
 REAL_COUNT = 14
 
 
-def spread_frames(rotations, count):
+def spread_frames(rotations, count, holds=None):
     """Up to ``count`` frame indices of ``rotations`` (bone -> (N, 4) ``wxyz``) as unlike each other
     and the rest pose as the clip allows (fewer when it has fewer distinct poses): one at a time,
     the frame whose nearest pose among those picked (and rest) is farthest, a pose's distance
-    being its largest bone turn. Deterministic (ties: the earliest frame)."""
+    being its largest bone turn. With ``holds`` (frame index -> whether the body holds that
+    pose), a frame it refuses is never picked; it is asked only of the frames about to be.
+    Deterministic (ties: the earliest frame)."""
     import numpy as np
 
     from kimono_addon.core import quaternion as qn
@@ -154,25 +156,32 @@ def spread_frames(rotations, count):
         return np.degrees(2.0 * np.arccos(np.clip(dots, -1.0, 1.0))).max(axis=1)
 
     nearest = turns_to(np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (stack.shape[1], 1)))
+    refused = np.zeros(len(stack), dtype=bool)
     picked = []
-    for _ in range(min(int(count), len(stack))):
-        frame = int(np.argmax(nearest))
-        if nearest[frame] <= 1e-6:  # every frame left is a pose picked already (or rest)
+    while len(picked) < min(int(count), len(stack)):
+        frame = int(np.argmax(np.where(refused, -1.0, nearest)))
+        if refused[frame] or nearest[frame] <= 1e-6:  # every frame left is refused, picked already or rest
             break
+        if holds is not None and not holds(frame):
+            refused[frame] = True
+            continue
         picked.append(frame)
         nearest = np.minimum(nearest, turns_to(stack[frame]))
     return sorted(picked)
 
 
-def real_validation(rotations, frame_numbers, count=REAL_COUNT):
+def real_validation(rotations, frame_numbers, count=REAL_COUNT, holds=None):
     """The real-capture validation poses: ``spread_frames`` of ``rotations`` (bone -> per-frame
-    ``wxyz``), named by their clip frame (``frame_numbers``)."""
+    ``wxyz``), named by their clip frame (``frame_numbers``), of those the body holds (``holds``:
+    a pose {bone: wxyz} -> whether it does)."""
+    def pose_of(index):
+        return {b: _ql(rotations[b][index]) for b in REAL_BONES}
+
     out = []
-    for index in spread_frames(rotations, count):
+    for index in spread_frames(rotations, count, None if holds is None else (lambda index: holds(pose_of(index)))):
         frame = int(frame_numbers[index])
         name = f"R{frame:04d}"
-        pose = {b: _ql(rotations[b][index]) for b in REAL_BONES}
-        out.append(dict(name=name, pose=pose, shape=f"validation/{name}.obj.gz",
+        out.append(dict(name=name, pose=pose_of(index), shape=f"validation/{name}.obj.gz",
                         source=f"{REAL_CLIP} frame {frame} (retargeted at 24 fps)"))
     return out
 
@@ -181,26 +190,70 @@ def real_validation(rotations, frame_numbers, count=REAL_COUNT):
 #
 # Shoulder: where the upper arm points, on rings around the arm hanging down (the pose real
 # capture spends most of its time in, whatever the clip), every REACH_STEP degrees, as far as
-# the arm reaches (``arm_reaches``); twist none (the joints compare by swing and twist apart).
+# the body holds the arm (``arm_reaches``), and below them the lowest the body holds it
+# (LOW_EXAMPLES): straight down the skinned arm is 37 mm inside the torso, so the poses between
+# are covered by the nearest example. Twist none (the joints compare by swing and twist apart).
 # Elbow: the forearm's flexion every ELBOW_STEP degrees up to ELBOW_MAX, its plane anywhere in
 # a band about the rig's own hinge (forward, azimuth 90 in the forearm's local X -> Z) to up
 # (180): skeletons differ in how their rest pose turns the upper arm (palms down or forward),
-# which turns the elbow's plane by as much once retargeted.
+# which turns the elbow's plane by as much once retargeted; not folded into the chest
+# (``elbow_reaches``).
 REACH_STEP = 22.5
+# (degrees from hanging down, degrees about it from straight out (0) towards the front (90)):
+# the lowest the body holds the arm, on a 5-degree grid, one direction at a time (the bound of
+# kimono_lab.assets.check; 5 degrees lower it does not, tests/assets checks): a little forward
+# of straight out from 5 degrees, out and back or forward from 10, straight back from 20. They
+# are nearer hanging down than ``arm_reaches``, which is kept simple and errs on the safe side,
+# lets the rings come. What they add to the coverage of real motion is measured by
+# scripts/body_check.py (bench/body.json, assets/kimono/README.md).
+LOW_EXAMPLES = ((5.0, 15.0), (10.0, -45.0), (10.0, 75.0), (20.0, -90.0))
+LOW_RING = min(down for down, _ in LOW_EXAMPLES)  # the nearest an example comes to hanging down
 ELBOW_STEP, ELBOW_MAX = 25.0, 150.0
 ELBOW_BAND = (80.0, 160.0)  # degrees of azimuth about the forearm, from its local +X (down) to +Z (forward)
 REACH_THRESHOLDS = {"Shoulder": 0.07, "Elbow": 0.088}  # ~1.8x the D between neighbours (swing only)
 REACH_TWIST_WEIGHT = 0.1
+# Measured on the sample body (its Corrective Smooth on), every REACH_STEP and LOW_RING
+# direction, by the bound of kimono_lab.assets.check (tests/assets holds it at every example):
+# within 20 degrees of hanging down the arm clears the torso when it points about 5 degrees or
+# more out to the side (CLEAR_OUT) or well forward; behind the back and below the shoulder only
+# out to the side; elsewhere when it does not point across the body, except forward, just past
+# the middle. Fitted to the directions measured, on the safe side.
+CLEAR_OUT = 0.09  # the direction's outward part: about 5 degrees out from the body's side
+LOW = 0.94  # the direction's downward part within 20 degrees of hanging down
+FORWARD_LOW = 0.15  # low, the forward part that clears the torso (about 9 degrees forward)
+BEHIND = -0.5  # the forward part of a direction behind the back
+FORWARD, ACROSS = 0.5, -0.12  # further up: the forward part past which a little across (7 degrees) is clear
+EPSILON = 1e-6
 
 
 def arm_reaches(direction):
-    """Whether a left upper arm can point along world ``direction`` (x out to the left, -y
-    forward, z up) without going through the body: not far across the chest, not into the
-    torso unless in front of it, not far behind the back."""
+    """Whether the sample body holds a left upper arm pointing along world ``direction`` (x out
+    to the left, -y forward, z up): the arm clear of the torso and the head, the shoulder's skin
+    not overstretched (see CLEAR_OUT)."""
     lateral, forward, down = float(direction[0]), -float(direction[1]), -float(direction[2])
-    if lateral < -0.6 or forward < -0.75:
+    if lateral >= CLEAR_OUT:
+        return True
+    if down > LOW:
+        return lateral >= -EPSILON and forward >= FORWARD_LOW
+    if forward < BEHIND and down > EPSILON:
         return False
-    return not (lateral < 0.0 and forward < 0.2 and down > -0.3)
+    return lateral >= -EPSILON or (forward > FORWARD and lateral >= ACROSS)
+
+
+def elbow_reaches(flexion, azimuth):
+    """Whether the sample body holds the forearm bent by ``flexion`` degrees in the plane at
+    ``azimuth`` (the shoulder at rest): folded past 125 degrees in a plane below 100 the hand
+    goes into the front of the shoulder (scripts/body_check.py measures it at 150 degrees)."""
+    return not (flexion > 125.0 and azimuth < 100.0)
+
+
+def arm_direction(arm, rotation, side="Left"):
+    """Where ``side``'s upper arm points (world) at its local ``rotation`` (w x y z), its parents at rest."""
+    from mathutils import Quaternion, Vector
+
+    bone = arm.data.bones[side + "Arm"]
+    frame = bone.matrix_local.to_quaternion()
+    return (frame @ Quaternion(rotation) @ frame.inverted()) @ (bone.matrix_local.to_3x3() @ Vector((0, 1, 0))).normalized()
 
 
 def _shortest(a, b):
@@ -210,8 +263,20 @@ def _shortest(a, b):
     return a.rotation_difference(b)
 
 
+def low_directions():
+    """The directions of LOW_EXAMPLES (world, a left arm: x out, -y forward, z up)."""
+    from mathutils import Vector
+
+    out = []
+    for down, azimuth in LOW_EXAMPLES:
+        swing, turn = math.radians(down), math.radians(azimuth)
+        out.append(Vector((math.sin(swing) * math.cos(turn), -math.sin(swing) * math.sin(turn), -math.cos(swing))))
+    return out
+
+
 def reach_shoulder(arm, side="Left"):
-    """The shoulder's example rotations (local ``wxyz``), rest-relative, of ``side``'s upper arm."""
+    """The shoulder's example rotations (local ``wxyz``), rest-relative, of ``side``'s upper arm:
+    LOW_EXAMPLES, then the grid's rings outward from hanging down."""
     import numpy as np
     from mathutils import Quaternion, Vector
 
@@ -221,11 +286,11 @@ def reach_shoulder(arm, side="Left"):
     rest = (bone.matrix_local.to_3x3() @ Vector((0, 1, 0))).normalized()
     down = Vector((0, 0, -1))
     centre = _shortest((0, 1, 0), down)  # the grid's +Y (its centre) onto the arm hanging down
+    rings = [centre @ (Quaternion(q) @ Vector((0, 1, 0))) for q in example_poses.swing_grid(REACH_STEP, 180.0)]
     out = []
-    for q in example_poses.swing_grid(REACH_STEP, 180.0):
-        direction = centre @ (Quaternion(q) @ Vector((0, 1, 0)))
-        if not arm_reaches(direction if side == "Left" else Vector((-direction.x, direction.y, direction.z))):
-            continue
+    for direction in low_directions() + [d for d in rings if arm_reaches(d)]:
+        if side != "Left":
+            direction = Vector((-direction.x, direction.y, direction.z))
         out.append(_ql(_local(arm, side + "Arm", _shortest(rest, direction))))
     return [tuple(np.round(q, 6)) for q in out]
 
@@ -240,7 +305,10 @@ def reach_elbow():
     while flexion <= ELBOW_MAX + 1e-9:
         arc = (high - low) * math.sin(math.radians(flexion))
         count = max(1, int(math.ceil(arc / ELBOW_STEP))) + 1
-        out += [_ql(example_poses.from_swing_twist(flexion, low + (high - low) * k / (count - 1))) for k in range(count)]
+        for k in range(count):
+            azimuth = low + (high - low) * k / (count - 1)
+            if elbow_reaches(flexion, azimuth):
+                out.append(_ql(example_poses.from_swing_twist(flexion, azimuth)))
         flexion += ELBOW_STEP
     return out
 

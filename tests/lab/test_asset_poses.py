@@ -24,10 +24,13 @@ def test_spread_frames_pick_each_pose_once():
     assert poses.spread_frames(clip, 10) == [1]
 
 
-@pytest.mark.parametrize("direction, reaches", [((0, 0, -1), True), ((1, 0, 0), True), ((0, -1, 0), True),
-                                                ((0, 0, 1), True), ((-0.5, -0.8, 0), True),
-                                                ((-0.9, 0, -0.4), False), ((-0.3, 0.2, -0.9), False),
-                                                ((0, 0.9, -0.4), False)])
+# As the sample body holds the arm (measured: kimono_lab.assets.check; tests/assets checks the plan):
+# straight down it is in the torso, a little out to the side it is clear.
+@pytest.mark.parametrize("direction, reaches", [((0, 0, -1), False), ((0.17, 0, -0.98), True), ((1, 0, 0), True),
+                                                ((0, -1, 0), True), ((0, 0, 1), True), ((-0.1, -0.7, -0.7), True),
+                                                ((-0.5, -0.8, 0), False), ((-0.9, 0, -0.4), False),
+                                                ((-0.3, 0.2, -0.9), False), ((0, 0.9, -0.4), False),
+                                                ((0.3, 0.9, -0.4), True)])
 def test_where_a_left_arm_reaches(direction, reaches):
     assert poses.arm_reaches(np.array(direction) / np.linalg.norm(direction)) == reaches
 
@@ -40,6 +43,7 @@ def test_elbow_plan_covers_its_band():
     rng = np.random.default_rng(0)
     low, high = poses.ELBOW_BAND
     probes = [example_poses.from_swing_twist(s, a) for s, a in zip(rng.uniform(20, poses.ELBOW_MAX, 500),
-                                                                   rng.uniform(low, high, 500))]
+                                                                   rng.uniform(low, high, 500))
+              if poses.elbow_reaches(s, a)]  # not folded into the chest, where the plan has none
     degrees, _ = coverage.nearest(probes, plan)
     assert degrees.max() <= 17.0 and np.mean(degrees <= 15.0) >= 0.99
