@@ -22,29 +22,7 @@ class BoneMapError(ValueError):
 
 def parse(text, source="bone map"):
     """``(mapping, source_preset, target_preset)`` from a bone map's JSON text."""
-    depth = limits.json_depth(text)
-    if depth > limits.MAX_JSON_DEPTH:  # before the parser, which would end in a RecursionError
-        raise BoneMapError(f"{source}: nested {depth} deep, more than a bone map's 2 (at most {limits.MAX_JSON_DEPTH})")
-
-    def no_duplicate_keys(pairs):
-        # json.loads would keep the last of two "RightArm" silently: the first pair would be lost
-        seen = set()
-        for key, _ in pairs:
-            if key in seen:
-                raise BoneMapError(f"{source}: {_short(key)} appears twice in the same JSON object")
-            seen.add(key)
-        return dict(pairs)
-
-    try:
-        data = json.loads(text, object_pairs_hook=no_duplicate_keys)
-    except BoneMapError:
-        raise
-    except json.JSONDecodeError as error:
-        raise BoneMapError(f"{source}: not JSON ({error.msg}, line {error.lineno})") from None
-    except ValueError as error:  # an integer of more digits than Python converts
-        raise BoneMapError(f"{source}: not a bone map ({str(error).split(';')[0]})") from None
-    except RecursionError:  # past the parser's own limit, should the scan above ever count less
-        raise BoneMapError(f"{source}: nested too deeply to be a bone map") from None
+    data = limits.load_json(text, BoneMapError, source, "bone map")
     if not isinstance(data, dict):
         raise BoneMapError(f"{source}: a bone map is a JSON object with 'bones'")
     version = data.get("format", FORMAT_VERSION)

@@ -1,6 +1,7 @@
 """The limits input is checked against before anything large is read or allocated, so that a
 careless or hostile file is one clear error instead of a crash or a machine out of memory.
 Documented in the manual (docs/manifest.md, "Limits")."""
+import json
 import os
 import re
 import stat
@@ -65,3 +66,34 @@ def json_depth(text):
         return 0
     steps = np.where((brackets == ord("[")) | (brackets == ord("{")), 1, -1)
     return int(np.cumsum(steps).max())
+
+
+def load_json(text, error, where, what):
+    """The JSON ``text`` of a ``what`` (a manifest, a bone map) at ``where``, read strictly:
+    nesting bounded before the parser sees it (which would end in a ``RecursionError``), a key
+    twice in one object refused (``json`` would keep the last silently), and every failure one
+    line as ``error`` (an exception class)."""
+    depth = json_depth(text)
+    if depth > MAX_JSON_DEPTH:
+        raise error(f"{where}: nested {depth} deep, more than any {what} (at most {MAX_JSON_DEPTH})")
+
+    def no_duplicate_keys(pairs):
+        seen = set()
+        for key, _ in pairs:
+            if key in seen:
+                shown = repr(key) if len(repr(key)) <= 60 else repr(key)[:60] + "..."
+                raise error(f"{where}: {shown} appears twice in the same JSON object")
+            seen.add(key)
+        return dict(pairs)
+
+    try:
+        return json.loads(text, object_pairs_hook=no_duplicate_keys)
+    except error:
+        raise
+    except json.JSONDecodeError as problem:
+        raise error(f"{where}: not valid JSON: {problem.msg} at line {problem.lineno}, column {problem.colno}") from None
+    except ValueError as problem:  # an integer of more digits than Python converts
+        raise error(f"{where}: not a {what} ({str(problem).split(';')[0]})") from None
+    except RecursionError:  # past the parser's own limit, should the scan ever count less
+        raise error(f"{where}: nested too deeply to be a {what}") from None
+

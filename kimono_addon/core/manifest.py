@@ -142,29 +142,7 @@ def load(path):
 def loads(text, path):
     """Check a manifest's JSON text (``load`` without the file); paths in it are resolved relative
     to ``path``."""
-    depth = limits.json_depth(text)
-    if depth > limits.MAX_JSON_DEPTH:  # before the parser, which would end in a RecursionError
-        raise ManifestError(f"{path}: nested {depth} deep, more than a manifest's 6 (at most {limits.MAX_JSON_DEPTH})")
-
-    def no_duplicate_keys(pairs):
-        # json.loads would silently keep the last of two "ShoulderRight" joints (or bones in a pose)
-        seen = set()
-        for key, _ in pairs:
-            if key in seen:
-                raise ManifestError(f"{path}: {_short(key)} appears twice in the same JSON object")
-            seen.add(key)
-        return dict(pairs)
-
-    try:
-        data = json.loads(text, object_pairs_hook=no_duplicate_keys)
-    except ManifestError:
-        raise
-    except json.JSONDecodeError as error:
-        raise ManifestError(f"{path}: not valid JSON: {error.msg} at line {error.lineno}, column {error.colno}") from None
-    except ValueError as error:  # an integer of more digits than Python converts
-        raise ManifestError(f"{path}: not a manifest ({str(error).split(';')[0]})") from None
-    except RecursionError:  # past the parser's own limit, should the scan above ever count less
-        raise ManifestError(f"{path}: nested too deeply to be a manifest") from None
+    data = limits.load_json(text, ManifestError, path, "manifest")
     try:  # every name and path in it is text Blender and the file system can hold
         json.dumps(data, ensure_ascii=False).encode("utf-8")
     except UnicodeEncodeError as error:

@@ -72,7 +72,7 @@ BAD_MAPS = [
     ({"bones": {"LeftArm": "LeftArm", "LeftForeArm": "LeftForeArm"}}, "nothing drives 'RightArm', 'RightForeArm'"),
     ({"bones": {"LeftArm": "NoSuchTarget"}}, "target bone 'NoSuchTarget' is not in"),
     ({"bones": {}}, "'bones' must be a non-empty object"),
-    ("[1, 2", "not JSON"),
+    ("[1, 2", "not valid JSON"),
 ]
 
 

@@ -27,7 +27,7 @@ def test_read_a_file(tmp_path):
 
 
 @pytest.mark.parametrize("text, words", [
-    ("{", "not JSON"),
+    ("{", "not valid JSON"),
     ("[]", "JSON object"),
     ('{"format": 2, "bones": {"a": "b"}}', "format 2"),
     ('{"bones": []}', "non-empty object"),
