@@ -18,7 +18,7 @@ GUARD = "KimonoBodyGuard"  # the Shrinkwrap modifier's name and its vertex group
 # The ways, as the tab's and the operator's choices (identifier, name, description).
 WAY_ITEMS = [("FAST", "Fast", "The body searched part by part: a few times cheaper than the exact guard; on "
                              "extreme poses a few vertices stay inside (needs a body skinned by an Armature "
-                             "modifier)"),
+                             "modifier whose other modifiers keep its vertices)"),
              ("EXACT", "Exact", "A Shrinkwrap and a ray test against the whole posed body: none measured deeper "
                                 "than 2 mm inside, many times the cost of the keys"),
              ("OFF", "Off", "No body guard")]
