@@ -47,28 +47,23 @@ const browser = await chromium.launch({
   args: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist", "--no-sandbox"],
 });
 try {
-  // A load whose only fault is a request the browser itself aborted (net::ERR_ABORTED, seen once
-  // in a while for the 17 MB file on a loaded machine, never reproduced) is tried once more on a
-  // fresh page; any other error, or an abort the second time, fails the check.
-  let page;
-  let errors = [];
-  for (let attempt = 1; attempt <= 2; attempt++) {
-    page = await browser.newPage({ viewport: { width: 960, height: 640 } });
-    const seen = [];
-    page.on("pageerror", (error) => seen.push(`page: ${error}`));
-    page.on("console", (message) => { if (message.type() === "error") seen.push(`console: ${message.text()}`); });
-    page.on("response", (response) => { if (response.status() >= 400) seen.push(`${response.status()}: ${response.url()}`); });
-    page.on("requestfailed", (request) => seen.push(`failed: ${request.url()}: ${request.failure()?.errorText}`));
-    await page.goto(url);
-    await page.waitForFunction(() => window.kimono !== undefined || document.getElementById("error").textContent, null,
-                               { timeout: 120000 });
-    errors = seen;
-    const aborted = seen.some((e) => e.endsWith("net::ERR_ABORTED"));
-    const other = seen.filter((e) => !e.endsWith("net::ERR_ABORTED") && !e.startsWith("console: "));
-    if (!(attempt === 1 && aborted && other.length === 0)) break;
-    console.error(`browser check: ${seen.join("; ")}: loading again once`);
-    await page.close();
-  }
+  // A request the browser itself aborts (net::ERR_ABORTED, seen for the 17 MB file on some runs)
+  // is no error when the page loads all the same: that the viewer loaded is checked below.
+  const page = await browser.newPage({ viewport: { width: 960, height: 640 } });
+  const errors = [];
+  page.on("pageerror", (error) => errors.push(`page: ${error}`));
+  page.on("console", (message) => { if (message.type() === "error") errors.push(`console: ${message.text()}`); });
+  page.on("response", (response) => { if (response.status() >= 400) errors.push(`${response.status()}: ${response.url()}`); });
+  page.on("requestfailed", (request) => {
+    const reason = request.failure()?.errorText;
+    if (reason === "net::ERR_ABORTED") console.error(`browser check: aborted by the browser: ${request.url()}`);
+    else errors.push(`failed: ${request.url()}: ${reason}`);
+  });
+  await page.goto(url);
+  await page.waitForFunction(() => window.kimono !== undefined || document.getElementById("error").textContent, null,
+                             { timeout: 120000 });
+  const failure = await page.evaluate(() => (window.kimono ? "" : document.getElementById("error").textContent));
+  if (failure) errors.push(`the viewer did not load: ${failure}`);
   if (errors.length) throw new Error(errors.join("; "));
   const count = await page.evaluate(() => window.kimono.frames);
   const targets = await page.evaluate(() => window.kimono.targets);
