@@ -179,7 +179,7 @@ def main(argv=None):
 
     import bpy
 
-    from kimono_addon.blender.drive import runtime
+    from kimono_addon.blender import garment as garment_model
     from kimono_addon.blender.pipeline import scene
     from kimono_addon.core import fidelity
 
@@ -191,7 +191,7 @@ def main(argv=None):
         blend = args.blend or build_scene(directory)
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(blend))
         scene = Scene()
-        base_db = runtime.database_of(scene.garment)
+        base_db = garment_model.database_of(scene.garment)
         from kimono_addon.core.database import Database
 
         basis, deltas, weights = scene.rest_space(base_db)

@@ -26,13 +26,13 @@ WITHIN = 15.0
 def clip_coverage(blend, clip, scale):
     import bpy
 
-    from kimono_addon.blender.drive import runtime
+    from kimono_addon.blender import garment as garment_model
     from kimono_addon.blender.pipeline import evaluate, motion, scene
 
     scene.open_blend(blend)
     garment = bpy.data.objects["Kimono"]
     motion.retarget_bvh(clip, scale, [garment])
-    database = runtime.database_of(garment)
+    database = garment_model.database_of(garment)
     angles = {j.name: [] for j in database.joints}
     context = bpy.context
     for frame in range(context.scene.frame_start, context.scene.frame_end + 1):

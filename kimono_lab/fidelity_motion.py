@@ -419,7 +419,7 @@ def main(argv=None):
 
     import bpy
 
-    from kimono_addon.blender.drive import runtime
+    from kimono_addon.blender import garment as garment_model
     from kimono_addon.blender.pipeline import motion, scene
     from kimono_addon.core.database import Database
 
@@ -443,7 +443,7 @@ def main(argv=None):
                 motion.retarget_bvh(CLIP, None, [garment], args.cmu_frames)
                 start, end = scene.frame_range(args.cmu_frames, bpy.context.scene)[:2]
             scene_obj = played_scene(bpy.data.objects["Kimono"])
-            base_db = runtime.database_of(scene_obj.garment)
+            base_db = garment_model.database_of(scene_obj.garment)
             databases = {m: Database(base_db.joints, base_db.targets, m, "nearest") for m in ("paper", "smooth")}
             databases["nearest"] = fits.nearest_only(databases["paper"])
             databases["smooth_rest"] = fits.with_rest_examples(databases["smooth"])

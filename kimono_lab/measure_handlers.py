@@ -26,6 +26,7 @@ import bpy
 import numpy as np
 
 import kimono_addon
+from kimono_addon.blender import garment as garment_model
 from kimono_addon.blender.drive import baking, python_backend, runtime
 
 from . import example_garment
@@ -40,7 +41,7 @@ def evaluated_positions(garment, depsgraph, buffer):
 def late_pre_handler(scene, depsgraph=None):
     """The naive pre handler: reads the pose Blender evaluated for the *previous* frame."""
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    for garment in [o for o in scene.objects if runtime.is_driven(o)]:
+    for garment in [o for o in scene.objects if garment_model.is_driven(o)]:
         runtime.drive_from_pose(garment, depsgraph)
 
 

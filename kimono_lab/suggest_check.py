@@ -90,12 +90,12 @@ def even_rotations(rig, joint, count, largest):
 
 def sleeve_error(view, garment, region, pose, truth):
     """Mean distance (mm) over ``region`` between the garment driven at ``pose`` and ``truth``."""
-    from kimono_addon.blender.drive import runtime
+    from kimono_addon.blender import garment as garment_model
     from kimono_addon.core import fidelity
 
     from .accuracy import joint_rotations
 
-    database = runtime.database_of(garment)
+    database = garment_model.database_of(garment)
     view.pose(pose)
     ratios = database.evaluate(joint_rotations(database, pose)).ratios
     driven = view.evaluated({t.name: float(r) for t, r in zip(database.targets, ratios)})

@@ -18,6 +18,7 @@ import sys
 import bpy
 
 from . import console, interrupts, scene_data
+from . import garment as garment_model
 from .guard import body_guard
 from .pipeline import PipelineError, errors
 from .pipeline import bake as bake_step
@@ -216,7 +217,7 @@ def cmd_export_database(args):
     if len(garment) != 1:
         raise PipelineError("choose the garment with --garment (the scene has several with examples)")
     path = examples_step.export_database(garment[0], args.out, args.space, args.overwrite)
-    print(f"wrote {path}: {len(garment[0].kimono.targets)} examples of {garment[0].name!r} ({args.space})")
+    print(f"wrote {path}: {len(garment_model.targets_of(garment[0]))} examples of {garment[0].name!r} ({args.space})")
 
 
 def _resolution(text):

@@ -1,6 +1,8 @@
-"""The garment model: the one place that finds garments, writes a garment's add-on data
-(``Object.kimono``: its joints, targets and settings) and its target shape keys, reads them into
-a ``Database``, and says that they changed.
+"""The garment model: the one place that finds garments, reads and writes a garment's add-on
+data (``Object.kimono``: its joints, targets and settings) and its target shape keys, reads them
+into a ``Database``, and says that they changed. No other module touches ``Object.kimono`` but
+``properties``, which defines it (``tests/lab/test_garment_model.py``); the tab draws it from
+``settings``.
 
 Importing, mirroring, capturing, simulating and editing examples all write a target through
 ``write_targets``, so a target's shape key is made the same way whichever made it. Every write
@@ -15,10 +17,13 @@ from typing import NamedTuple
 import bpy
 import numpy as np
 
-from ..core import skinning
+from ..core import coverage, skinning
 from ..core.database import Database, Joint, Target
 from . import scene_data
 from .pipeline.errors import PipelineError
+
+# The garment's own settings, besides its joints and targets (the guard's ways live on its modifiers).
+SETTINGS = ("enabled", "armature", "mode", "fallback", "backend", "guard_viewport", "guard_render")
 
 # A joint's settings that tune how it blends (besides its name, bone and region): what the
 # importer takes from a manifest, Mirror copies to the other side and Export writes.
@@ -71,6 +76,11 @@ def key(obj):
 # ---------------------------------------------------------------------------------------------
 # Which garment?
 
+def is_registered():
+    """Whether every object has the add-on's data (``Object.kimono``, registered with the add-on)."""
+    return hasattr(bpy.types.Object, "kimono")
+
+
 def is_garment(obj):
     """A mesh object: a garment, maybe without joints or targets yet."""
     return obj is not None and obj.type == "MESH"
@@ -86,8 +96,10 @@ def has_targets(obj):
 
 def is_driven(obj):
     """Driven by the handler backend: enabled, on that backend, with targets."""
+    if obj.type != "MESH":
+        return False
     settings = obj.kimono
-    return obj.type == "MESH" and settings.enabled and settings.backend == "handler" and len(settings.targets) > 0
+    return settings.enabled and settings.backend == "handler" and len(settings.targets) > 0
 
 
 def wants_drivers(obj):
@@ -122,6 +134,48 @@ def in_scene(scene, with_targets=True):
 
 # ---------------------------------------------------------------------------------------------
 # Reading
+
+def settings(garment):
+    """The garment's settings (``Object.kimono``) for the tab to draw with ``layout.prop``: each
+    one's ``update=`` sends ``changed``. Code reads them with the functions below and writes
+    them with ``configure``, ``set_joint``, ``tune_joint`` and the target functions."""
+    return garment.kimono
+
+
+def setting(garment, name):
+    """One of the garment's ``SETTINGS`` as it is now (``configure`` sets them)."""
+    if name not in SETTINGS:
+        raise GarmentError(f"{name!r} is not a garment setting ({', '.join(SETTINGS)})")
+    return getattr(garment.kimono, name)
+
+
+def armature_of(obj):
+    """The armature that drives the garment ``obj``, or None (not set yet)."""
+    return obj.kimono.armature
+
+
+def joints_of(garment):
+    """The garment's joints in order, each with its ``name``, ``bone``, ``region`` and
+    ``JOINT_TUNING``; ``.get(name)`` finds one. To read: ``set_joint`` and ``tune_joint`` write."""
+    return garment.kimono.joints
+
+
+def targets_of(garment):
+    """The garment's targets in order, each with its ``name`` (its shape key's), ``joint``,
+    ``rotation`` (w, x, y, z), ``space`` and ``source``; ``.get(name)`` finds one. To read: the
+    target functions below write."""
+    return garment.kimono.targets
+
+
+def target_names(garment):
+    """The names of the garment's targets (and of their shape keys), in order."""
+    return [t.name for t in garment.kimono.targets]
+
+
+def examples_of(garment, joint_name):
+    """The joint's examples as ``core.coverage`` measures a pose against them, in the garment's mode."""
+    return coverage.examples_of(garment.kimono.targets, joint_name, garment.kimono.mode)
+
 
 def database_of(garment):
     """Build the garment's ``Database`` from its saved settings (raises ValueError when they are inconsistent)."""
@@ -162,17 +216,14 @@ def taken_names(garment):
 # ---------------------------------------------------------------------------------------------
 # Writing
 
-# The garment's own settings, besides its joints and targets (the guard's ways live on its modifiers).
-SETTINGS = ("enabled", "armature", "mode", "fallback", "backend", "guard_viewport", "guard_render")
-
-
 def configure(garment, **settings):
     """Set any of the garment's ``SETTINGS``, in the order given."""
-    for setting, value in settings.items():
-        if setting not in SETTINGS:
-            raise GarmentError(f"{setting!r} is not a garment setting ({', '.join(SETTINGS)})")
-        setattr(garment.kimono, setting, value)
+    for name, value in settings.items():
+        if name not in SETTINGS:
+            raise GarmentError(f"{name!r} is not a garment setting ({', '.join(SETTINGS)})")
+        setattr(garment.kimono, name, value)
     changed(garment)
+
 
 def set_joint(garment, name, bone, region, **tuning):
     """Make the joint ``name``, or set an existing one: its bone, region and any of

@@ -3,6 +3,7 @@ import bpy
 from bpy.props import CollectionProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
 from ..core import coverage
+from . import garment as garment_model
 from .drive import pose_reading, runtime
 from .guard import body_guard
 
@@ -30,11 +31,11 @@ class KIMONO_PT_garment(bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        garment = context.object
-        if garment is None or garment.type != "MESH":
+        garment = garment_model.active(context)
+        if garment is None:
             layout.label(text="Select the garment mesh", icon="INFO")
             return
-        settings = garment.kimono
+        settings = garment_model.settings(garment)
         layout.prop(settings, "enabled")
         layout.prop(settings, "armature")
         row = layout.row(align=True)
@@ -140,8 +141,8 @@ FAR_FROM_EXAMPLES = 15.0  # degrees: a pose this far from every example shows on
 
 def _degrees_from_examples(garment, joint):
     """How far the joint's bone points from its nearest example now, in degrees (None: unknown)."""
-    armature = garment.kimono.armature
-    examples = coverage.examples_of(garment.kimono.targets, joint.name, garment.kimono.mode)
+    armature = garment_model.armature_of(garment)
+    examples = garment_model.examples_of(garment, joint.name)
     if armature is None or not examples or armature.pose is None or armature.pose.bones.get(joint.bone) is None:
         return None
     rotation = pose_reading.local_rotation(armature.evaluated_get(bpy.context.evaluated_depsgraph_get()), joint.bone)

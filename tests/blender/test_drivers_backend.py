@@ -9,6 +9,7 @@ import bpy
 import pytest
 from helpers import animate, key_writes
 
+from kimono_addon.blender import garment as garment_model
 from kimono_addon.blender.drive import key_relay, native_backend, runtime
 from kimono_addon.core import quaternion as qn
 from kimono_lab.example_garment import world_rotation_to_local
@@ -152,7 +153,7 @@ def test_removing_the_backend_removes_everything_it_made(animated):
     # The handler drives again, with its own drivers back.
     bpy.context.scene.frame_set(7)
     bpy.context.scene.frame_set(20)
-    assert runtime.is_driven(garment)
+    assert garment_model.is_driven(garment)
     assert _key_drivers(garment) == handler_drivers and set(garment.keys()) - {"kimono"} == before_props
 
 

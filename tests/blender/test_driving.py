@@ -24,7 +24,7 @@ def _arm_down_keys(rig, frames=(1, 24), side="Right"):
 
 def _expected(example, frame_rotations):
     """Key values the method gives for these joint rotations, computed without Blender's python_backend."""
-    database = runtime.database_of(example.garment)
+    database = garment_model.database_of(example.garment)
     evaluation = database.evaluate(frame_rotations)
     return {t.name: r for t, r in zip(database.targets, evaluation.ratios)}
 

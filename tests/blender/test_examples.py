@@ -444,7 +444,7 @@ def test_suggest_next_pose_lists_the_weakest_frames_and_the_tab_offers_to_simula
 def test_coverage_is_in_evaluate_and_in_the_tab(example):
     from test_panel import _labels, draw
 
-    from kimono_addon.blender.drive import runtime
+    from kimono_addon.blender import garment as garment_model
     from kimono_addon.blender.pipeline import evaluate
 
     assert example.import_targets() == {"FINISHED"}
@@ -454,7 +454,7 @@ def test_coverage_is_in_evaluate_and_in_the_tab(example):
     bone.rotation_quaternion = example_poses.from_swing_twist(90, 90, 0)  # the arm forward: no example there
     bpy.context.view_layer.update()
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    record = evaluate.frame_record(garment, runtime.database_of(garment), 1, depsgraph)
+    record = evaluate.frame_record(garment, garment_model.database_of(garment), 1, depsgraph)
     degrees = record["joints"]["ShoulderRight"]["nearest_example_deg"]
     examples = [tuple(t.rotation) for t in garment.kimono.targets if t.joint == "ShoulderRight"]
     rotation = record["joints"]["ShoulderRight"]["rotation_wxyz"]

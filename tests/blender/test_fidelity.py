@@ -6,7 +6,7 @@ import bpy
 import numpy as np
 import pytest
 
-from kimono_addon.blender.drive import runtime
+from kimono_addon.blender import garment as garment_model
 from kimono_addon.core import fidelity
 from kimono_lab import accuracy, fits
 
@@ -25,7 +25,7 @@ def scene(kimono_blend):
 
 
 def test_each_way_is_base_plus_key_columns_at_a_pose(scene):
-    database = runtime.database_of(scene.garment)
+    database = garment_model.database_of(scene.garment)
     bones = {"LeftArm": (0.9659, 0.0, 0.0, -0.2588), "LeftForeArm": (0.9659, 0.0, 0.2588, 0.0)}
     scene.pose(bones)
     base, cols = scene.columns(database)
@@ -36,7 +36,7 @@ def test_each_way_is_base_plus_key_columns_at_a_pose(scene):
 
 
 def test_at_the_t_pose_the_nearest_fallback_adds_the_13_and_20_degree_shapes(scene):
-    database = runtime.database_of(scene.garment)
+    database = garment_model.database_of(scene.garment)
     truth = accuracy.read_truth(os.path.join(KIMONO, "kimono_rest.obj.gz"))
     scene.pose({})
     base, cols = scene.columns(database)
@@ -51,7 +51,7 @@ def test_at_the_t_pose_the_nearest_fallback_adds_the_13_and_20_degree_shapes(sce
 
 
 def test_leave_one_out_predicts_an_inner_target_better_than_skinning(scene):
-    database = runtime.database_of(scene.garment)
+    database = garment_model.database_of(scene.garment)
     names = [t.name for t in database.targets]
     k = names.index("ShoulderLeft_39")
     bones = {"LeftArm": tuple(database.targets[k].rotation)}

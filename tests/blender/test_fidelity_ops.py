@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from kimono_addon.blender import compat, scene_data
-from kimono_addon.blender.drive import runtime
+from kimono_addon.blender import garment as garment_model
 from kimono_addon.blender.fit import choose
 from kimono_addon.blender.guard import body_guard
 from kimono_addon.blender.guard import rays as guard_rays
@@ -23,7 +23,7 @@ CLI = os.path.join(REPO, "scripts", "kimono_cli.py")
 
 def _chosen_by_core(garment, fit):
     """What ``fit`` (a ``fidelity.auto_*``) chooses for the garment, with its database and regions."""
-    database = runtime.database_of(garment)
+    database = garment_model.database_of(garment)
     deltas, weights = choose.key_space(garment, database)
     return database, weights, fit(database, deltas, weights)
 
@@ -37,7 +37,7 @@ def test_operator_sets_the_thresholds_core_chooses(example):
         assert joint.threshold == pytest.approx(expected[joint.name]["threshold"], rel=1e-6)
     scored = [c for c in expected.values() if c["error_mm"] is not None]
     assert scored and all(c["error_mm"] <= c["current_error_mm"] + 1e-9 for c in scored)
-    assert runtime.database_of(garment).joints[0].threshold == garment.kimono.joints[0].threshold
+    assert garment_model.database_of(garment).joints[0].threshold == garment.kimono.joints[0].threshold
 
 
 def test_operator_sets_the_powers_core_chooses_and_keeps_the_mode(example):
@@ -52,7 +52,7 @@ def test_operator_sets_the_powers_core_chooses_and_keeps_the_mode(example):
     scored = [c for c in expected.values() if c["error_mm"] is not None]
     assert scored and all(c["error_mm"] <= c["current_error_mm"] + 1e-9 for c in scored)
     garment.kimono.mode = "fitted"
-    assert [j.power for j in runtime.database_of(garment).joints] == [j.power for j in garment.kimono.joints]
+    assert [j.power for j in garment_model.database_of(garment).joints] == [j.power for j in garment.kimono.joints]
 
 
 def test_operator_splits_overlapping_regions_as_core_chooses(example):
@@ -74,10 +74,10 @@ def test_auto_regions_refuse_joints_sharing_a_group_and_change_nothing(example):
     garment = example.garment
     joints = garment.kimono.joints
     joints[1].region = joints[0].region
-    before = choose.key_space(garment, runtime.database_of(garment))[1]
+    before = choose.key_space(garment, garment_model.database_of(garment))[1]
     with pytest.raises(RuntimeError, match="share the region vertex group"):
         bpy.ops.kimono.auto_regions()
-    after = choose.key_space(garment, runtime.database_of(garment))[1]
+    after = choose.key_space(garment, garment_model.database_of(garment))[1]
     assert all(np.array_equal(before[j], after[j]) for j in before)
 
 
@@ -186,7 +186,7 @@ def test_body_guard_keeps_the_garment_outside_the_body(tmp_path):
     bpy.ops.wm.open_mainfile(filepath=accuracy.build_scene(str(tmp_path)))
     scene = accuracy.Scene()
     garment, body = scene.garment, bpy.data.objects["Body"]
-    database = runtime.database_of(garment)
+    database = garment_model.database_of(garment)
     bones = {"LeftArm": (0.9239, 0.0, 0.0, -0.3827), "RightArm": (0.9239, 0.0, 0.0, 0.3827)}  # 45 deg down
     scene.pose(bones)
     ratios = database.evaluate(accuracy.joint_rotations(database, bones)).ratios

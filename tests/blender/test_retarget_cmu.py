@@ -206,7 +206,7 @@ def test_the_clip_on_an_a_rest_skeleton_with_other_rolls_gives_the_same_ratios(k
     copy with other rolls: the kimono's ratios agree on every frame."""
     from mathutils import Matrix
 
-    from kimono_addon.blender.drive import runtime
+    from kimono_addon.blender import garment as garment_model
     from kimono_addon.blender.pipeline import motion
 
     bpy.ops.wm.open_mainfile(filepath=kimono_scene)
@@ -236,7 +236,7 @@ def test_the_clip_on_an_a_rest_skeleton_with_other_rolls_gives_the_same_ratios(k
             set_world_rotation(copy, copy.pose.bones[n], target)
         for pose_bone in copy.pose.bones:
             pose_bone.keyframe_insert("rotation_quaternion", frame=frame)
-    database = runtime.database_of(garment)
+    database = garment_model.database_of(garment)
     ratios = {}
     for skeleton in (source, copy):
         transfer.bake_retarget(scene, skeleton, rig, frames[0], frames[-1])

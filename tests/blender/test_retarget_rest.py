@@ -10,7 +10,8 @@ from helpers import set_world_rotation
 from mathutils import Matrix, Vector
 
 from kimono_addon.blender import compat
-from kimono_addon.blender.drive import pose_reading, runtime
+from kimono_addon.blender import garment as garment_model
+from kimono_addon.blender.drive import pose_reading
 from kimono_addon.blender.retarget import transfer
 from kimono_addon.core import presets
 
@@ -128,7 +129,7 @@ def driven_example(example):
 
 def _read(example):
     scene = bpy.context.scene
-    database = runtime.database_of(example.garment)
+    database = garment_model.database_of(example.garment)
     rotations, ratios = [], []
     for frame in FRAMES:
         scene.frame_set(frame)

@@ -16,7 +16,7 @@ def bake(context, garment, frame_start, frame_end, step=1, progress=None):
     """
     scene = context.scene
     key = garment.data.shape_keys
-    names = [t.name for t in garment.kimono.targets]
+    names = garment_model.target_names(garment)
     if key is None or not names:
         raise ValueError(f"{garment.name!r} has no targets to bake")
     clear(garment, keep_live=True)
@@ -47,7 +47,7 @@ def baked_fcurves(garment):
     key = garment.data.shape_keys
     if key is None:
         return []
-    names = {t.name for t in garment.kimono.targets}
+    names = set(garment_model.target_names(garment))
     curves = compat.action_fcurves(key.animation_data)
     return [c for c in curves or () if (m := _VALUE_PATH.match(c.data_path)) and m.group(1) in names]
 

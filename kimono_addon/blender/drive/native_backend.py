@@ -183,8 +183,7 @@ def compile_drivers(garment):
     """
     remove(garment)
     key_relay.remove(garment)  # the handler backend's, should they still be there
-    settings = garment.kimono
-    armature = settings.armature
+    armature = garment_model.armature_of(garment)
     if armature is None or armature.type != "ARMATURE":
         raise ValueError("no armature is set: choose the armature that drives this garment")
     database = garment_model.database_of(garment)
@@ -305,11 +304,11 @@ def remove(garment):
 
 def _signature(garment):
     """What decides how the joint bones are read: each one's rotation mode and constraints."""
-    armature = garment.kimono.armature
+    armature = garment_model.armature_of(garment)
     if armature is None or armature.pose is None:
         return None
     out = []
-    for joint in garment.kimono.joints:
+    for joint in garment_model.joints_of(garment):
         pose_bone = armature.pose.bones.get(joint.bone)
         out.append(None if pose_bone is None else (joint.bone, pose_bone.rotation_mode, pose_reading.constrained(pose_bone)))
     return (armature.name, tuple(out))
@@ -349,15 +348,14 @@ def refresh(garment):
 @garment_model.on_change
 def _mark_stale(garment):
     """Settings changed: rebuild the drivers at the next depsgraph update or frame change."""
-    settings = getattr(garment, "kimono", None)
-    if settings is not None and isinstance(garment, bpy.types.Object) and (
-            settings.backend == "drivers" or is_compiled(garment)):
+    if isinstance(garment, bpy.types.Object) and (
+            garment_model.setting(garment, "backend") == "drivers" or is_compiled(garment)):
         _stale.add(garment_model.key(garment))
 
 
 @garment_model.on_release
 def _let_go(garment):
-    if is_compiled(garment) or garment.kimono.backend == "drivers":
+    if is_compiled(garment) or garment_model.setting(garment, "backend") == "drivers":
         remove(garment)
 
 

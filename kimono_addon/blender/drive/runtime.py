@@ -13,7 +13,6 @@ import numpy as np
 from ...core.database import Database
 from .. import compat
 from .. import garment as garment_model
-from ..garment import database_of, is_driven, missing_keys, missing_keys_message  # noqa: F401  (the drive's API too)
 from . import key_relay, pose_reading
 
 log = logging.getLogger("kimono_addon")
@@ -40,7 +39,7 @@ def _forget(garment):
     _generation += 1
     _compiled.clear()
     _scene_garments.clear()
-    if garment is not None and garment.type == "MESH" and not is_driven(garment):
+    if garment is not None and garment.type == "MESH" and not garment_model.is_driven(garment):
         key_relay.remove(garment)  # its drivers would hold the keys at the last ratios
 
 
@@ -143,9 +142,9 @@ def driven_garments(scene):
     cached = _scene_garments.get(scene.session_uid)
     if cached is not None and cached[0] == _generation and cached[1] == count:
         garments = [objects.get(name) for name in cached[2]]
-        if all(garment is not None and is_driven(garment) for garment in garments):
+        if all(garment is not None and garment_model.is_driven(garment) for garment in garments):
             return garments
-    garments = [obj for obj in objects if is_driven(obj)]
+    garments = [obj for obj in objects if garment_model.is_driven(obj)]
     _scene_garments[scene.session_uid] = (_generation, count, [garment.name for garment in garments])
     return garments
 
@@ -157,7 +156,7 @@ def compiled(garment):
         return entry
     _status.pop(uid, None)
     try:
-        database = database_of(garment)
+        database = garment_model.database_of(garment)
     except ValueError as error:
         report(garment, str(error))
         return None
@@ -166,13 +165,13 @@ def compiled(garment):
     if key is None:
         report(garment, "the garment has no shape keys: import targets first")
         return None
-    missing = missing_keys(garment, database)
+    missing = garment_model.missing_keys(garment, database)
     if missing:
-        report(garment, missing_keys_message(missing))
+        report(garment, garment_model.missing_keys_message(missing))
         return None
     indices = np.array([key.key_blocks.find(n) for n in names], dtype=int)
     entry = Compiled(_generation, database, indices, len(key.key_blocks), {j.name: j.bone for j in database.joints})
-    if is_driven(garment):
+    if garment_model.is_driven(garment):
         problem = key_relay.ensure(garment, names)
         entry.carried = problem is None
         if problem:
@@ -284,7 +283,7 @@ def drive_ahead(garment, frame):
     write their ratios, so one evaluation gives the right shape. Joints that something else
     moves (constraints, IK, NLA, drivers) are left to ``drive_after_frame``."""
     entry = compiled(garment)
-    armature = garment.kimono.armature
+    armature = garment_model.armature_of(garment)
     if entry is None or armature is None or not pose_reading.predictable(armature):
         return
     fcurves = compat.action_fcurves(armature.animation_data)
@@ -303,7 +302,7 @@ def drive_after_frame(garment, depsgraph, frame):
     if entry is None:
         return None
     predicted, entry.predicted = entry.predicted, None
-    armature = garment.kimono.armature
+    armature = garment_model.armature_of(garment)
     if predicted is not None and predicted.frame == frame and armature is not None:
         bones = armature.evaluated_get(depsgraph).pose.bones
         channels = {joint: bones.get(bone) for joint, bone in entry.joint_bones.items()}
@@ -330,7 +329,7 @@ def drive_from_pose(garment, depsgraph):
     entry = compiled(garment)
     if entry is None:
         return None
-    armature = garment.kimono.armature
+    armature = garment_model.armature_of(garment)
     if armature is None:
         report(garment, "no armature is set: choose the armature that drives this garment")
         return None

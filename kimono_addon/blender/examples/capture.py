@@ -17,11 +17,12 @@ class ExampleFailure(garment_model.GarmentError):
 
 
 def joint_of(garment, joint_name):
-    joint = garment.kimono.joints.get(joint_name)
+    joints = garment_model.joints_of(garment)
+    joint = joints.get(joint_name)
     if joint is None:
-        names = ", ".join(j.name for j in garment.kimono.joints) or "none"
+        names = ", ".join(j.name for j in joints) or "none"
         raise ExampleFailure(f"garment {garment.name!r} has no joint {joint_name!r} (its joints: {names})")
-    armature = garment.kimono.armature
+    armature = garment_model.armature_of(garment)
     if armature is None or armature.type != "ARMATURE":
         raise ExampleFailure(f"garment {garment.name!r} has no armature: set the one that drives it")
     if armature.pose.bones.get(joint.bone) is None:
@@ -31,7 +32,7 @@ def joint_of(garment, joint_name):
 
 def current_rotation(garment, joint, depsgraph):
     """The joint bone's local rotation as the add-on reads it (w, x, y, z)."""
-    armature = garment.kimono.armature.evaluated_get(depsgraph)
+    armature = garment_model.armature_of(garment).evaluated_get(depsgraph)
     return tuple(pose_reading.local_rotation(armature, joint.bone))
 
 
@@ -57,7 +58,7 @@ def posed_shape(garment, joint, rotation, depsgraph, name, source="EVALUATED", s
     looks, ``"OBJECT"`` the mesh ``shape_object`` posed like it, ``"SHAPE_KEY"`` its shape key
     ``shape_key`` (sculpted in rest space, kept as it is)."""
     # The garment's skinning at the pose it shows: every bone's own rotation, the joint's as read.
-    pose = {b.name: tuple(b.matrix_basis.to_quaternion()) for b in garment.kimono.armature.pose.bones}
+    pose = {b.name: tuple(b.matrix_basis.to_quaternion()) for b in garment_model.armature_of(garment).pose.bones}
     pose[joint.bone] = rotation
     if source == "SHAPE_KEY":
         key = garment.data.shape_keys

@@ -7,7 +7,7 @@ from . import capture
 
 
 def example(garment, name):
-    target = garment.kimono.targets.get(name)
+    target = garment_model.targets_of(garment).get(name)
     if target is None:
         raise capture.ExampleFailure(f"garment {garment.name!r} has no example named {name!r}")
     return target

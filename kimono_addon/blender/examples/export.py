@@ -40,27 +40,27 @@ def export_database(garment, folder, space="posed", overwrite=False, decimals=6,
         raise capture.ExampleFailure(f"decimals must be a whole number from 1 to 9, got {decimals!r}")
     if space not in ("posed", "rest"):
         raise capture.ExampleFailure(f"space must be 'posed' or 'rest', got {space!r}")
-    settings = garment.kimono
+    joints, targets = garment_model.joints_of(garment), garment_model.targets_of(garment)
     key = garment.data.shape_keys
-    if not settings.targets or key is None:
+    if not targets or key is None:
         raise capture.ExampleFailure(f"garment {garment.name!r} has no examples to export")
-    missing = [t.name for t in settings.targets if t.name not in key.key_blocks]
+    missing = [t.name for t in targets if t.name not in key.key_blocks]
     if missing:
         raise capture.ExampleFailure(f"shape keys missing for targets: {', '.join(missing)}")
     folder = _check_folder(folder, overwrite)
     modifier = scene_data.armature_modifier(garment)
     at_pose = garment_model.skinning_matrices(garment, modifier) if (space == "posed" and modifier is not None) else None
     sizes, corners = scene_data.face_topology(garment.data) if faces else (None, None)
-    joint_bones = {j.name: j.bone for j in settings.joints}
+    joint_bones = {j.name: j.bone for j in joints}
     manifest = {"format": manifest_io.FORMAT_VERSION, "obj_up": "Z", "obj_scale": 1.0,
-                "mode": settings.mode, "fallback": settings.fallback,
+                "mode": garment_model.setting(garment, "mode"), "fallback": garment_model.setting(garment, "fallback"),
                 "joints": {}, "targets": []}
     staging = tempfile.mkdtemp(prefix=f".{os.path.basename(folder)}.", dir=os.path.dirname(folder))
     try:
         os.makedirs(os.path.join(staging, "targets"))
         os.makedirs(os.path.join(staging, "regions"))
         regions, region_files = {}, set()
-        for joint in settings.joints:
+        for joint in joints:
             entry = manifest["joints"][joint.name] = {"bone": joint.bone, "threshold": joint.threshold, "power": joint.power,
                                                       "distance": joint.distance, "twist_weight": joint.twist_weight}
             if joint.region and joint.region in garment.vertex_groups:
@@ -73,7 +73,7 @@ def export_database(garment, folder, space="posed", overwrite=False, decimals=6,
                         np.savetxt(handle, weights, fmt="%.6g")
                 entry["region"], entry["region_weights"] = joint.region, relative
         taken = set()
-        for target in settings.targets:
+        for target in targets:
             positions = scene_data.key_positions(key.key_blocks[target.name])
             target_space = "rest"
             if at_pose is not None:

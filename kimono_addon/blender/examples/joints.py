@@ -11,11 +11,10 @@ def add_joint(garment, name, bone, threshold=DEFAULT_THRESHOLD, armature=None):
     """Add the joint ``name`` driven by ``bone`` to ``garment`` (an existing vertex group called
     ``name`` is its region; else one is generated from the skin weights). Its settings."""
     capture.check_name(name)
-    settings = garment.kimono
-    if name in settings.joints:
+    if name in garment_model.joints_of(garment):
         raise capture.ExampleFailure(f"garment {garment.name!r} has a joint named {name!r} already")
     modifier = scene_data.armature_modifier(garment)
-    armature = armature or settings.armature or (modifier.object if modifier else None)
+    armature = armature or garment_model.armature_of(garment) or (modifier.object if modifier else None)
     if armature is None or armature.type != "ARMATURE":
         raise capture.ExampleFailure(f"garment {garment.name!r} has no armature: set the one that drives it first")
     bones = armature.data.bones
@@ -30,7 +29,7 @@ def add_joint(garment, name, bone, threshold=DEFAULT_THRESHOLD, armature=None):
         if not weights.any():
             raise capture.ExampleFailure(f"garment {garment.name!r} has no skin weights to make the region of {name!r} "
                                          f"from: paint a vertex group named {name!r} first")
-        joint_bones = {j.name: j.bone for j in settings.joints}
+        joint_bones = {j.name: j.bone for j in garment_model.joints_of(garment)}
         joint_bones[name] = bone
         scene_data.set_group_weights(garment, name, regions.generate_regions(weights, names, joint_bones, parents)[name])
     garment_model.configure(garment, armature=armature)

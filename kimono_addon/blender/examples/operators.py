@@ -13,8 +13,8 @@ from . import cloth, part
 
 
 def _joints(self, context):
-    garment = context.object
-    names = [j.name for j in garment.kimono.joints] if garment is not None and garment.type == "MESH" else []
+    garment = garment_model.active(context)
+    names = [j.name for j in garment_model.joints_of(garment)] if garment is not None else []
     return [(n, n, "") for n in names] or [("", "(no joints)", "")]
 
 
@@ -237,15 +237,15 @@ class KIMONO_OT_add_joint(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        garment = context.object
-        return garment is not None and garment.type == "MESH" and garment.kimono.armature is not None
+        garment = garment_model.active(context)
+        return garment is not None and garment_model.armature_of(garment) is not None
 
     def invoke(self, context, event):
         return context.window_manager.invoke_props_dialog(self)
 
     def draw(self, context):
         self.layout.prop(self, "name")
-        self.layout.prop_search(self, "bone", context.object.kimono.armature.data, "bones")
+        self.layout.prop_search(self, "bone", garment_model.armature_of(context.object).data, "bones")
         self.layout.prop(self, "threshold")
 
     def execute(self, context):
@@ -389,7 +389,7 @@ class KIMONO_OT_export_database(bpy.types.Operator):
         except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        self.report({"INFO"}, f"wrote {len(context.object.kimono.targets)} examples and {path}")
+        self.report({"INFO"}, f"wrote {len(garment_model.targets_of(context.object))} examples and {path}")
         return {"FINISHED"}
 
 

@@ -3,6 +3,7 @@ settings: angles about an axis, a grid of bone directions, the current pose, or 
 import bpy
 
 from ...core import example_poses
+from .. import garment as garment_model
 from . import capture
 
 KINDS = ("ANGLES", "GRID", "CURRENT", "FRAMES")
@@ -49,7 +50,7 @@ def requested(garment, joint_name, kind, axis="X", angles="", grid_step=30.0, ma
 def planned(garment, joint_name, rotations, redo=False):
     """(name, rotation) for each pose, the examples that exist already left out unless ``redo``."""
     out, taken = [], set()
-    existing = {t.name: tuple(t.rotation) for t in garment.kimono.targets}
+    existing = {t.name: tuple(t.rotation) for t in garment_model.targets_of(garment)}
     for rotation in rotations:
         name = example_poses.example_name(joint_name, rotation, taken)
         taken.add(name)

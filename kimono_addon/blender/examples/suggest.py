@@ -3,6 +3,7 @@ distinct from each other (``core.coverage.suggest``): where one more example hel
 import bpy
 
 from ...core import coverage
+from .. import garment as garment_model
 from . import capture
 
 
@@ -28,7 +29,7 @@ def suggestions(garment, joint_name, frames, count=3, separation=15.0):
     if not frames:
         raise capture.ExampleFailure("give a frame range with at least one frame")
     rotations = joint_rotations(garment, joint, frames)
-    examples = coverage.examples_of(garment.kimono.targets, joint.name, garment.kimono.mode)
+    examples = garment_model.examples_of(garment, joint.name)
     distances = coverage.to_database(rotations, examples)
     picked = coverage.suggest(rotations, examples, count, separation)
     return [(frames[i], float(distances[i]), rotations[i]) for i in picked]

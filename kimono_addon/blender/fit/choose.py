@@ -54,7 +54,7 @@ def _choose(garment, fit, key, apply):
     deltas, weights = key_space(garment, database)
     chosen = fit(database, deltas, weights)
     if apply:
-        for joint in garment.kimono.joints:
+        for joint in garment_model.joints_of(garment):
             if joint.name in chosen:
                 garment_model.tune_joint(garment, joint.name, key, chosen[joint.name][key])
     return chosen

@@ -4,6 +4,7 @@ from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
 from ..garment import active as active_garment
+from ..garment import active_with_targets as garment_with_targets
 from ..pipeline import PipelineError
 from ..pipeline import gltf as gltf_step
 
@@ -20,8 +21,7 @@ class KIMONO_OT_export_gltf(bpy.types.Operator, ExportHelper):
 
     @classmethod
     def poll(cls, context):
-        garment = active_garment(context)
-        return garment is not None and len(garment.kimono.targets) > 0 and context.mode == "OBJECT"
+        return garment_with_targets(context) is not None and context.mode == "OBJECT"
 
     def execute(self, context):
         scene = context.scene

@@ -12,6 +12,7 @@ import bpy
 import numpy as np
 
 from .. import compat, scene_data
+from .. import garment as garment_model
 from . import exposed_skin, parts, rays
 
 GUARD = "KimonoBodyGuard"  # the Shrinkwrap modifier's name and its vertex group's
@@ -53,7 +54,7 @@ def add_body_guard(garment, body, offset=0.003, regions_only=False, exposed_only
         kept = None  # no fast guard: the body is not skinned, or the garment covers none of it
     group_name = ""
     if regions_only:
-        regions = [j.region for j in garment.kimono.joints if j.region]
+        regions = [j.region for j in garment_model.joints_of(garment) if j.region]
         weights = scene_data.group_weights(garment, regions)
         if weights.size == 0 or not np.any(weights > 0):
             raise ValueError("the garment's joints have no region vertex groups to limit the guard to")

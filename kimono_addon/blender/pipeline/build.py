@@ -6,6 +6,7 @@ import sys
 import bpy
 
 from ...core import manifest as manifest_io
+from .. import garment as garment_model
 from ..guard import body_guard
 from . import fit
 from .errors import PipelineError
@@ -119,6 +120,6 @@ def build(garment, manifest, armature, out, armature_object=None, bvh_scale=None
         add_body_guard(mesh, body_guard, body_guard_regions_only, body_guard_viewport, body_guard_render)
     frame_range_from_action(bpy.context.scene, rig)
     save_blend(out)
-    print(f"wrote {out}: garment {mesh.name!r} with {len(mesh.kimono.targets)} targets, "
+    print(f"wrote {out}: garment {mesh.name!r} with {len(garment_model.targets_of(mesh))} targets, "
           f"armature {rig.name!r}, frames {bpy.context.scene.frame_start}-{bpy.context.scene.frame_end}")
     return mesh

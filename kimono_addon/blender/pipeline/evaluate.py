@@ -12,7 +12,7 @@ from .errors import Progress
 
 def frame_record(garment, database, frame, depsgraph):
     """One garment's record at the current frame (the scene is at ``frame``)."""
-    rig = garment.kimono.armature
+    rig = garment_model.armature_of(garment)
     evaluated = rig.evaluated_get(depsgraph) if rig else None
     rotations = {j.name: (pose_reading.local_rotation(evaluated, j.bone) if evaluated else None) for j in database.joints}
     known = {k: v for k, v in rotations.items() if v is not None}

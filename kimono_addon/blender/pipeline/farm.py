@@ -43,9 +43,7 @@ def check():
     each (empty: farm-safe)."""
     found = []
     for obj in bpy.data.objects:
-        settings = getattr(obj, "kimono", None)
-        if obj.type == "MESH" and settings is not None and settings.enabled and settings.backend == "handler" \
-                and len(settings.targets):
+        if garment_model.is_driven(obj):
             found.append(Finding("handler", f"garment {obj.name!r} is driven by the add-on's Python frame handler: a "
                                             "worker renders its keys as saved; bake it or use the drivers backend"))
     for owner, driver in _drivers():

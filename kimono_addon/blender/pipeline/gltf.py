@@ -40,10 +40,11 @@ def export_gltf(scene, garment, frames, out, overwrite=False):
     indices = morph_indices(garment)
     extras = gltf_schema.database_extras(database, indices)
     addon_utils.enable("io_scene_gltf2", default_set=False)
-    saved = (scene.frame_start, scene.frame_end, scene.frame_step, scene.frame_current, garment.kimono.enabled)
+    enabled = garment_model.setting(garment, "enabled")
+    saved = (scene.frame_start, scene.frame_end, scene.frame_step, scene.frame_current, enabled)
     baked = False
     try:
-        if garment.kimono.enabled or not baking.baked_fcurves(garment):  # not baked already by the user
+        if enabled or not baking.baked_fcurves(garment):  # not baked already by the user
             baking.bake(bpy.context, garment, start, end, step,
                         progress=Progress(f"sample {garment.name}", (end - start) // step + 1))
             baked = True

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import bpy
 
 from ...core import bone_map_io, bvh_motion, bvh_units, kinect_table, limits
+from .. import garment as garment_model
 from ..retarget import transfer
 from .errors import PipelineError, Progress, blender_report
 from .scene import frame_range
@@ -170,7 +171,7 @@ def retarget(source, garments, frames=None, mode="bake", label=None, mapping=Non
     given_map = mapping
     done = set()
     for garment in garments:
-        target = garment.kimono.armature
+        target = garment_model.armature_of(garment)
         if target is None or target.name in done:
             continue
         try:
@@ -213,7 +214,7 @@ def retarget_kinect(path, garments, frames=None, rest_frame=0):
     if oriented and not 0 <= rest_frame < count:
         raise PipelineError(f"--kinect-rest-frame {rest_frame}: the table has {count} frames at the scene's rate")
     start = frame_range(frames, scene)[0]
-    for target in {g.kimono.armature for g in garments if g.kimono.armature is not None}:
+    for target in {garment_model.armature_of(g) for g in garments} - {None}:
         found = transfer.detect(target)
         if not found.preset:
             raise PipelineError(f"{target.name}: {found.message}")

@@ -21,8 +21,8 @@ def skinning_only(garments):
     off (what the garment does without this add-on)."""
     for garment in garments:
         garment_model.configure(garment, enabled=False, guard_viewport="OFF", guard_render="OFF")
-        for target in garment.kimono.targets:
-            garment.data.shape_keys.key_blocks[target.name].value = 0.0
+        for name in garment_model.target_names(garment):
+            garment.data.shape_keys.key_blocks[name].value = 0.0
 
 
 def set_engine(scene, name):

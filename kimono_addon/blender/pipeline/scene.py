@@ -13,7 +13,7 @@ from .errors import PipelineError, blender_report
 def ensure_registered():
     """Register the add-on unless it is (an installed extension, or registered before a factory
     start-up dropped it)."""
-    if hasattr(bpy.types.Object, "kimono"):
+    if garment_model.is_registered():
         return
     from ... import register
 

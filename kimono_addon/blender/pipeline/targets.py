@@ -2,6 +2,7 @@
 target's pose. What the Import, Mirror and Go to Pose operators and ``build`` call."""
 import bpy
 
+from .. import garment as garment_model
 from ..drive import runtime
 from ..targets import importing, mirroring
 from .errors import PipelineError
@@ -33,12 +34,11 @@ def mirror_targets(garment, source="Right", tolerance=None):
 
 def go_to_target_pose(garment, name):
     """Pose the armature's joint bone at the target ``name``'s rotation."""
-    settings = garment.kimono
-    target = settings.targets.get(name)
+    target = garment_model.targets_of(garment).get(name)
     if target is None:
         raise PipelineError(f"no target named {name!r}")
-    joint = settings.joints.get(target.joint)
-    pose_bone = settings.armature.pose.bones.get(joint.bone) if joint else None
+    joint = garment_model.joints_of(garment).get(target.joint)
+    pose_bone = garment_model.armature_of(garment).pose.bones.get(joint.bone) if joint else None
     if pose_bone is None:
         raise PipelineError(f"target {target.name!r}: its joint's bone is not in the armature")
     set_rotation(pose_bone, target.rotation)

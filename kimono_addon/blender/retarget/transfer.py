@@ -8,6 +8,7 @@ from bpy.utils import escape_identifier
 from ...core import bone_map_io, kinect_table, presets
 from ...core import retarget as rt
 from .. import compat, scene_data
+from .. import garment as garment_model
 
 CONSTRAINT_NAME = "Kimono Retarget"
 
@@ -66,7 +67,8 @@ def detect_map(source, target):
 def check_map(mapping, source, target, garments, where="bone map"):
     """``core.bone_map_io.check`` of a map between ``source`` and ``target``: the bones it must
     drive are those the joints of the ``garments`` ``target`` drives read."""
-    driving = [j.bone for g in garments if g.type == "MESH" and g.kimono.armature == target for j in g.kimono.joints]
+    driving = [j.bone for g in garments if garment_model.is_garment(g) and garment_model.armature_of(g) == target
+               for j in garment_model.joints_of(g)]
     bone_map_io.check(mapping, source.data.bones, target.data.bones, driving, where)
 
 

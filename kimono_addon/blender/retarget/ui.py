@@ -5,6 +5,7 @@ from bpy.props import BoolProperty, CollectionProperty, EnumProperty, IntPropert
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ...core import bone_map_io
+from .. import garment as garment_model
 from . import transfer
 
 
@@ -48,8 +49,7 @@ def kimono_armature(context):
         return None
     if obj.type == "ARMATURE":
         return obj
-    settings = getattr(obj, "kimono", None)
-    return getattr(settings, "armature", None) if settings is not None else None
+    return garment_model.armature_of(obj)
 
 
 def _armature_with_source(context):

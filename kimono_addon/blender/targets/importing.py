@@ -35,7 +35,7 @@ def plan_import(garment, manifest_path, armature=None):
     except manifest_io.ManifestError as error:
         raise ImportFailure(str(error)) from None
     modifier = scene_data.armature_modifier(garment)
-    armature = armature or garment.kimono.armature or (modifier.object if modifier else None) or _only_armature()
+    armature = armature or garment_model.armature_of(garment) or (modifier.object if modifier else None) or _only_armature()
     if armature is None or armature.type != "ARMATURE":
         raise ImportFailure(f"{manifest.path}: no armature to drive {garment.name!r}: set the garment's armature, "
                             "or add an Armature modifier")

@@ -27,8 +27,7 @@ def mirror_targets(garment, source_side="Right", tolerance=None):
     its partner vertices. A mesh asymmetric beyond the tolerance is reported (with the count and
     the largest gap) and nothing is changed. Returns the names made.
     """
-    settings = garment.kimono
-    armature = settings.armature
+    armature = garment_model.armature_of(garment)
     key = garment.data.shape_keys
     if armature is None or key is None:
         raise MirrorFailure(f"{garment.name!r} has no armature or no shape keys: import targets first")
@@ -42,13 +41,14 @@ def mirror_targets(garment, source_side="Right", tolerance=None):
             f"{garment.name!r} is not left-right symmetric: {unmatched.size} of {len(base)} vertices have no mirror "
             f"partner within {tolerance:.3g} (largest gap {_largest_gap(base, unmatched):.3g}); "
             "raise the tolerance or symmetrize the mesh")
-    sources = [t for t in settings.targets if source_side in t.joint]
+    sources = [t for t in garment_model.targets_of(garment) if source_side in t.joint]
     if not sources:
         raise MirrorFailure(f"{garment.name!r} has no targets on joints of the {source_side} side")
     bones = armature.data.bones
     plans = []
+    joints = garment_model.joints_of(garment)
     for target in sources:
-        joint = settings.joints[target.joint]
+        joint = joints[target.joint]
         other_joint, other_bone = mirror_name(joint.name), mirror_name(joint.bone)
         if other_bone not in bones:
             raise MirrorFailure(f"joint {joint.name}'s bone {joint.bone!r} has no mirror bone {other_bone!r} "

@@ -4,6 +4,7 @@ import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
+from .. import garment as garment_model
 from ..garment import active as active_garment
 from ..garment import active_with_targets as garment_with_targets
 from ..pipeline import PipelineError
@@ -131,7 +132,7 @@ class KIMONO_OT_go_to_target_pose(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         garment = active_garment(context)
-        return garment is not None and garment.kimono.armature is not None
+        return garment is not None and garment_model.armature_of(garment) is not None
 
     def execute(self, context):
         try:
