@@ -1,5 +1,6 @@
 """Motion onto the garments' armatures: a BVH clip, another armature in a .blend, or a Kinect v2
-table, retargeted through the bone map stored on the armature or found from the presets."""
+table, retargeted through the bone map stored on the armature or found from the presets; and the
+Retarget panel's steps on that bone map and source."""
 import codecs
 import locale
 import math
@@ -226,6 +227,84 @@ def retarget_kinect(path, garments, frames=None, rest_frame=0):
         scene.frame_start, scene.frame_end = start, start + count - 1
         print(f"drove {len(by_bone)} bones of {target.name!r} from {path} ({count} frames, "
               f"{len(with_twist)} with twist from orientations)", file=sys.stderr)
+
+
+# ---------------------------------------------------------------------------------------------
+# The Retarget panel's steps: onto the kimono armature ``target``, from the source armature set
+# on it and through the bone map stored on it (``Object.kimono_retarget``).
+
+def detect_bone_map(target):
+    """Fill ``target``'s bone map from the skeleton presets detected in both armatures' bone
+    names. The map and what was found in each: ``(mapping, source's, target's)``."""
+    try:
+        mapping, found_source, found_target = transfer.detect_map(target.kimono_retarget.source, target)
+    except ValueError as error:
+        raise PipelineError(str(error)) from None
+    transfer.store_map(target, mapping, found_source.preset, found_target.preset)
+    return mapping, found_source, found_target
+
+
+def add_bone_pair(target):
+    """An empty row at the end of ``target``'s bone map, to fill in the panel."""
+    target.kimono_retarget.bone_map.add()
+
+
+def remove_bone_pair(target, index):
+    """Remove the row ``index`` of ``target``'s bone map (no such row: nothing)."""
+    bone_map = target.kimono_retarget.bone_map
+    if 0 <= index < len(bone_map):
+        bone_map.remove(index)
+
+
+def write_bone_map(target, path):
+    """Write ``target``'s bone map to the file ``path`` (``core.bone_map_io``, with the presets
+    detected); the pairs written."""
+    settings, mapping = target.kimono_retarget, transfer.stored_map(target)
+    text = bone_map_io.format_map(mapping, settings.source_preset, settings.target_preset)
+    try:
+        with open(path, "w", encoding="utf-8") as handle:
+            handle.write(text)
+    except OSError as error:
+        raise PipelineError(f"{path}: {error.strerror or error}") from None
+    return mapping
+
+
+def import_bone_map(target, path, garments):
+    """Read the bone map file ``path`` into ``target``'s bone map, checked first against both
+    skeletons and the joints of those of ``garments`` it drives (a map that does not fit
+    changes nothing). The pairs read."""
+    try:
+        mapping, source_preset, target_preset = bone_map_io.read(path)
+        transfer.check_map(mapping, target.kimono_retarget.source, target, garments, path)
+    except bone_map_io.BoneMapError as error:
+        raise PipelineError(str(error)) from None
+    transfer.store_map(target, mapping, source_preset, target_preset)
+    return mapping
+
+
+def follow_source(scene, target, method):
+    """Make ``target`` follow its source armature's world pose through its bone map (detected
+    from the presets, and stored, when it has none): keyed over the scene's frame range, the
+    scene left at its frame (``"BAKE"``), or live with constraints (``"LIVE"``). The bones that
+    follow."""
+    source = target.kimono_retarget.source
+    try:
+        mapping = transfer.map_for(source, target)
+        if not len(target.kimono_retarget.bone_map):
+            transfer.store_map(target, mapping)
+        if method == "LIVE":
+            return transfer.constrain_live(source, target, mapping)
+        frame = scene.frame_current
+        bones = transfer.bake_retarget(scene, source, target, scene.frame_start, scene.frame_end, bone_map=mapping)
+        scene.frame_set(frame)
+        return bones
+    except ValueError as error:
+        raise PipelineError(str(error)) from None
+
+
+def stop_live(target):
+    """Remove ``target``'s live retarget constraints; the bones they held go back to rest."""
+    transfer.remove_live(target)
 
 
 def source_armature(text):

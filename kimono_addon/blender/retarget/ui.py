@@ -1,11 +1,13 @@
 """Retargeting in the UI: settings on the kimono armature (``Object.kimono_retarget``), the
-Detect / Retarget / Stop Live operators and a "Retarget" sub-panel of the Kimono tab."""
+Detect / Retarget / Stop Live and bone map operators, each one call into the pipeline
+(``pipeline.motion``), and a "Retarget" sub-panel of the Kimono tab."""
 import bpy
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, IntProperty, PointerProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from ...core import bone_map_io
 from .. import garment as garment_model
+from ..pipeline import PipelineError
+from ..pipeline import motion as motion_step
 from . import transfer
 
 
@@ -70,14 +72,11 @@ class KIMONO_OT_detect_bone_map(bpy.types.Operator):
         return _armature_with_source(context) is not None
 
     def execute(self, context):
-        target = kimono_armature(context)
-        source = target.kimono_retarget.source
         try:
-            mapping, found_source, found_target = transfer.detect_map(source, target)
-        except ValueError as error:
+            mapping, found_source, found_target = motion_step.detect_bone_map(kimono_armature(context))
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        transfer.store_map(target, mapping, found_source.preset, found_target.preset)
         self.report({"INFO"}, f"{len(mapping)} bones: source {found_source.message}; target {found_target.message}")
         return {"FINISHED"}
 
@@ -97,11 +96,10 @@ class KIMONO_OT_bone_map_edit(bpy.types.Operator):
         return kimono_armature(context) is not None
 
     def execute(self, context):
-        settings = kimono_armature(context).kimono_retarget
         if self.action == "ADD":
-            settings.bone_map.add()
-        elif 0 <= self.index < len(settings.bone_map):
-            settings.bone_map.remove(self.index)
+            motion_step.add_bone_pair(kimono_armature(context))
+        else:
+            motion_step.remove_bone_pair(kimono_armature(context), self.index)
         return {"FINISHED"}
 
 
@@ -119,14 +117,10 @@ class KIMONO_OT_export_bone_map(bpy.types.Operator, ExportHelper):
         return target is not None and bool(transfer.stored_map(target))
 
     def execute(self, context):
-        target = kimono_armature(context)
-        settings, mapping = target.kimono_retarget, transfer.stored_map(target)
-        text = bone_map_io.format_map(mapping, settings.source_preset, settings.target_preset)
         try:
-            with open(self.filepath, "w", encoding="utf-8") as handle:
-                handle.write(text)
-        except OSError as error:
-            self.report({"ERROR"}, f"{self.filepath}: {error.strerror or error}")
+            mapping = motion_step.write_bone_map(kimono_armature(context), self.filepath)
+        except PipelineError as error:
+            self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         self.report({"INFO"}, f"wrote {len(mapping)} bone pairs to {self.filepath}")
         return {"FINISHED"}
@@ -146,15 +140,11 @@ class KIMONO_OT_import_bone_map(bpy.types.Operator, ImportHelper):
         return _armature_with_source(context) is not None
 
     def execute(self, context):
-        target = kimono_armature(context)
-        settings = target.kimono_retarget
         try:
-            mapping, source_preset, target_preset = bone_map_io.read(self.filepath)
-            transfer.check_map(mapping, settings.source, target, context.scene.objects, self.filepath)
-        except bone_map_io.BoneMapError as error:
+            mapping = motion_step.import_bone_map(kimono_armature(context), self.filepath, context.scene.objects)
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        transfer.store_map(target, mapping, source_preset, target_preset)
         self.report({"INFO"}, f"{len(mapping)} bone pairs from {self.filepath}")
         return {"FINISHED"}
 
@@ -178,19 +168,9 @@ class KIMONO_OT_retarget(bpy.types.Operator):
         target = kimono_armature(context)
         settings = target.kimono_retarget
         method = settings.method if self.method == "SETTINGS" else self.method
-        scene = context.scene
         try:
-            mapping = transfer.map_for(settings.source, target)
-            if not len(settings.bone_map):
-                transfer.store_map(target, mapping)
-            if method == "LIVE":
-                bones = transfer.constrain_live(settings.source, target, mapping)
-            else:
-                frame = scene.frame_current
-                bones = transfer.bake_retarget(scene, settings.source, target, scene.frame_start, scene.frame_end,
-                                                  bone_map=mapping)
-                scene.frame_set(frame)
-        except ValueError as error:
+            bones = motion_step.follow_source(context.scene, target, method)
+        except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         self.report({"INFO"}, f"{len(bones)} bones of {target.name!r} follow {settings.source.name!r} ({method.lower()})")
@@ -210,7 +190,7 @@ class KIMONO_OT_retarget_stop_live(bpy.types.Operator):
         return target is not None and target.kimono_retarget.live
 
     def execute(self, context):
-        transfer.remove_live(kimono_armature(context))
+        motion_step.stop_live(kimono_armature(context))
         return {"FINISHED"}
 
 
