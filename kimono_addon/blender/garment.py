@@ -1,8 +1,8 @@
 """The garment model: the one place that finds garments, reads and writes a garment's add-on
 data (``Object.kimono``: its joints, targets and settings) and its target shape keys, reads them
-into a ``Database``, and says that they changed. No other module touches ``Object.kimono`` but
-``properties``, which defines it (``tests/lab/test_garment_model.py``); the tab draws it from
-``settings``.
+into a ``Database``, and says that they changed. No other module is to touch ``Object.kimono``
+but ``properties``, which defines it (``tests/lab/test_garment_model.py`` checks); the tab draws
+it from ``settings``.
 
 Importing, mirroring, capturing, simulating and editing examples all write a target through
 ``write_targets``, so a target's shape key is made the same way whichever made it. Every write
