@@ -8,9 +8,10 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 BLENDER = os.path.join(REPO, "kimono_addon", "blender")
 OWNERS = {"kimono_addon/blender/garment.py", "kimono_addon/blender/properties.py"}
 BY_NAME = {"getattr", "hasattr", "setattr", "delattr"}
-# Modules not yet routed through the garment model. Every other module keeps the rule, and a
-# test below fails once one of these no longer reads ``kimono``, so that it leaves this set.
-PENDING = {"kimono_addon/blender/examples/simulate.py"}
+# Modules not yet routed through the garment model (none now). Every other module keeps the
+# rule, and a test below fails once one of these no longer reads ``kimono``, so that it leaves
+# this set.
+PENDING = set()
 
 
 def kimono_reads(source, filename="<source>"):

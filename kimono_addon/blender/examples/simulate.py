@@ -49,7 +49,7 @@ def nearest_example(garment, joint_name, rotation, exclude=()):
     nearer than the rest pose: (name, rotation), or None. Examples named in ``exclude`` are
     not considered (the one being made again, say)."""
     key = garment.data.shape_keys
-    candidates = [(t.name, tuple(t.rotation)) for t in garment.kimono.targets
+    candidates = [(t.name, tuple(t.rotation)) for t in garment_model.targets_of(garment)
                   if t.joint == joint_name and key is not None and t.name in key.key_blocks and t.name not in exclude]
     if not candidates:
         return None
@@ -76,7 +76,7 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
     full = dict(pose or {})
     full[joint.bone] = rotation
     region = _region(garment, joint)
-    posed = yield from settling(garment, garment.kimono.armature, full, body, pins, quality, name,
+    posed = yield from settling(garment, garment_model.armature_of(garment), full, body, pins, quality, name,
                                 start=start and (start[0], {joint.bone: start[1]}), region=region,
                                 keep=part.keep_mask(garment, region, margin))
     return capture.to_rest(garment, full, posed, name)
@@ -212,11 +212,10 @@ def _simulating(garment, armature, body, pins, quality, frames, keep=None):
     scene, the object the cloth is on (the garment, or the part ``keep`` of it: ``part.cut``) and
     the garment's index of each of that object's vertices."""
     scene = bpy.context.scene
-    settings = garment.kimono
     key = garment.data.shape_keys
     saved = {
         "frame": (scene.frame_current, scene.frame_start, scene.frame_end),
-        "enabled": settings.enabled,
+        "enabled": garment_model.setting(garment, "enabled"),
         "values": [b.value for b in key.key_blocks] if key is not None else [],
         "modifiers": [(m, m.show_viewport) for m in garment.modifiers],
     }
