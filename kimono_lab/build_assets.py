@@ -28,7 +28,7 @@ import numpy as np
 
 from kimono_addon.blender import posing, scene_data
 from kimono_addon.blender.drive import pose_reading
-from kimono_addon.blender.examples import cloth, export, simulate
+from kimono_addon.blender.examples import cloth, export, part, simulate
 from kimono_addon.blender.pipeline import build, motion, scene
 from kimono_addon.blender.targets import mirroring
 from kimono_addon.core import obj_io
@@ -174,8 +174,8 @@ def fingerprint(objects):
     digest = hashlib.sha256()
 
     def add(*parts):
-        for part in parts:
-            digest.update(part.tobytes() if isinstance(part, np.ndarray) else repr(part).encode())
+        for piece in parts:
+            digest.update(piece.tobytes() if isinstance(piece, np.ndarray) else repr(piece).encode())
 
     for ob in objects:
         add(ob.name, ob.type, [tuple(r) for r in ob.matrix_world], ob.parent.name if ob.parent else None)
@@ -315,27 +315,49 @@ def export_obj(ob, gz_path):
     gz_write(gz_path, data)
 
 
-def simulate_pose(name, pose, quality, rel_path, faces=True):
+def simulate_pose(name, pose, quality, rel_path, faces=True, region=None, bounded=False):
     """Open base.blend, simulate the kimono from its rest drape into ``pose`` ({bone: wxyz})
     with the add-on's own Simulate Examples (``simulate.settling``: its cloth, its settling
     test) pinned by the ``Pin`` group, and write the settled, posed shape to ``rel_path``
     (Y up like Blender's OBJ exporter, 0.1 mm: what a cloth simulation can promise, and it
-    compresses to about half of micrometres)."""
+    compresses to about half of micrometres).
+
+    ``region``: the vertex group of the joint the shape is an example of. As Simulate Examples
+    does by default, the cloth is then that region and ``part.MARGIN`` around it, the rest of the
+    garment skinned, and the region's settling ends the run; None: the whole garment (a
+    validation pose, which moves several joints and is the truth the examples are measured by).
+
+    Returns (frames, seconds, what of the garment's bound the shape breaks: "" when none). With
+    ``bounded``, a shape that breaks it (``check.stretch_breaks``) is not written."""
+    from .assets import check
+
     scene.ensure_registered()
     bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
     refuse_broken([(name, pose)])
     arm, body, ob = bpy.data.objects["Armature"], bpy.data.objects["Body"], bpy.data.objects["Kimono"]
+    inside = keep = None
+    if region is not None:
+        inside = scene_data.group_weights(ob, [region])[:, 0] > 0
+        keep = part.keep_mask(ob, inside)
     t = time.time()
     steps = []
-    posed = simulate.run(simulate.settling(ob, arm, {b: tuple(q) for b, q in pose.items()}, body, ["Pin"], quality, name),
+    posed = simulate.run(simulate.settling(ob, arm, {b: tuple(q) for b, q in pose.items()}, body, ["Pin"], quality, name,
+                                           region=inside, keep=keep),
                          lambda frame, frames: steps.append(frames))
+    edges = np.empty(len(ob.data.edges) * 2, dtype=np.int64)
+    ob.data.edges.foreach_get("vertices", edges)
+    broken = check.stretch_breaks(*check.edge_stretch(scene_data.vertex_positions(ob.data), posed, edges.reshape(-1, 2)))
+    seconds = round(time.time() - t, 1)
+    if bounded and broken:
+        log(f"  {name:22s} {len(steps)} frames in {seconds:5.1f} s: not kept, {broken}")
+        return len(steps), seconds, broken
     sizes, corners = scene_data.face_topology(ob.data)
     y_up = np.stack([posed[:, 0], posed[:, 2], -posed[:, 1]], axis=1)
     if not faces:  # points only: the importer then checks the vertex count alone
         sizes = corners = None
     gz_write(os.path.join(OUT, rel_path), obj_io.format_obj(y_up, sizes, corners, decimals=4))
-    log(f"  {name:22s} {len(steps)} frames in {time.time() - t:5.1f} s")
-    return len(steps), round(time.time() - t, 1)
+    log(f"  {name:22s} {len(steps)} frames in {seconds:5.1f} s" + (f" ({broken})" if broken else ""))
+    return len(steps), seconds, broken
 
 
 def real_rotations():
@@ -379,11 +401,7 @@ def build_real_validation(quality, redo=False, pick_only=False):
     document["note"] = (f"Poses of real capture ({poselib.REAL_CLIP}, frames picked by kimono_lab.assets.poses."
                         "spread_frames among those the body holds) that are NOT in manifest.json; bones not listed "
                         "are at rest. Quaternions: pose_bone.rotation_quaternion (w x y z).")
-    path = os.path.join(OUT, "validation_real.json")
-    with open(path + ".tmp", "w") as fh:
-        json.dump(document, fh, indent=1)
-        fh.write("\n")
-    os.replace(path + ".tmp", path)
+    write_json(os.path.join(OUT, "validation_real.json"), document)
     if pick_only:
         return
     report_path = os.path.join(OUT, "build_report.json")
@@ -392,7 +410,7 @@ def build_real_validation(quality, redo=False, pick_only=False):
         if not redo and os.path.exists(os.path.join(OUT, pose["shape"])):
             log(f"  {pose['name']}: made already")
             continue
-        frames_used, seconds = simulate_pose(pose["name"], pose["pose"], quality, pose["shape"])
+        frames_used, seconds, _ = simulate_pose(pose["name"], pose["pose"], quality, pose["shape"])
         report.setdefault("real_validation", {})[pose["name"]] = dict(quality=quality, frames=frames_used, seconds=seconds)
         write_report(report_path, report)
 
@@ -425,7 +443,10 @@ def reach_manifest(plan, made):
 def build_reach(quality, redo=False, limit=None):
     """The left side of the reach database into assets/kimono/reach/: each planned example
     simulated unless its shape is there already, at most ``limit`` of them this run (a build of
-    hours spans several runs), the manifest rewritten after each."""
+    hours spans several runs), the manifest rewritten after each. A shape that breaks the
+    garment's bound (``check.stretch_breaks``: the cloth caught where it cannot hang) is not
+    kept: the build report lists it under ``refused`` with what it broke, and a later run passes
+    it over unless ``redo``."""
     os.makedirs(os.path.join(REACH, "targets"), exist_ok=True)
     bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
     arm = bpy.data.objects["Armature"]
@@ -433,25 +454,34 @@ def build_reach(quality, redo=False, limit=None):
     refuse_broken([(t["name"], t["pose"]) for t in plan])
     report_path = os.path.join(REACH, "build_report.json")
     report = json.load(open(report_path)) if os.path.exists(report_path) else {}
+    refused = report.setdefault("refused", {})
     done = 0
     for number, target in enumerate(plan, 1):
         path = os.path.join(REACH, target["shape"])
-        if os.path.exists(path) and not redo:
+        if not redo and (os.path.exists(path) or target["name"] in refused):
             continue
         if limit is not None and done >= limit:
             break
         log(f"reach {number}/{len(plan)}: {target['name']}")
-        frames, seconds = simulate_pose(target["name"], target["pose"], quality,
-                                        os.path.relpath(path, OUT), faces=False)
-        report.setdefault("shapes", {})[target["name"]] = dict(quality=quality, frames=frames, seconds=seconds)
+        frames, seconds, broken = simulate_pose(target["name"], target["pose"], quality, os.path.relpath(path, OUT),
+                                                faces=False, region=target["joint"], bounded=True)
+        figures = dict(quality=quality, frames=frames, seconds=seconds)
+        if broken:
+            refused[target["name"]] = dict(figures, broken=broken)
+            report.get("shapes", {}).pop(target["name"], None)
+            if os.path.exists(path):  # a shape an earlier run made, simulated again with --redo
+                os.remove(path)
+        else:
+            refused.pop(target["name"], None)
+            report.setdefault("shapes", {})[target["name"]] = figures
         write_report(report_path, report)
         done += 1
         made = {t["name"] for t in plan if os.path.exists(os.path.join(REACH, t["shape"]))}
-        with open(os.path.join(REACH, "manifest.json"), "w") as fh:
-            json.dump(reach_manifest(plan, made), fh, indent=1)
-            fh.write("\n")
-    missing = [t["name"] for t in plan if not os.path.exists(os.path.join(REACH, t["shape"]))]
-    log(f"reach: {len(plan) - len(missing)} of {len(plan)} examples made" + (f"; next: {missing[0]}" if missing else ""))
+        write_json(os.path.join(REACH, "manifest.json"), reach_manifest(plan, made))
+    missing = [t["name"] for t in plan if not os.path.exists(os.path.join(REACH, t["shape"]))
+               and t["name"] not in refused]
+    log(f"reach: {len(plan) - len(missing) - len(refused)} of {len(plan)} examples made, {len(refused)} refused"
+        + (f"; next: {missing[0]}" if missing else ""))
 
 
 def finish_reach(tolerance=0.05):
@@ -565,7 +595,7 @@ def main():
         for name, pose, shape in jobs:
             if a.only and name not in a.only:
                 continue
-            frames, seconds = simulate_pose(name, pose, a.quality, shape)
+            frames, seconds, _ = simulate_pose(name, pose, a.quality, shape)
             report.setdefault("frames_used", {})[name] = frames
             report.setdefault("seconds", {})[name] = seconds
             write_report(report_path, report)
@@ -579,9 +609,16 @@ def main():
 
 
 def write_report(path, report):
-    with open(path, "w") as fh:
-        json.dump(report, fh, indent=1, sort_keys=True)
+    write_json(path, report, sort_keys=True)
+
+
+def write_json(path, document, sort_keys=False):
+    """``document`` as JSON at ``path``, written under a temporary name and renamed: a build
+    stopped half-way leaves the last whole file."""
+    with open(path + ".tmp", "w") as fh:
+        json.dump(document, fh, indent=1, sort_keys=sort_keys)
         fh.write("\n")
+    os.replace(path + ".tmp", path)
 
 
 if __name__ == "__main__":

@@ -181,6 +181,31 @@ def bound_breaks(figures, margin=None):
     return out
 
 
+# The garment's bound at a shape (tests/assets holds every shipped shape to it): no edge stretched
+# to MAX_EDGE_STRETCH x its rest length, 99.9% of them below P999_EDGE_STRETCH x (the silk barely
+# stretches: more is cloth caught where it cannot hang, not a drape).
+MAX_EDGE_STRETCH = 1.6
+P999_EDGE_STRETCH = 1.1
+
+
+def edge_stretch(rest, shape, edges):
+    """(worst, 99.9th percentile) of the edges' length at ``shape`` over their length at ``rest``
+    ((V, 3) positions each, ``edges`` (E, 2) vertex indices)."""
+    ratio = (np.linalg.norm(shape[edges[:, 0]] - shape[edges[:, 1]], axis=1)
+             / np.maximum(np.linalg.norm(rest[edges[:, 0]] - rest[edges[:, 1]], axis=1), 1e-9))
+    return float(ratio.max()), float(np.percentile(ratio, 99.9))
+
+
+def stretch_breaks(worst, p999):
+    """What of the garment's bound a shape's ``edge_stretch`` breaks, as a sentence ("" when none)."""
+    out = []
+    if worst >= MAX_EDGE_STRETCH:
+        out.append(f"an edge stretched {worst:.2f}x (the bound: below {MAX_EDGE_STRETCH}x)")
+    if p999 >= P999_EDGE_STRETCH:
+        out.append(f"99.9% of the edges below {p999:.3f}x (the bound: below {P999_EDGE_STRETCH}x)")
+    return "; ".join(out)
+
+
 def poses_the_body_breaks(body, armature, poses, bound=None):
     """Of ``poses`` ([(name, {bone: w x y z})]), those the body does not hold: [(name, what
     breaks, as one sentence)]. ``bound``: the body's ``BodyBound``, when made already."""
