@@ -315,7 +315,7 @@ def export_obj(ob, gz_path):
     gz_write(gz_path, data)
 
 
-def simulate_pose(name, pose, quality, rel_path, faces=True, region=None, bounded=False):
+def simulate_pose(name, pose, quality, rel_path, faces=True, region=None, bounded=False, close=False):
     """Open base.blend, simulate the kimono from its rest drape into ``pose`` ({bone: wxyz})
     with the add-on's own Simulate Examples (``simulate.settling``: its cloth, its settling
     test) pinned by the ``Pin`` group, and write the settled, posed shape to ``rel_path``
@@ -327,7 +327,9 @@ def simulate_pose(name, pose, quality, rel_path, faces=True, region=None, bounde
     garment skinned, and the region's settling ends the run; None: the whole garment (a
     validation pose, which moves several joints and is the truth the examples are measured by).
 
-    Returns (frames, seconds, what of the garment's bound the shape breaks: "" when none). With
+    ``close``: the body's close contact (``cloth.CLOSE_CONTACT``), as the reach database's arms
+    hanging by the torso need. Returns (frames, seconds, what of the garment's bound the shape
+    breaks: "" when none). With
     ``bounded``, a shape that breaks it (``check.stretch_breaks``) is not written."""
     from .assets import check
 
@@ -342,7 +344,7 @@ def simulate_pose(name, pose, quality, rel_path, faces=True, region=None, bounde
     t = time.time()
     steps = []
     posed = simulate.run(simulate.settling(ob, arm, {b: tuple(q) for b, q in pose.items()}, body, ["Pin"], quality, name,
-                                           region=inside, keep=keep),
+                                           region=inside, keep=keep, close=close),
                          lambda frame, frames: steps.append(frames))
     edges = np.empty(len(ob.data.edges) * 2, dtype=np.int64)
     ob.data.edges.foreach_get("vertices", edges)
@@ -410,7 +412,7 @@ def build_real_validation(quality, redo=False, pick_only=False):
         if not redo and os.path.exists(os.path.join(OUT, pose["shape"])):
             log(f"  {pose['name']}: made already")
             continue
-        frames_used, seconds, _ = simulate_pose(pose["name"], pose["pose"], quality, pose["shape"])
+        frames_used, seconds, _ = simulate_pose(pose["name"], pose["pose"], quality, pose["shape"], close=True)
         report.setdefault("real_validation", {})[pose["name"]] = dict(quality=quality, frames=frames_used, seconds=seconds)
         write_report(report_path, report)
 
@@ -464,7 +466,7 @@ def build_reach(quality, redo=False, limit=None):
             break
         log(f"reach {number}/{len(plan)}: {target['name']}")
         frames, seconds, broken = simulate_pose(target["name"], target["pose"], quality, os.path.relpath(path, OUT),
-                                                faces=False, region=target["joint"], bounded=True)
+                                                faces=False, region=target["joint"], bounded=True, close=True)
         figures = dict(quality=quality, frames=frames, seconds=seconds)
         if broken:
             refused[target["name"]] = dict(figures, broken=broken)

@@ -205,6 +205,33 @@ def test_a_rest_drape_holds_the_rest_pose_for_the_frames_asked(garment):
     assert _scene_state(garment) == state
 
 
+@pytest.mark.parametrize("close", [False, True])
+def test_a_body_that_collides_already_keeps_its_collider_and_its_settings(garment, monkeypatch, close):
+    # The simulation sets the contact it needs on the body's collider while it runs (the close
+    # contact when asked), and puts the user's own settings back after.
+    from kimono_addon.blender.examples import cloth
+
+    body = bpy.data.objects["Body"]
+    body.modifiers.new("Collision", "COLLISION")
+    body.collision.thickness_outer, body.collision.cloth_friction = 0.02, 11.0
+    seen = []
+    add_cloth = cloth.add_cloth
+
+    def recording(obj, *args, **kwargs):
+        modifier = add_cloth(obj, *args, **kwargs)
+        seen.append((body.collision.thickness_outer, body.collision.cloth_friction, modifier.collision_settings.distance_min))
+        return modifier
+
+    monkeypatch.setattr(cloth, "add_cloth", recording)
+    simulate.run(simulate.settling(garment, garment.kimono.armature, {}, body, ["Spine"], "draft", "rest drape", hold=2,
+                                   stop_early=False, close=close))
+    contact = cloth.CLOSE_CONTACT if close else dict(cloth.BODY_COLLISION, distance=cloth.QUALITY["draft"].distance)
+    expected = (contact["thickness_outer"], contact["cloth_friction"], contact["distance"])
+    assert seen == [pytest.approx(expected)]
+    assert [m.type for m in body.modifiers] == ["COLLISION"]
+    assert (body.collision.thickness_outer, body.collision.cloth_friction) == pytest.approx((0.02, 11.0))
+
+
 def _outer_region(garment):
     """The right shoulder's region cut down to the sleeve's outer part (its mask). The example's
     sleeves are pieces of their own, which a margin would take whole; so the cut runs across one."""

@@ -17,6 +17,14 @@ CLOTH = dict(
     bending_damping=1.0,
 )
 BODY_COLLISION = dict(thickness_outer=0.006, thickness_inner=0.02, damping=0.5, cloth_friction=40.0, use_culling=True)
+# The close contact: the body's outer thickness, its grip and the cloth's collision distance (m),
+# for poses that leave only millimetres between two parts of the body. An arm hanging within
+# about 20 degrees of straight down lies 1 to 5 mm from the torso, and the sleeve's inner layer
+# and the body panel must pass between them: with the default 6 + 6 mm and a strong grip the
+# cloth caught there has no room, bunches into a rope and tears at the armhole (the sample
+# kimono's arm 5 degrees from hanging: 99.9% of edges below 1.73x; close: 1.08x). Thinner
+# contact lets cloth nearer the body, so it is asked for, not the default.
+CLOSE_CONTACT = dict(thickness_outer=0.001, cloth_friction=2.0, distance=0.001)  # 1 mm: the least Blender takes
 
 
 class Quality:
@@ -43,19 +51,24 @@ QUALITY = {
 }
 
 
-def ensure_collision(body):
-    """``body`` collides with cloth (a Collision modifier, made if missing). True when it was made."""
+def ensure_collision(body, close=False):
+    """``body`` collides with cloth (a Collision modifier, made if missing), with the
+    ``CLOSE_CONTACT`` if ``close``. True when it was made."""
     made = not any(m.type == "COLLISION" for m in body.modifiers)
     if made:
         body.modifiers.new("Collision", "COLLISION")
-    for name, value in BODY_COLLISION.items():
+    settings = dict(BODY_COLLISION)
+    if close:
+        settings.update(thickness_outer=CLOSE_CONTACT["thickness_outer"], cloth_friction=CLOSE_CONTACT["cloth_friction"])
+    for name, value in settings.items():
         setattr(body.collision, name, value)
     return made
 
 
-def add_cloth(obj, pin_group="", quality="final", frame_end=100, name="Cloth"):
+def add_cloth(obj, pin_group="", quality="final", frame_end=100, name="Cloth", close=False):
     """A Cloth modifier at the end of ``obj``'s stack with the silk settings and the preset's
-    substeps, pinned by ``pin_group`` (empty: not pinned)."""
+    substeps, pinned by ``pin_group`` (empty: not pinned); its collision distance the
+    ``CLOSE_CONTACT``'s if ``close``."""
     preset = QUALITY[quality]
     modifier = obj.modifiers.new(name, "CLOTH")
     settings = modifier.settings
@@ -68,7 +81,7 @@ def add_cloth(obj, pin_group="", quality="final", frame_end=100, name="Cloth"):
     settings.use_pressure = False
     settings.bending_model = "ANGULAR"
     collision = modifier.collision_settings
-    collision.distance_min = preset.distance
+    collision.distance_min = CLOSE_CONTACT["distance"] if close else preset.distance
     collision.collision_quality = preset.collision_substeps
     collision.impulse_clamp = 0.0
     collision.use_collision = True

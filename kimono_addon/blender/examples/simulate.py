@@ -83,7 +83,7 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
 
 
 def settling(garment, armature, pose, body, pins=(), quality="draft", name="shape", start=None, region=None,
-             hold=None, stop_early=True, keep=None):
+             hold=None, stop_early=True, keep=None, close=False):
     """Step by step (yields ``(frame, frames)``), move ``armature``'s bones from rest into
     ``pose`` (bone -> ``wxyz``) with ``garment`` as cloth on ``body``, let it settle, and return
     its posed positions (V, 3), garment object space. What Simulate Examples and the sample's
@@ -93,7 +93,8 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
     ``region``: the vertices (bool mask) whose settling ends the run; all by default. ``hold``:
     the most frames to hold the pose while it settles (the preset's by default), all of them
     unless ``stop_early`` (the residual test). ``keep``: the vertices (bool mask) the cloth is
-    simulated on, cut out with their rim pinned (``part.cut``); the others come back skinned. A
+    simulated on, cut out with their rim pinned (``part.cut``); the others come back skinned.
+    ``close``: the body's ``cloth.CLOSE_CONTACT`` (an arm hanging by the torso). A
     freshly cut garment's rest drape (an empty
     ``pose``) is held longer and whole: it is the Basis every example is made from. The bones
     take the preset's move frames for a turn of up to ``EASY_TURN`` degrees, and longer in
@@ -114,7 +115,7 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
     frames = 1 + move + (preset.hold_frames if hold is None else hold)
     if region is None or not np.any(region):
         region = np.ones(len(garment.data.vertices), dtype=bool)
-    with _simulating(garment, armature, body, pins, quality, frames, keep) as (scene, sheet, indices):
+    with _simulating(garment, armature, body, pins, quality, frames, keep, close) as (scene, sheet, indices):
         bones = {b: armature.pose.bones[b] for b in pose}
         if start is not None:
             # The cloth starts in the example's settled shape: its key stays at 1 throughout
@@ -207,7 +208,7 @@ def _slerp(a, b, t):
 
 
 @contextmanager
-def _simulating(garment, armature, body, pins, quality, frames, keep=None):
+def _simulating(garment, armature, body, pins, quality, frames, keep=None, close=False):
     """The scene set up for one simulation, and put back as it was whatever happens. Yields the
     scene, the object the cloth is on (the garment, or the part ``keep`` of it: ``part.cut``) and
     the garment's index of each of that object's vertices."""
@@ -220,6 +221,9 @@ def _simulating(garment, armature, body, pins, quality, frames, keep=None):
         "modifiers": [(m, m.show_viewport) for m in garment.modifiers],
     }
     made_collision = False
+    # A collider the body had already keeps its own settings after (the simulation sets its own).
+    collider = {name: getattr(body.collision, name) for name in cloth.BODY_COLLISION} if any(
+        m.type == "COLLISION" for m in body.modifiers) else None
     try:
         with posing.rest_pose(armature):
             try:
@@ -241,8 +245,9 @@ def _simulating(garment, armature, body, pins, quality, frames, keep=None):
                     if weights.any():
                         scene_data.set_group_weights(sheet, PIN_GROUP, weights)
                         pin = PIN_GROUP
-                    made_collision = cloth.ensure_collision(body)
-                    modifier = cloth.add_cloth(sheet, pin, quality, frame_end=frames, name="KimonoSimulateCloth")
+                    made_collision = cloth.ensure_collision(body, close)
+                    modifier = cloth.add_cloth(sheet, pin, quality, frame_end=frames, name="KimonoSimulateCloth",
+                                               close=close)
                     if sheet is garment:
                         stack.callback(garment.modifiers.remove, modifier)  # the cut goes with its own
                     else:
@@ -255,6 +260,9 @@ def _simulating(garment, armature, body, pins, quality, frames, keep=None):
             finally:
                 if made_collision:
                     body.modifiers.remove(next(m for m in body.modifiers if m.type == "COLLISION"))
+                elif collider is not None:
+                    for name, value in collider.items():
+                        setattr(body.collision, name, value)
                 group = garment.vertex_groups.get(PIN_GROUP)
                 if group is not None:
                     garment.vertex_groups.remove(group)
