@@ -2,6 +2,7 @@
 costs, and how it holds the arm (the bound of ``kimono_lab.assets.check``).
 
     python scripts/body_check.py [--frames 48] [--repeats 5] [--out bench/body.json]
+    python scripts/body_check.py --obi [--out bench/body_obi.json]
 
 Cost: the sample scene (assets/kimono/base.blend) driven by CMU 01_01 retargeted, each way timed
 as ``scene.frame_set(f)`` plus the evaluated object's vertices read back, over the same frames,
@@ -178,28 +179,79 @@ def real_motion():
     return out
 
 
+OBI_DOWN = (5.0, 10.0, 15.0, 20.0, 22.5, 25.0, 30.0)  # degrees from hanging straight down
+OBI_AZIMUTHS = (0.0, 30.0, 60.0, 90.0, -30.0, -60.0, -90.0)  # about it, from straight out towards the front
+
+
+def obi():
+    """How deep the left arm, hanging at each of OBI_DOWN degrees from straight down in each of
+    OBI_AZIMUTHS, is in the kimono's pinned part (the obi and the collar: the skinned garment's
+    Pin vertices inside the posed body, deepest, mm), and how much of CMU 01_01 the upper arm
+    spends that near hanging (its direction's degrees from straight down, each side)."""
+    import bpy
+    from mathutils import Quaternion, Vector
+
+    from kimono_addon.blender import posing, scene_data
+    from kimono_lab import build_assets, fidelity_motion
+    from kimono_lab.assets import poses
+
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(KIMONO, "base.blend"))
+    body, arm, kimono = bpy.data.objects["Body"], bpy.data.objects["Armature"], bpy.data.objects["Kimono"]
+    pinned = scene_data.group_weights(kimono, ["Pin"])[:, 0] > 0
+    bone = arm.data.bones["LeftArm"]
+    rest = (bone.matrix_local.to_3x3() @ Vector((0, 1, 0))).normalized()
+    depth = {}
+    for down in OBI_DOWN:
+        for azimuth in OBI_AZIMUTHS:
+            swing, turn = math.radians(down), math.radians(azimuth)
+            direction = Vector((math.sin(swing) * math.cos(turn), -math.sin(swing) * math.sin(turn), -math.cos(swing)))
+            with posing.rest_pose(arm) as bones:
+                bones["LeftArm"].rotation_quaternion = poses._local(arm, "LeftArm", poses._shortest(rest, direction))
+                bpy.context.view_layer.update()
+                depsgraph = bpy.context.evaluated_depsgraph_get()
+                tree = fidelity_motion.body_surface(body, depsgraph)
+                co = scene_data.vertex_positions(kimono.evaluated_get(depsgraph).data)
+            deepest = max(0.0, -float(fidelity_motion.signed_depths(tree, co[pinned]).min()))
+            depth.setdefault(str(down), {})[str(azimuth)] = round(1000 * deepest, 1)
+    _, rotations = build_assets.real_rotations()
+    arm = bpy.data.objects["Armature"]
+    hanging = {}
+    for side in ("Left", "Right"):
+        matrix = arm.data.bones[side + "Arm"].matrix_local.to_3x3()
+        degrees = np.array([math.degrees(math.acos(max(-1.0, min(1.0, -(matrix @ (Quaternion(q) @ Vector((0, 1, 0)))).z))))
+                            for q in rotations[side + "Arm"]])
+        hanging[side] = dict(median=round(float(np.median(degrees)), 1),
+                             within={str(d): round(float(np.mean(degrees <= d)), 3) for d in OBI_DOWN})
+    return dict(pinned_depth_mm=depth, cmu_01_01_degrees_from_hanging=hanging)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--frames", type=int, default=48)
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--out", default=os.path.join(ROOT, "bench", "body.json"))
+    parser.add_argument("--out", help="default bench/body.json, with --obi bench/body_obi.json")
+    parser.add_argument("--obi", action="store_true", help="only how deep a hanging arm is in the kimono's obi (see obi)")
     args = parser.parse_args(argv)
+    args.out = args.out or os.path.join(ROOT, "bench", "body_obi.json" if args.obi else "body.json")
     if args.frames < 2 or args.repeats < 1:
         print("body_check: --frames must be at least 2 and --repeats at least 1", file=sys.stderr)
         return 2
     import bpy
 
     started = time.time()
-    result = dict(blender=bpy.app.version_string, python=platform.python_version(), cores=os.cpu_count(),
-                  frames=args.frames, repeats=args.repeats, cost_ms=cost(args.frames, args.repeats), bound=bound(),
-                  real_motion=real_motion())
+    result = dict(blender=bpy.app.version_string, python=platform.python_version(), cores=os.cpu_count())
+    if args.obi:
+        result.update(command="python scripts/body_check.py --obi", obi=obi())
+    else:
+        result.update(frames=args.frames, repeats=args.repeats, cost_ms=cost(args.frames, args.repeats), bound=bound(),
+                      real_motion=real_motion())
     result["seconds"] = round(time.time() - started, 1)
     temporary = args.out + ".tmp"
     with open(temporary, "w") as handle:
         json.dump(result, handle, indent=1)
         handle.write("\n")
     os.replace(temporary, args.out)
-    for way, figures in result["cost_ms"].items():
+    for way, figures in result.get("cost_ms", {}).items():
         print(f"{way:28s} {figures['ms']:7.2f} ms a frame")
     print(f"wrote {os.path.relpath(args.out, ROOT)} in {result['seconds']} s")
     return 0
