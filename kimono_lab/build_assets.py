@@ -57,9 +57,13 @@ def log(msg):
 
 
 def gz_write(path, data: bytes):
-    with open(path, "wb") as fh:
+    """``data`` gzip'd (no time stamp) at ``path``, written under a temporary name and renamed:
+    a build stopped half-way leaves no half shape, which a rerun would take as made."""
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path + ".tmp", "wb") as fh:
         with gzip.GzipFile(fileobj=fh, mode="wb", mtime=0, filename="") as gz:
             gz.write(data)
+    os.replace(path + ".tmp", path)
 
 
 def reset_scene():
@@ -329,8 +333,8 @@ def simulate_pose(name, pose, quality, rel_path, faces=True, region=None, bounde
 
     ``close``: the body's close contact (``cloth.CLOSE_CONTACT``), as the reach database's arms
     hanging by the torso need. Returns (frames, seconds, what of the garment's bound the shape
-    breaks: "" when none). With
-    ``bounded``, a shape that breaks it (``check.stretch_breaks``) is not written."""
+    breaks: "" when none). With ``bounded``, a shape that breaks it (``check.garment_breaks``) is
+    written under ``refused/`` beside its folder instead, for a look and a decision."""
     from .assets import check
 
     scene.ensure_registered()
@@ -346,13 +350,11 @@ def simulate_pose(name, pose, quality, rel_path, faces=True, region=None, bounde
     posed = simulate.run(simulate.settling(ob, arm, {b: tuple(q) for b, q in pose.items()}, body, ["Pin"], quality, name,
                                            region=inside, keep=keep, close=close),
                          lambda frame, frames: steps.append(frames))
-    edges = np.empty(len(ob.data.edges) * 2, dtype=np.int64)
-    ob.data.edges.foreach_get("vertices", edges)
-    broken = check.stretch_breaks(*check.edge_stretch(scene_data.vertex_positions(ob.data), posed, edges.reshape(-1, 2)))
     seconds = round(time.time() - t, 1)
+    broken = check.garment_breaks(ob, body, arm, pose, posed)
     if bounded and broken:
-        log(f"  {name:22s} {len(steps)} frames in {seconds:5.1f} s: not kept, {broken}")
-        return len(steps), seconds, broken
+        log(f"  {name:22s} {len(steps)} frames in {seconds:5.1f} s: refused, {broken}")
+        rel_path = refused_path(rel_path)
     sizes, corners = scene_data.face_topology(ob.data)
     y_up = np.stack([posed[:, 0], posed[:, 2], -posed[:, 1]], axis=1)
     if not faces:  # points only: the importer then checks the vertex count alone
@@ -360,6 +362,30 @@ def simulate_pose(name, pose, quality, rel_path, faces=True, region=None, bounde
     gz_write(os.path.join(OUT, rel_path), obj_io.format_obj(y_up, sizes, corners, decimals=4))
     log(f"  {name:22s} {len(steps)} frames in {seconds:5.1f} s" + (f" ({broken})" if broken else ""))
     return len(steps), seconds, broken
+
+
+def refuse_made(path, name, pose, report, section, refused):
+    """Hold a shape made already at ``path`` (if there) to the garment's bound as it is now: one
+    that breaks it (a run before may have kept it) is moved to ``refused_path`` and listed in
+    ``refused`` ({name: figures}) with what it broke, its figures taken from ``report[section]``."""
+    from .assets import check
+
+    if not os.path.exists(path):
+        return
+    objects = bpy.data.objects
+    broken = check.garment_breaks(objects["Kimono"], objects["Body"], objects["Armature"], pose, check.read_obj_verts(path))
+    if broken:
+        log(f"  {name:22s} made before: refused, {broken}")
+        moved = os.path.join(OUT, refused_path(os.path.relpath(path, OUT)))
+        os.makedirs(os.path.dirname(moved), exist_ok=True)
+        os.replace(path, moved)
+        refused[name] = dict(report.get(section, {}).pop(name, {}), broken=broken)
+
+
+def refused_path(rel_path):
+    """Where a shape the bound refuses is kept: ``refused/`` beside its folder."""
+    folder, name = os.path.split(rel_path)
+    return os.path.join(os.path.dirname(folder), "refused", name)
 
 
 def real_rotations():
@@ -408,12 +434,25 @@ def build_real_validation(quality, redo=False, pick_only=False):
         return
     report_path = os.path.join(OUT, "build_report.json")
     report = json.load(open(report_path)) if os.path.exists(report_path) else {}
+    refused = report.setdefault("real_validation_refused", {})
     for pose in poses:
-        if not redo and os.path.exists(os.path.join(OUT, pose["shape"])):
-            log(f"  {pose['name']}: made already")
+        path = os.path.join(OUT, pose["shape"])
+        if not redo:
+            bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+            refuse_made(path, pose["name"], pose["pose"], report, "real_validation", refused)
+            write_report(report_path, report)
+        if not redo and (os.path.exists(path) or pose["name"] in refused):
+            log(f"  {pose['name']}: made already" + (" (refused)" if pose["name"] in refused else ""))
             continue
-        frames_used, seconds, _ = simulate_pose(pose["name"], pose["pose"], quality, pose["shape"], close=True)
-        report.setdefault("real_validation", {})[pose["name"]] = dict(quality=quality, frames=frames_used, seconds=seconds)
+        frames_used, seconds, broken = simulate_pose(pose["name"], pose["pose"], quality, pose["shape"], close=True,
+                                                     bounded=True)
+        figures = dict(quality=quality, frames=frames_used, seconds=seconds)
+        if broken:
+            refused[pose["name"]] = dict(figures, broken=broken)
+            report.get("real_validation", {}).pop(pose["name"], None)
+        else:
+            refused.pop(pose["name"], None)
+            report.setdefault("real_validation", {})[pose["name"]] = figures
         write_report(report_path, report)
 
 
@@ -457,6 +496,10 @@ def build_reach(quality, redo=False, limit=None):
     report_path = os.path.join(REACH, "build_report.json")
     report = json.load(open(report_path)) if os.path.exists(report_path) else {}
     refused = report.setdefault("refused", {})
+    for target in plan:
+        if not redo:
+            refuse_made(os.path.join(REACH, target["shape"]), target["name"], target["pose"], report, "shapes", refused)
+    write_report(report_path, report)
     done = 0
     for number, target in enumerate(plan, 1):
         path = os.path.join(REACH, target["shape"])
@@ -474,6 +517,8 @@ def build_reach(quality, redo=False, limit=None):
             if os.path.exists(path):  # a shape an earlier run made, simulated again with --redo
                 os.remove(path)
         else:
+            if os.path.exists(os.path.join(OUT, refused_path(os.path.relpath(path, OUT)))):
+                os.remove(os.path.join(OUT, refused_path(os.path.relpath(path, OUT))))
             refused.pop(target["name"], None)
             report.setdefault("shapes", {})[target["name"]] = figures
         write_report(report_path, report)

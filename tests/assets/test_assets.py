@@ -5,12 +5,15 @@ Run with the bpy venv:  python -m pytest -q tests/assets
 Bounds (also documented in assets/kimono/README.md):
   * every target / validation OBJ has exactly the rest kimono's vertices and faces
     (same count, same face list = same order);
-  * explosion: every edge at most MAX_EDGE_STRETCH x its rest length (99.9 % of them at
-    most P999_EDGE_STRETCH x), and no garment
+  * explosion: every edge below check.MAX_EDGE_STRETCH x its rest length (99.9 % of them
+    below check.P999_EDGE_STRETCH x), and no garment
     vertex farther than MAX_BODY_DISTANCE from the posed body's surface;
   * penetration (body posed at the shape's own pose, distance to the nearest surface with
-    mathutils.bvhtree, inside where a ray leaves the body more often than it enters): at most MAX_INSIDE_FRACTION of the
-    garment vertices inside the body, none deeper than MAX_INSIDE_DEPTH.
+    mathutils.bvhtree, inside where a ray leaves the body more often than it enters): of the
+    cloth the Pin group leaves free, at most check.MAX_INSIDE_FRACTION of the garment's vertices
+    inside the body, none deeper than check.MAX_INSIDE_DEPTH (kimono_lab.assets.check, the
+    bound the reach build refuses shapes by); the pinned obi and collar where the skinning
+    puts them.
 """
 import gzip
 import json
@@ -26,11 +29,7 @@ from mathutils import Quaternion  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ASSETS = os.path.join(ROOT, "assets", "kimono")
 
-MAX_EDGE_STRETCH = 1.6        # edge length / rest edge length, worst single edge
-P999_EDGE_STRETCH = 1.1       # ... and 99.9 % of the edges below this
 MAX_BODY_DISTANCE = 0.45      # m, farthest garment vertex from the posed body surface
-MAX_INSIDE_FRACTION = 0.001   # fraction of garment vertices inside the posed body
-MAX_INSIDE_DEPTH = 0.005      # m, deepest garment vertex inside the posed body
 N_TARGETS = 18
 MIN_VALIDATION = 8
 ASSET_BUDGET_MB = 40
@@ -304,12 +303,15 @@ def test_topology_of_every_shape(rest, shapes):
 
 
 def test_no_explosion_edge_stretch(rest, shapes):
+    # The bound of kimono_lab.assets.check (MAX_EDGE_STRETCH, P999_EDGE_STRETCH), which the reach
+    # build refuses shapes by, over the edges of the OBJ's faces.
+    from kimono_lab.assets import check
+
     e = rest["edges"]
     for name, ((v, _), _) in shapes.items():
-        ln = np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)
-        ratio = ln / np.maximum(rest["len"], 1e-9)
-        assert ratio.max() < MAX_EDGE_STRETCH, (name, ratio.max())
-        assert np.percentile(ratio, 99.9) < P999_EDGE_STRETCH, (name, np.percentile(ratio, 99.9))
+        worst, p999 = check.edge_stretch(rest["v"], v, e)
+        assert worst < check.MAX_EDGE_STRETCH, (name, worst)
+        assert p999 < check.P999_EDGE_STRETCH, (name, p999)
 
 
 def _posed_body_bvh(scene, pose):
@@ -336,13 +338,32 @@ def body_metrics(bvh, verts_zup):
 
 
 def test_shapes_stay_on_body_without_penetration(scene, rest, shapes):
+    # The bound (kimono_lab.assets.check.garment_breaks, which the reach build refuses shapes
+    # by) holds the cloth the Pin group leaves free; the pinned obi and collar must be where the
+    # skinning puts them (an arm hanging by the waist passes through the obi's side: the pose's).
+    from kimono_lab.assets import check
+
+    kimono, body, armature = scene.objects["Kimono"], scene.objects["Body"], scene.objects["Armature"]
+    pinned = np.zeros(len(kimono.data.vertices), dtype=bool)
+    group = kimono.vertex_groups["Pin"].index
+    for v in kimono.data.vertices:
+        pinned[v.index] = any(g.group == group and g.weight >= 0.999 for g in v.groups)
     items = [("Rest", (rest["v"], rest["f"]), {})] + [(n, vf, p) for n, (vf, p) in shapes.items()]
     for name, (v, _), pose in items:
-        bvh = _posed_body_bvh(scene, pose)
-        far, frac, depth = body_metrics(bvh, y_up_to_z_up(v))
+        z_up = y_up_to_z_up(v)
+        assert check.garment_breaks(kimono, body, armature, pose, z_up) == "", name
+        far, _, _ = body_metrics(_posed_body_bvh(scene, pose), z_up)
         assert far < MAX_BODY_DISTANCE, (name, far)
-        assert frac < MAX_INSIDE_FRACTION, (name, frac)
-        assert depth < MAX_INSIDE_DEPTH, (name, depth)
+        assert np.abs(z_up[pinned] - _skinned(kimono)[pinned]).max() < 2e-3, name
+
+
+def _skinned(kimono):
+    """The kimono's positions as its skinning alone puts them at the armature's current pose."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    mesh = kimono.evaluated_get(depsgraph).data
+    co = np.empty(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", co)
+    return co.reshape(-1, 3)
 
 
 def test_shapes_actually_follow_the_pose(rest, shapes):
