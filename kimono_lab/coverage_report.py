@@ -2,10 +2,12 @@
 driving joint, the angle between where the bone points and where it points in the joint's
 nearest example (``nearest_example_deg`` of ``evaluate``):
 
-    python scripts/coverage_report.py [--bvh CLIP.bvh [--bvh-scale S] ...] [--out bench/coverage.json]
+    python scripts/coverage_report.py [--manifest M] [--bvh CLIP.bvh [--bvh-scale S] ...] [--out bench/coverage.json]
 
 Reports, per clip, the share of joint-frames within 15 degrees of an example and the median
-angle; the sample's CMU 01_01 clip by default.
+angle; the sample's CMU 01_01 clip by default, the sample database (assets/kimono/manifest.json)
+unless ``--manifest`` names another made for the sample kimono (the reach database's
+assets/kimono/reach/full/manifest.json).
 """
 import argparse
 import os
@@ -53,6 +55,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--bvh", action="append", help="a clip (repeat for more); default: CMU 01_01")
     parser.add_argument("--bvh-scale", type=float, help="the clips' unit in metres (default: found from each clip)")
+    parser.add_argument("--manifest", default=os.path.join(KIMONO, "manifest.json"),
+                        help="the database, on the sample kimono (default: the sample's)")
     parser.add_argument("--out", default=os.path.join(ROOT, "bench", "coverage.json"))
     args = parser.parse_args()
     import bpy
@@ -64,12 +68,16 @@ def main():
     rows = []
     with tempfile.TemporaryDirectory() as directory:
         blend = os.path.join(directory, "kimono.blend")
-        build.build("Kimono", os.path.join(KIMONO, "manifest.json"), os.path.join(KIMONO, "base.blend"), blend, overwrite=True)
+        build.build("Kimono", os.path.abspath(args.manifest), os.path.join(KIMONO, "base.blend"), blend, overwrite=True)
         for clip in args.bvh or [CMU_01_01]:
             rows.append(clip_coverage(blend, os.path.abspath(clip), args.bvh_scale))
             print(f"{rows[-1]['clip']}: {rows[-1]['within_15_deg']:.0%} of joint-frames within {WITHIN:.0f} degrees "
                   f"of an example, median {rows[-1]['median_deg']:.1f} degrees", file=sys.stderr)
-    results = {"command": "python scripts/coverage_report.py", "blender": bpy.app.version_string, "clips": rows,
+    manifest = os.path.relpath(os.path.abspath(args.manifest), ROOT)
+    command = "python scripts/coverage_report.py" + "".join(f" --bvh {row['clip']}" for row in rows if args.bvh)
+    if manifest != os.path.relpath(os.path.join(KIMONO, "manifest.json"), ROOT):
+        command += f" --manifest {manifest}"
+    results = {"command": command, "manifest": manifest, "blender": bpy.app.version_string, "clips": rows,
                "examples": len(bpy.data.objects["Kimono"].kimono.targets), "seconds": round(time.perf_counter() - started, 1)}
     results_io.write_json(args.out, results)
     print(f"wrote {args.out}", file=sys.stderr)
