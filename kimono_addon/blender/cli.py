@@ -201,7 +201,7 @@ def cmd_simulate(args):
     try:
         made = examples_step.simulate_examples(garment, args.joint, request, args.body, args.pin, args.quality,
                                                args.redo, args.out, args.from_nearest,
-                                               None if args.whole_garment else args.margin)
+                                               None if args.whole_garment else args.margin, args.close_contact)
     except KeyboardInterrupt:
         print(f"stopped: the examples made so far are in {args.out}; to go on, run the same command on it: "
               f"simulate {args.out} ... --out {args.out} --overwrite", file=sys.stderr)
@@ -356,6 +356,9 @@ def parser(prog="kimono"):
                           help="the cloth is the joint's region and this much of the garment around it")
     simulate.add_argument("--whole-garment", action="store_true",
                           help="simulate the whole garment as cloth, not the joint's region and --margin")
+    simulate.add_argument("--close-contact", action="store_true",
+                          help="the body's collision 1 mm thin with a light grip, for poses with an arm hanging "
+                               "by the torso, so the cloth can pass between them (default: off, 6 mm)")
     simulate.add_argument("--out", required=True, help="the .blend to write (saved after every example)")
     simulate.add_argument("--overwrite", action="store_true",
                           help="replace an existing --out file; with --out the input scene itself, add to it in place")

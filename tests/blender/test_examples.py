@@ -275,6 +275,91 @@ def test_the_tabs_whole_garment_switch_chooses_the_cloth(garment, monkeypatch, w
         assert cuts[0][1].sum() == part.keep_mask(garment, outer, 0.05).sum()
 
 
+def _recording_close(monkeypatch):
+    """``simulate.settling`` made to note the ``close`` it is asked for, and to hold the pose only
+    two frames (the test is about what reaches it, not how the cloth hangs)."""
+    seen, settling = [], simulate.settling
+
+    def recording(*args, close=False, **kwargs):
+        seen.append(close)
+        return (yield from settling(*args, close=close, **dict(kwargs, hold=2)))
+
+    monkeypatch.setattr(simulate, "settling", recording)
+    return seen
+
+
+@pytest.mark.parametrize("close", [False, True])
+def test_the_tabs_close_contact_reaches_the_cloth(garment, monkeypatch, close):
+    seen = _recording_close(monkeypatch)
+    asked = {"close_contact": True} if close else {}  # off unless asked
+    assert _simulate(angles="30", **asked) == {"FINISHED"}
+    assert seen == [close]
+
+
+class _Layout:
+    """Takes every UILayout call, noting the properties and labels shown."""
+
+    def __init__(self, log):
+        self.log = log
+
+    def __getattr__(self, name):
+        def call(*args, **kwargs):
+            if name in {"prop", "prop_search"}:
+                self.log.append(args[1])
+            elif name == "label":
+                self.log.append(kwargs.get("text", ""))
+            return self
+        return call
+
+
+def test_the_tabs_close_contact_is_shown_and_reaches_the_cloth_frame_by_frame(garment, monkeypatch):
+    # In the UI the operator runs modal, from a timer, which headless Blender never does: its own
+    # code is driven here with stand-ins for the window manager and the operator's properties.
+    from types import SimpleNamespace
+
+    from kimono_addon.blender.examples import operators
+
+    seen = _recording_close(monkeypatch)
+    op = operators.KIMONO_OT_simulate_examples
+    me = SimpleNamespace(joint="ShoulderRight", poses="ANGLES", axis="Z", angles="30", grid_step=30.0, max_swing=120.0,
+                         twists="0", frame_start=1, frame_end=48, frame_step=8, body="Body", pins="Spine",
+                         quality="draft", from_nearest=False, whole_garment=False, margin=0.2, example="",
+                         redo=False, close_contact=True, reports=[])
+    me.report = lambda kind, text: me.reports.append(text)
+    for method in ("_plan", "_margin", "_finish"):
+        setattr(me, method, getattr(op, method).__get__(me))
+    wm = SimpleNamespace(event_timer_add=lambda *args, **kwargs: "timer", modal_handler_add=lambda handler: None,
+                         event_timer_remove=lambda timer: None)
+    context = SimpleNamespace(object=garment, scene=bpy.context.scene, window="window", window_manager=wm,
+                              workspace=SimpleNamespace(status_text_set=lambda text: None))
+    shown = []
+    me.layout = _Layout(shown)
+    op.draw(me, context)
+    assert shown[shown.index("margin") + 1] == "close_contact"  # under Whole Garment and Margin
+    assert any("collision distance 1 mm" in text for text in shown if isinstance(text, str))
+    assert op.execute_modal(me, context) == {"RUNNING_MODAL"}
+    timer = SimpleNamespace(type="TIMER")
+    for _ in range(100):
+        done = op.modal(me, context, timer)
+        if done != {"RUNNING_MODAL"}:
+            break
+    assert done == {"FINISHED"} and seen == [True], me.reports
+    assert me.reports[-1] == "1 of 1 examples made for ShoulderRight"
+
+
+@pytest.mark.parametrize("close", [False, True])
+def test_cli_simulate_close_contact_reaches_the_cloth(garment, monkeypatch, tmp_path, close):
+    from kimono_addon.blender import cli
+
+    scene = tmp_path / "scene.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene))
+    seen = _recording_close(monkeypatch)
+    argv = ["simulate", str(scene), "--joint", "ShoulderLeft", "--angles", "40", "--axis", "Z", "--pin", "Spine",
+            "--body", "Body", "--out", str(tmp_path / "examples.blend")]
+    assert cli.main(argv + (["--close-contact"] if close else [])) == 0
+    assert seen == [close]
+
+
 def _keys_and_values(garment, frames):
     keys = garment.data.shape_keys.key_blocks
     shapes = {t.name: scene_data.key_positions(keys[t.name]) for t in garment.kimono.targets}

@@ -58,6 +58,11 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
     margin: FloatProperty(name="Margin", default=part.MARGIN, min=0.0, soft_max=1.0, subtype="DISTANCE", unit="LENGTH",
                           description="How much of the garment around the joint's region is simulated with it, "
                                       "measured along the cloth")
+    close_contact: BoolProperty(name="Close Contact", default=False,
+                                description="For poses with a part of the body close to another, such as an arm "
+                                            "hanging by the torso: the body's collision is 1 mm thin with a light "
+                                            "grip, so the cloth can pass between them. The cloth may come nearer "
+                                            "the body")
     example: StringProperty(name="Example", description="Simulate this example again at its own pose (the "
                                                        "other pose settings are not used)")
     redo: BoolProperty(name="Redo Existing", default=False,
@@ -90,8 +95,9 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         layout.prop(self, "quality")
         preset = cloth.QUALITY[self.quality]
         numbers = layout.box().column(align=True)
+        distance = cloth.CLOSE_CONTACT["distance"] if self.close_contact else preset.distance
         numbers.label(text=f"{preset.substeps} cloth and {preset.collision_substeps} collision substeps, "
-                           f"collision distance {preset.distance * 1000:.0f} mm")
+                           f"collision distance {distance * 1000:.0f} mm")
         numbers.label(text=f"pose reached in {preset.move_frames} frames, settled below {preset.settle_mm:g} mm a frame "
                            f"(at most {preset.hold_frames} frames)")
         row = layout.row()
@@ -99,6 +105,7 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         sub = row.row()
         sub.active = not self.whole_garment
         sub.prop(self, "margin")
+        layout.prop(self, "close_contact")
         layout.prop(self, "from_nearest")
         layout.prop(self, "redo")
         layout.label(text="On a left-right symmetric garment, simulate one side and Mirror the other", icon="INFO")
@@ -121,7 +128,8 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         # Headless, or from a script: every example, then one report.
         try:
             plan = self._plan(context)
-            examples_step.simulate_all(context.object, plan, self.quality, self.from_nearest, self._margin())
+            examples_step.simulate_all(context.object, plan, self.quality, self.from_nearest, self._margin(),
+                                       close=self.close_contact)
         except PipelineError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -172,7 +180,7 @@ class KIMONO_OT_simulate_examples(bpy.types.Operator):
         status = context.workspace.status_text_set
         progress = Progress("simulate", len(plan.examples), show=lambda line: status(line + "  (Esc stops)"))
         self._run = examples_step.ExampleRun(context.object, plan, self.quality, self.from_nearest, self._margin(),
-                                             progress)
+                                             progress, close=self.close_contact)
         self._timer = context.window_manager.event_timer_add(0.01, window=context.window)
         context.window_manager.modal_handler_add(self)
         return {"RUNNING_MODAL"}

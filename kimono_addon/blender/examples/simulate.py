@@ -59,7 +59,7 @@ def nearest_example(garment, joint_name, rotation, exclude=()):
 
 
 def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, start=None, pose=None,
-               margin=part.MARGIN):
+               margin=part.MARGIN, close=False):
     """Step by step (yields ``(frame, frames)``), simulate ``garment`` into ``rotation`` of
     ``joint_name``'s bone and return, as the generator's value, the example's rest-space
     positions (V, 3). Raises ``ExampleFailure`` naming the example when the cloth explodes.
@@ -69,7 +69,8 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
     it travels less and the bone's move takes frames in proportion to the turn left.
     ``pose``: other bones' rotations (bone -> ``wxyz``) held with the joint's, as the manifest's
     ``pose`` of an example made with, say, the elbow bent. ``margin``: the cloth is the joint's
-    region and this many metres of the garment around it (``part``); None: the whole garment."""
+    region and this many metres of the garment around it (``part``); None: the whole garment.
+    ``close``: the body's close contact (``settling``), for an arm hanging by the torso."""
     joint = check_inputs(garment, joint_name, body, pins)
     rotation = tuple(qn.as_unit(rotation))
     name = name or joint_name
@@ -78,7 +79,7 @@ def simulation(garment, joint_name, rotation, body, pins=(), quality="draft", na
     region = _region(garment, joint)
     posed = yield from settling(garment, garment_model.armature_of(garment), full, body, pins, quality, name,
                                 start=start and (start[0], {joint.bone: start[1]}), region=region,
-                                keep=part.keep_mask(garment, region, margin))
+                                keep=part.keep_mask(garment, region, margin), close=close)
     return capture.to_rest(garment, full, posed, name)
 
 
@@ -151,16 +152,16 @@ def settling(garment, armature, pose, body, pins=(), quality="draft", name="shap
 
 
 def making_example(garment, joint_name, rotation, body, pins=(), quality="draft", name=None, from_nearest=False,
-                   margin=part.MARGIN):
+                   margin=part.MARGIN, close=False):
     """``simulation`` that adds the example when it ends: yields ``(frame, frames)``, returns the
     name. ``from_nearest``: start from the joint's nearest example, when one is nearer than rest.
-    ``margin``: as ``simulation``'s (None: the whole garment)."""
+    ``margin``, ``close``: as ``simulation``'s (margin None: the whole garment)."""
     name = name or capture.proposed_name(garment, joint_name, rotation)
     capture.check_name(name)
     # Redoing an example: start from another one, never from itself.
     start = nearest_example(garment, joint_name, rotation, exclude={name}) if from_nearest else None
     rest_positions = yield from simulation(garment, joint_name, rotation, body, pins, quality, name, start,
-                                           margin=margin)
+                                           margin=margin, close=close)
     capture.add_example(garment, joint_name, rotation, rest_positions, name, source=f"simulated:{quality}")
     return name
 

@@ -64,11 +64,14 @@ class ExampleRun:
     """Simulate Examples one Blender frame at a time: each of the plan's examples in turn, made
     and added when its simulation ends. ``step`` runs one frame; ``close`` stops (the scene put
     back as it was, the example under way not made). ``progress``: a ``Progress`` told of every
-    frame, with the time left over the whole plan."""
+    frame, with the time left over the whole plan. ``close=True`` (the argument, not the method):
+    the body's close contact (``simulate.settling``), for poses with an arm hanging by the torso."""
 
-    def __init__(self, garment, plan, quality="draft", from_nearest=False, margin=part.MARGIN, progress=None):
+    def __init__(self, garment, plan, quality="draft", from_nearest=False, margin=part.MARGIN, progress=None,
+                 close=False):
         self.garment, self.plan, self.quality = garment, plan, quality
         self.from_nearest, self.margin, self.progress = from_nearest, margin, progress
+        self.close_contact = close  # not ``close``: that is the method that stops the run
         self.left = list(plan.examples)
         self.total = len(self.left)
         self.made = []
@@ -82,7 +85,8 @@ class ExampleRun:
         if self._steps is None:
             self._began = time.perf_counter()
             self._steps = simulate.making_example(self.garment, self.plan.joint, rotation, self.plan.body,
-                                                  self.plan.pins, self.quality, name, self.from_nearest, self.margin)
+                                                  self.plan.pins, self.quality, name, self.from_nearest, self.margin,
+                                                  close=self.close_contact)
         try:
             frame, frames = next(self._steps)
         except StopIteration:
@@ -112,12 +116,13 @@ class ExampleRun:
 
 
 def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality="draft", redo=False, out=None,
-                      from_nearest=False, margin=part.MARGIN):
+                      from_nearest=False, margin=part.MARGIN, close=False):
     """Simulate the examples ``pose_request`` (keyword arguments of ``poses.requested``) asks
     for; after each, save the file to ``out``. The names made. Ctrl-C (``interrupts.Interrupted``)
     stops within a frame after putting the scene back, keeping (and having saved) the examples
     made so far, so a rerun on ``out`` goes on. ``margin``: the cloth is the joint's region and
-    this many metres around it (None: the whole garment)."""
+    this many metres around it (None: the whole garment). ``close``: the body's close contact
+    (``ExampleRun``)."""
     plan = plan_examples(garment, joint, pose_request, body_name, pins, redo)
     asked = len(plan.examples) + plan.skipped
     if plan.repeated:
@@ -125,7 +130,7 @@ def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality=
               f"{example_poses.REPEAT_DEG:g}° (the joint hardly moves there): each pose is simulated once", file=sys.stderr)
     if plan.skipped:
         print(f"{plan.skipped} of {asked} poses have an example already (--redo simulates them again)", file=sys.stderr)
-    run = ExampleRun(garment, plan, quality, from_nearest, margin, Progress("simulate", len(plan.examples)))
+    run = ExampleRun(garment, plan, quality, from_nearest, margin, Progress("simulate", len(plan.examples)), close)
     with interrupts.watch():
         try:
             while run.left:
@@ -143,9 +148,10 @@ def simulate_examples(garment, joint, pose_request, body_name, pins=(), quality=
     return run.made
 
 
-def simulate_all(garment, plan, quality="draft", from_nearest=False, margin=part.MARGIN):
-    """Every example of ``plan`` (``plan_examples``) simulated in one go, without progress; the names made."""
-    run = ExampleRun(garment, plan, quality, from_nearest, margin)
+def simulate_all(garment, plan, quality="draft", from_nearest=False, margin=part.MARGIN, close=False):
+    """Every example of ``plan`` (``plan_examples``) simulated in one go, without progress; the names made.
+    ``close``: the body's close contact (``ExampleRun``)."""
+    run = ExampleRun(garment, plan, quality, from_nearest, margin, close=close)
     try:
         while run.left:
             run.step()
