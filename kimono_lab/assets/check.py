@@ -196,6 +196,44 @@ def edge_stretch(rest, shape, edges):
     return float(ratio.max()), float(np.percentile(ratio, 99.9))
 
 
+# ... and of the cloth the Pin group leaves free (the pinned obi and collar follow the skinning,
+# and an arm hanging within about 22 degrees of straight down passes through the obi's side,
+# which stands 2-3 cm off the waist: the pose's, not the shape's), at most MAX_INSIDE_FRACTION of
+# the garment's vertices inside the posed body and none deeper than MAX_INSIDE_DEPTH (m).
+MAX_INSIDE_FRACTION = 0.001
+MAX_INSIDE_DEPTH = 0.005
+
+
+def garment_breaks(garment, body, armature, pose, shape):
+    """What of the garment's bound ``shape`` ((V, 3) garment space, posed) breaks at ``pose``
+    ({bone: w x y z}, the others at rest), as a sentence ("" when none): its edges' stretch over
+    the garment's own mesh, and how deep its free cloth is inside the body posed so."""
+    import bpy
+
+    from kimono_addon.blender import posing, scene_data
+
+    from .. import fidelity_motion
+
+    mesh = garment.data
+    edges = np.empty(len(mesh.edges) * 2, dtype=np.int64)
+    mesh.edges.foreach_get("vertices", edges)
+    out = [stretch_breaks(*edge_stretch(scene_data.vertex_positions(mesh), shape, edges.reshape(-1, 2)))]
+    free = scene_data.group_weights(garment, ["Pin"])[:, 0] == 0 if "Pin" in garment.vertex_groups else slice(None)
+    with posing.rest_pose(armature) as bones:
+        for name, rotation in pose.items():
+            bones[name].rotation_quaternion = tuple(rotation)
+        bpy.context.view_layer.update()
+        tree = fidelity_motion.body_surface(body, bpy.context.evaluated_depsgraph_get())
+    bpy.context.view_layer.update()
+    depth = fidelity_motion.signed_depths(tree, np.asarray(shape, dtype=float)[free])
+    inside = float(np.sum(depth < 0)) / len(shape)
+    if inside >= MAX_INSIDE_FRACTION:
+        out.append(f"{inside:.2%} of the vertices inside the body (the bound: below {MAX_INSIDE_FRACTION:.1%})")
+    if -depth.min() >= MAX_INSIDE_DEPTH:
+        out.append(f"cloth {-depth.min() * 1000:.1f} mm inside the body (the bound: below {MAX_INSIDE_DEPTH * 1000:.0f} mm)")
+    return "; ".join(o for o in out if o)
+
+
 def stretch_breaks(worst, p999):
     """What of the garment's bound a shape's ``edge_stretch`` breaks, as a sentence ("" when none)."""
     out = []
