@@ -531,6 +531,41 @@ def build_reach(quality, redo=False, limit=None):
         + (f"; next: {missing[0]}" if missing else ""))
 
 
+def render_refused():
+    """docs/reach_refused.png: every refused shape kept (the reach database's, then the real
+    validation's), with the figures that refused it in docs/reach_refused.txt."""
+    from .assets import check
+
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+    plan = {t["name"]: t for t in poselib.reach_database(bpy.data.objects["Armature"])}
+    real = {p["name"]: p for p in json.load(open(os.path.join(OUT, "validation_real.json")))["poses"]}
+    jobs, lines = [], []
+    for listing, folder, poses, section in ((os.path.join(REACH, "build_report.json"), os.path.join(REACH, "refused"), plan,
+                                             "refused"),
+                                            (os.path.join(OUT, "build_report.json"), os.path.join(OUT, "refused"), real,
+                                             "real_validation_refused")):
+        refused = json.load(open(listing)).get(section, {}) if os.path.exists(listing) else {}
+        for name, figures in sorted(refused.items()):
+            path = os.path.join(folder, f"{name}.obj.gz")
+            if name in poses and os.path.exists(path):
+                pose = poses[name]["pose"]
+                jobs.append((name, {b: tuple(q["quaternion"] if isinstance(q, dict) else q) for b, q in pose.items()}, path))
+                lines.append(f"{name}: {figures['broken']}")
+    out = os.path.join(ROOT, "docs", "reach_refused.png")
+    names = check.render_stretch_sheet(bpy, OUT, jobs, out, log)
+    write_text(os.path.join(ROOT, "docs", "reach_refused.txt"),
+               "row-major, 4 per row, each front | back; yellow: edges past "
+               f"{check.P999_EDGE_STRETCH}x, red: past {check.MAX_EDGE_STRETCH}x, magenta: free cloth more than "
+               f"{check.MAX_INSIDE_DEPTH * 1000:.0f} mm inside the body\n" + "\n".join(lines) + "\n")
+    return names
+
+
+def write_text(path, text):
+    with open(path + ".tmp", "w") as fh:
+        fh.write(text)
+    os.replace(path + ".tmp", path)
+
+
 def finish_reach(tolerance=0.05):
     """The reach database whole, into assets/kimono/reach/full/: the left side's examples built
     into a scene, mirrored onto the right with the add-on's Mirror (the draped kimono is
@@ -573,6 +608,9 @@ def main():
     ap.add_argument("--real-validation", action="store_true",
                     help="only the validation poses from real capture (validation_real.json): pick them "
                          "from the sample clip and simulate those whose shape is missing (resumable)")
+    ap.add_argument("--refused-sheet", action="store_true",
+                    help="only docs/reach_refused.png: the shapes the garment's bound refused (reach/refused/, "
+                         "refused/), front and back, their overstretched edges coloured")
     ap.add_argument("--reach", action="store_true",
                     help="only the reach database's left side (assets/kimono/reach/): simulate the examples "
                          "whose shape is missing (resumable)")
@@ -594,6 +632,9 @@ def main():
         return
     if a.real_validation:
         build_real_validation(a.quality, a.redo, a.pick_only)
+        return
+    if a.refused_sheet:
+        render_refused()
         return
     if a.reach:
         build_reach(a.quality, a.redo, a.limit)

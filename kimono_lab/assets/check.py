@@ -415,3 +415,76 @@ def render_body_sheet(bpy, asset_dir, out_path, work_dir, log, res=360):
                                 title="The sample body at the reach database's arm-down examples (Corrective Smooth on)")
     log(f"body sheet: {len(low)} poses into {out_path}")
     return out_path
+
+
+def render_stretch_sheet(bpy, asset_dir, jobs, out_path, log, res=360, columns=4):
+    """A contact sheet (``out_path``) of shapes on the posed body, each from the front and the
+    back, close on the arm's side: edges past P999_EDGE_STRETCH x yellow, past MAX_EDGE_STRETCH x
+    red, free cloth deeper than MAX_INSIDE_DEPTH inside the body magenta. ``jobs``: (name,
+    {bone: w x y z}, shape path) of each, in order; returns their names."""
+    import math
+
+    from kimono_addon.blender import scene_data
+
+    from .. import fidelity_motion
+
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(asset_dir, "base.blend"))
+    R.setup_render(bpy, res)
+    scene = bpy.context.scene
+    scene.display.shading.color_type = "VERTEX"
+    camera = scene.camera
+    camera.data.ortho_scale = 0.9
+    arm, ob = bpy.data.objects["Armature"], bpy.data.objects["Kimono"]
+    mesh = ob.data
+    rest = np.empty(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", rest)
+    rest = rest.reshape(-1, 3)
+    edges = np.empty(len(mesh.edges) * 2, dtype=np.int64)
+    mesh.edges.foreach_get("vertices", edges)
+    edges = edges.reshape(-1, 2)
+    free = scene_data.group_weights(ob, ["Pin"])[:, 0] == 0
+    for m in list(ob.modifiers):
+        ob.modifiers.remove(m)
+    colours = mesh.color_attributes.new("stretch", "FLOAT_COLOR", "POINT")
+    mesh.color_attributes.active_color = colours
+    views = {"front": ((0.25, -3.0, 1.1), (math.radians(90), 0.0, 0.0)),
+             "back": ((0.25, 3.0, 1.1), (math.radians(90), 0.0, math.radians(180)))}
+    tiles, names = [], []
+    work = os.path.join(os.path.dirname(os.path.abspath(out_path)), ".stretch_sheet")
+    os.makedirs(work, exist_ok=True)
+    for name, pose, shape in jobs:
+        co = read_obj_verts(shape)
+        ratio = np.linalg.norm(co[edges[:, 0]] - co[edges[:, 1]], axis=1) / np.linalg.norm(
+            rest[edges[:, 0]] - rest[edges[:, 1]], axis=1)
+        worst = np.zeros(len(co))
+        np.maximum.at(worst, edges[:, 0], ratio)
+        np.maximum.at(worst, edges[:, 1], ratio)
+        colour = np.tile(np.array([0.25, 0.4, 0.75, 1.0], dtype=np.float32), (len(co), 1))
+        colour[worst >= P999_EDGE_STRETCH] = (1.0, 0.8, 0.0, 1.0)
+        colour[worst >= MAX_EDGE_STRETCH] = (1.0, 0.0, 0.0, 1.0)
+        for pb in arm.pose.bones:
+            pb.rotation_mode = "QUATERNION"
+            pb.rotation_quaternion = pose.get(pb.name, (1.0, 0.0, 0.0, 0.0))
+        bpy.context.view_layer.update()
+        tree = fidelity_motion.body_surface(bpy.data.objects["Body"], bpy.context.evaluated_depsgraph_get())
+        deep = np.zeros(len(co), dtype=bool)
+        deep[free] = fidelity_motion.signed_depths(tree, co[free]) <= -MAX_INSIDE_DEPTH
+        colour[deep] = (1.0, 0.0, 1.0, 1.0)
+        mesh.vertices.foreach_set("co", co.ravel())
+        colours.data.foreach_set("color", colour.ravel())
+        mesh.update()
+        bpy.context.view_layer.update()
+        pair = []
+        for view, (location, rotation) in views.items():
+            camera.location, camera.rotation_euler = location, rotation
+            scene.render.filepath = os.path.join(work, f"{name}_{view}.png")
+            bpy.ops.render.render(write_still=True)
+            pair.append(_load_px(bpy, scene.render.filepath))
+        tiles.append(np.concatenate(pair, axis=1))
+        names.append(name)
+    sheet(bpy, tiles, max(1, min(columns, len(tiles))), out_path)
+    for leftover in os.listdir(work):
+        os.remove(os.path.join(work, leftover))
+    os.rmdir(work)
+    log(f"stretch sheet: {len(names)} shapes into {out_path}")
+    return names
