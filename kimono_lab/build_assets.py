@@ -457,6 +457,7 @@ def build_real_validation(quality, redo=False, pick_only=False):
 
 
 REACH = os.path.join(OUT, "reach")
+REACH_FULL = os.path.join(ROOT, "out", "reach")
 
 
 def reach_order(plan, arm):
@@ -567,7 +568,8 @@ def write_text(path, text):
 
 
 def finish_reach(tolerance=0.05):
-    """The reach database whole, into assets/kimono/reach/full/: the left side's examples built
+    """The reach database whole, into out/reach/ (made again from the committed left side in a
+    minute, so not committed itself): the left side's examples built
     into a scene, mirrored onto the right with the add-on's Mirror (the draped kimono is
     symmetric only to within ``tolerance``, its fronts overlapping, so the correctives are
     mirrored, not the shapes), and written by its Export Database, points only, 0.1 mm."""
@@ -576,7 +578,7 @@ def finish_reach(tolerance=0.05):
         garment = build.build("Kimono", os.path.join(REACH, "manifest.json"), os.path.join(OUT, "base.blend"), blend)
         made = mirroring.mirror_targets(garment, "Left", tolerance)
         log(f"reach: mirrored {len(made)} examples onto the right")
-        path = export.export_database(garment, os.path.join(REACH, "full"), "posed", overwrite=True, decimals=4,
+        path = export.export_database(garment, REACH_FULL, "posed", overwrite=True, decimals=4,
                                       faces=False)
     log(f"reach: wrote {os.path.relpath(path, ROOT)} ({len(garment.kimono.targets)} examples)")
 
@@ -616,7 +618,7 @@ def main():
                          "whose shape is missing (resumable)")
     ap.add_argument("--limit", type=int, help="with --reach: at most this many examples this run")
     ap.add_argument("--reach-finish", action="store_true",
-                    help="the reach database with both sides (assets/kimono/reach/full/): the left side mirrored")
+                    help="the reach database with both sides (out/reach/): the left side mirrored")
     ap.add_argument("--redo", action="store_true", help="with --real-validation or --reach: simulate every pose again")
     a = ap.parse_args()
     if a.refresh_base:

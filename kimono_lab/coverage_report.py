@@ -7,7 +7,8 @@ nearest example (``nearest_example_deg`` of ``evaluate``):
 Reports, per clip, the share of joint-frames within 15 degrees of an example and the median
 angle; the sample's CMU 01_01 clip by default, the sample database (assets/kimono/manifest.json)
 unless ``--manifest`` names another made for the sample kimono (the reach database's
-assets/kimono/reach/full/manifest.json).
+out/reach/manifest.json, which ``python scripts/build_assets.py --reach-finish``
+makes).
 """
 import argparse
 import os

@@ -4,7 +4,7 @@ every mode: the reach database beside the sample's T -> A one.
     python scripts/database_accuracy.py [--manifest M ...] [--out bench/database_accuracy.json]
 
 For each manifest (default: the sample's, ``assets/kimono/manifest.json``, and the reach
-database's, ``assets/kimono/reach/full/manifest.json``, which ``python scripts/build_assets.py
+database's, ``out/reach/manifest.json``, which ``python scripts/build_assets.py
 --reach-finish`` makes), the kimono is built from it and posed at every pose of
 ``validation.json`` (the T -> A set) and of ``validation_real.json`` (frames of real capture)
 whose shape is there, and at the rest T-pose; at each the ratios of every way are blended from
@@ -30,7 +30,7 @@ from . import results as results_io
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ASSETS = os.path.join(REPO, "assets", "kimono")
-MANIFESTS = (os.path.join(ASSETS, "manifest.json"), os.path.join(ASSETS, "reach", "full", "manifest.json"))
+MANIFESTS = (os.path.join(ASSETS, "manifest.json"), os.path.join(REPO, "out", "reach", "manifest.json"))
 MODES = ("paper", "smooth", "fitted")
 
 
