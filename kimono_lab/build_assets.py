@@ -555,7 +555,7 @@ def render_refused():
     out = os.path.join(ROOT, "docs", "reach_refused.png")
     names = check.render_stretch_sheet(bpy, OUT, jobs, out, log)
     write_text(os.path.join(ROOT, "docs", "reach_refused.txt"),
-               "row-major, 4 per row, each front | back; yellow: edges past "
+               "row-major, 4 per row, each front | left side; yellow: edges past "
                f"{check.P999_EDGE_STRETCH}x, red: past {check.MAX_EDGE_STRETCH}x, magenta: free cloth more than "
                f"{check.MAX_INSIDE_DEPTH * 1000:.0f} mm inside the body\n" + "\n".join(lines) + "\n")
     return names
@@ -612,7 +612,7 @@ def main():
                          "from the sample clip and simulate those whose shape is missing (resumable)")
     ap.add_argument("--refused-sheet", action="store_true",
                     help="only docs/reach_refused.png: the shapes the garment's bound refused (reach/refused/, "
-                         "refused/), front and back, their overstretched edges coloured")
+                         "refused/), front and left side, their overstretched edges coloured")
     ap.add_argument("--reach", action="store_true",
                     help="only the reach database's left side (assets/kimono/reach/): simulate the examples "
                          "whose shape is missing (resumable)")

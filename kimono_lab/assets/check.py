@@ -417,9 +417,9 @@ def render_body_sheet(bpy, asset_dir, out_path, work_dir, log, res=360):
     return out_path
 
 
-def render_stretch_sheet(bpy, asset_dir, jobs, out_path, log, res=360, columns=4):
-    """A contact sheet (``out_path``) of shapes on the posed body, each from the front and the
-    back, close on the arm's side: edges past P999_EDGE_STRETCH x yellow, past MAX_EDGE_STRETCH x
+def render_stretch_sheet(bpy, asset_dir, jobs, out_path, log, res=400, columns=4):
+    """A contact sheet (``out_path``) of shapes on the posed body, each from the front and from
+    the side of the left arm (the simulated one): edges past P999_EDGE_STRETCH x yellow, past MAX_EDGE_STRETCH x
     red, free cloth deeper than MAX_INSIDE_DEPTH inside the body magenta. ``jobs``: (name,
     {bone: w x y z}, shape path) of each, in order; returns their names."""
     import math
@@ -433,7 +433,7 @@ def render_stretch_sheet(bpy, asset_dir, jobs, out_path, log, res=360, columns=4
     scene = bpy.context.scene
     scene.display.shading.color_type = "VERTEX"
     camera = scene.camera
-    camera.data.ortho_scale = 0.9
+    camera.data.ortho_scale = 1.2
     arm, ob = bpy.data.objects["Armature"], bpy.data.objects["Kimono"]
     mesh = ob.data
     rest = np.empty(len(mesh.vertices) * 3)
@@ -447,8 +447,8 @@ def render_stretch_sheet(bpy, asset_dir, jobs, out_path, log, res=360, columns=4
         ob.modifiers.remove(m)
     colours = mesh.color_attributes.new("stretch", "FLOAT_COLOR", "POINT")
     mesh.color_attributes.active_color = colours
-    views = {"front": ((0.25, -3.0, 1.1), (math.radians(90), 0.0, 0.0)),
-             "back": ((0.25, 3.0, 1.1), (math.radians(90), 0.0, math.radians(180)))}
+    views = {"front": ((0.0, -3.0, 1.0), (math.radians(90), 0.0, 0.0)),
+             "side": ((3.0, 0.0, 1.0), (math.radians(90), 0.0, math.radians(90)))}
     tiles, names = [], []
     work = os.path.join(os.path.dirname(os.path.abspath(out_path)), ".stretch_sheet")
     os.makedirs(work, exist_ok=True)
@@ -480,9 +480,10 @@ def render_stretch_sheet(bpy, asset_dir, jobs, out_path, log, res=360, columns=4
             scene.render.filepath = os.path.join(work, f"{name}_{view}.png")
             bpy.ops.render.render(write_still=True)
             pair.append(_load_px(bpy, scene.render.filepath))
-        tiles.append(np.concatenate(pair, axis=1))
+        gap = np.ones((res, res // 6, 4), dtype=np.float32)  # white between one shape's pair and the next's
+        tiles.append(np.concatenate([pair[0], pair[1][:, res // 4: 3 * res // 4], gap], axis=1))
         names.append(name)
-    sheet(bpy, tiles, max(1, min(columns, len(tiles))), out_path)
+    sheet(bpy, tiles, max(1, min(columns, len(tiles))), out_path, scale=2)
     for leftover in os.listdir(work):
         os.remove(os.path.join(work, leftover))
     os.rmdir(work)
