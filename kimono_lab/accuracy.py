@@ -77,12 +77,21 @@ REGION_WAYS = {"paper_regions": ("paper", True), "smooth_regions": ("smooth", Tr
 SCALES_POWER = 0.5  # fitted_scales' power on every joint
 
 
-def build_scene(directory):
+def build_scene(directory, manifest=os.path.join(ASSETS, "manifest.json")):
+    """The sample kimono built from ``manifest`` (the sample's by default) into ``directory``."""
     from kimono_addon.blender.pipeline import build
 
     out = os.path.join(directory, "kimono.blend")
-    build.build("Kimono", os.path.join(ASSETS, "manifest.json"), os.path.join(ASSETS, "base.blend"), out, overwrite=True)
+    build.build("Kimono", manifest, os.path.join(ASSETS, "base.blend"), out, overwrite=True)
     return out
+
+
+def sleeves_of(weights):
+    """The vertices any joint's region weighs (bool mask): where the errors are measured."""
+    sleeves = np.zeros(len(next(iter(weights.values()))), dtype=bool)
+    for w in weights.values():
+        sleeves |= w > 0
+    return sleeves
 
 
 class Scene:
@@ -195,9 +204,7 @@ def main(argv=None):
         from kimono_addon.core.database import Database
 
         basis, deltas, weights = scene.rest_space(base_db)
-        sleeves = np.zeros(scene.count, dtype=bool)
-        for w in weights.values():
-            sleeves |= w > 0
+        sleeves = sleeves_of(weights)
         databases = {}
         for mode in ("paper", "smooth"):
             databases[mode] = Database(base_db.joints, base_db.targets, mode, "nearest")

@@ -75,22 +75,16 @@ def measure(manifest, poses):
     import bpy
 
     from kimono_addon.blender import garment as garment_model
-    from kimono_addon.blender.pipeline import build
     from kimono_addon.core import fidelity
 
     from . import fits
-    from .accuracy import Scene, joint_rotations
+    from .accuracy import Scene, build_scene, joint_rotations, sleeves_of
 
     with tempfile.TemporaryDirectory() as directory:
-        blend = os.path.join(directory, "kimono.blend")
-        build.build("Kimono", manifest, os.path.join(ASSETS, "base.blend"), blend, overwrite=True)
-        bpy.ops.wm.open_mainfile(filepath=blend)
+        bpy.ops.wm.open_mainfile(filepath=build_scene(directory, manifest))
     scene = Scene()
     database = garment_model.database_of(scene.garment)
-    _, _, weights = scene.rest_space(database)
-    sleeves = np.zeros(scene.count, dtype=bool)
-    for w in weights.values():
-        sleeves |= w > 0
+    sleeves = sleeves_of(scene.rest_space(database)[2])
     ways = ways_of(database)
     errors, per_pose = {}, []
     for set_name, name, bones, truth in poses:
