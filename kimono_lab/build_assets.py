@@ -500,7 +500,13 @@ def build_reach(quality, redo=False, limit=None):
     for target in plan:
         if not redo:
             refuse_made(os.path.join(REACH, target["shape"]), target["name"], target["pose"], report, "shapes", refused)
+    planned = {t["name"] for t in plan}
+    for name in [n for n in report.get("shapes", {}) if n not in planned]:  # left the plan: not the database's
+        report["shapes"].pop(name)
+        log(f"  {name:22s} no longer planned: left out of the manifest")
     write_report(report_path, report)
+    write_json(os.path.join(REACH, "manifest.json"),
+               reach_manifest(plan, {t["name"] for t in plan if os.path.exists(os.path.join(REACH, t["shape"]))}))
     done = 0
     for number, target in enumerate(plan, 1):
         path = os.path.join(REACH, target["shape"])

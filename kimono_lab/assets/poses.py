@@ -288,6 +288,10 @@ def reach_shoulder(arm, side="Left"):
     centre = _shortest((0, 1, 0), down)  # the grid's +Y (its centre) onto the arm hanging down
     rings = [centre @ (Quaternion(q) @ Vector((0, 1, 0))) for q in example_poses.swing_grid(REACH_STEP, 180.0)]
     out = []
+    # Not the rest pose itself: its shape is the Basis (mode fitted blends rest as an example
+    # already), and an example simulated there anew settles a few millimetres off the drape, so
+    # at rest the garment would move.
+    rings = [d for d in rings if d.angle(rest) > math.radians(1.0)]
     for direction in low_directions() + [d for d in rings if arm_reaches(d)]:
         if side != "Left":
             direction = Vector((-direction.x, direction.y, direction.z))
