@@ -15,6 +15,13 @@ def key_positions(key_block):
     return co.reshape(-1, 3)
 
 
+def edges(mesh):
+    """The mesh's edges as (E, 2) vertex indices."""
+    out = np.empty(len(mesh.edges) * 2, dtype=np.int64)
+    mesh.edges.foreach_get("vertices", out)
+    return out.reshape(-1, 2)
+
+
 def face_topology(mesh):
     """(corners per face, vertex index per corner) in Blender's polygon and loop order."""
     sizes = np.empty(len(mesh.polygons), dtype=np.int64)

@@ -43,9 +43,7 @@ class BodyBound:
         mesh = body.data
         self.body, self.armature = body, armature
         self.rest = scene_data.vertex_positions(mesh)
-        edges = np.empty(len(mesh.edges) * 2, dtype=np.int64)
-        mesh.edges.foreach_get("vertices", edges)
-        self.edges = edges.reshape(-1, 2)
+        self.edges = scene_data.edges(mesh)
         self.rest_lengths = np.linalg.norm(self.rest[self.edges[:, 0]] - self.rest[self.edges[:, 1]], axis=1)
         mesh.calc_loop_triangles()
         triangles = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int64)
@@ -188,11 +186,16 @@ MAX_EDGE_STRETCH = 1.6
 P999_EDGE_STRETCH = 1.1
 
 
+def edge_ratios(rest, shape, edges):
+    """(E,) each edge's length at ``shape`` over its length at ``rest`` ((V, 3) positions each,
+    ``edges`` (E, 2) vertex indices)."""
+    return (np.linalg.norm(shape[edges[:, 0]] - shape[edges[:, 1]], axis=1)
+            / np.maximum(np.linalg.norm(rest[edges[:, 0]] - rest[edges[:, 1]], axis=1), 1e-9))
+
+
 def edge_stretch(rest, shape, edges):
-    """(worst, 99.9th percentile) of the edges' length at ``shape`` over their length at ``rest``
-    ((V, 3) positions each, ``edges`` (E, 2) vertex indices)."""
-    ratio = (np.linalg.norm(shape[edges[:, 0]] - shape[edges[:, 1]], axis=1)
-             / np.maximum(np.linalg.norm(rest[edges[:, 0]] - rest[edges[:, 1]], axis=1), 1e-9))
+    """(worst, 99.9th percentile) of ``edge_ratios``."""
+    ratio = edge_ratios(rest, shape, edges)
     return float(ratio.max()), float(np.percentile(ratio, 99.9))
 
 
@@ -215,9 +218,7 @@ def garment_breaks(garment, body, armature, pose, shape):
     from .. import fidelity_motion
 
     mesh = garment.data
-    edges = np.empty(len(mesh.edges) * 2, dtype=np.int64)
-    mesh.edges.foreach_get("vertices", edges)
-    out = [stretch_breaks(*edge_stretch(scene_data.vertex_positions(mesh), shape, edges.reshape(-1, 2)))]
+    out = [stretch_breaks(*edge_stretch(scene_data.vertex_positions(mesh), shape, scene_data.edges(mesh)))]
     free = scene_data.group_weights(garment, ["Pin"])[:, 0] == 0 if "Pin" in garment.vertex_groups else slice(None)
     with posing.rest_pose(armature) as bones:
         for name, rotation in pose.items():
@@ -436,12 +437,7 @@ def render_stretch_sheet(bpy, asset_dir, jobs, out_path, log, res=400, columns=4
     camera.data.ortho_scale = 1.2
     arm, ob = bpy.data.objects["Armature"], bpy.data.objects["Kimono"]
     mesh = ob.data
-    rest = np.empty(len(mesh.vertices) * 3)
-    mesh.vertices.foreach_get("co", rest)
-    rest = rest.reshape(-1, 3)
-    edges = np.empty(len(mesh.edges) * 2, dtype=np.int64)
-    mesh.edges.foreach_get("vertices", edges)
-    edges = edges.reshape(-1, 2)
+    rest, edges = scene_data.vertex_positions(mesh), scene_data.edges(mesh)
     free = scene_data.group_weights(ob, ["Pin"])[:, 0] == 0
     for m in list(ob.modifiers):
         ob.modifiers.remove(m)
@@ -454,8 +450,7 @@ def render_stretch_sheet(bpy, asset_dir, jobs, out_path, log, res=400, columns=4
     os.makedirs(work, exist_ok=True)
     for name, pose, shape in jobs:
         co = read_obj_verts(shape)
-        ratio = np.linalg.norm(co[edges[:, 0]] - co[edges[:, 1]], axis=1) / np.linalg.norm(
-            rest[edges[:, 0]] - rest[edges[:, 1]], axis=1)
+        ratio = edge_ratios(rest, co, edges)
         worst = np.zeros(len(co))
         np.maximum.at(worst, edges[:, 0], ratio)
         np.maximum.at(worst, edges[:, 1], ratio)

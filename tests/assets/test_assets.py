@@ -341,29 +341,20 @@ def test_shapes_stay_on_body_without_penetration(scene, rest, shapes):
     # The bound (kimono_lab.assets.check.garment_breaks, which the reach build refuses shapes
     # by) holds the cloth the Pin group leaves free; the pinned obi and collar must be where the
     # skinning puts them (an arm hanging by the waist passes through the obi's side: the pose's).
+    from kimono_addon.blender import scene_data
     from kimono_lab.assets import check
 
     kimono, body, armature = scene.objects["Kimono"], scene.objects["Body"], scene.objects["Armature"]
-    pinned = np.zeros(len(kimono.data.vertices), dtype=bool)
-    group = kimono.vertex_groups["Pin"].index
-    for v in kimono.data.vertices:
-        pinned[v.index] = any(g.group == group and g.weight >= 0.999 for g in v.groups)
+    pinned = scene_data.group_weights(kimono, ["Pin"])[:, 0] >= 0.999
     items = [("Rest", (rest["v"], rest["f"]), {})] + [(n, vf, p) for n, (vf, p) in shapes.items()]
     for name, (v, _), pose in items:
         z_up = y_up_to_z_up(v)
         assert check.garment_breaks(kimono, body, armature, pose, z_up) == "", name
         far, _, _ = body_metrics(_posed_body_bvh(scene, pose), z_up)
         assert far < MAX_BODY_DISTANCE, (name, far)
-        assert np.abs(z_up[pinned] - _skinned(kimono)[pinned]).max() < 2e-3, name
-
-
-def _skinned(kimono):
-    """The kimono's positions as its skinning alone puts them at the armature's current pose."""
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    mesh = kimono.evaluated_get(depsgraph).data
-    co = np.empty(len(mesh.vertices) * 3)
-    mesh.vertices.foreach_get("co", co)
-    return co.reshape(-1, 3)
+        # The skinning alone at the pose _posed_body_bvh left the armature in.
+        skinned = scene_data.vertex_positions(kimono.evaluated_get(bpy.context.evaluated_depsgraph_get()).data)
+        assert np.abs(z_up[pinned] - skinned[pinned]).max() < 2e-3, name
 
 
 def test_shapes_actually_follow_the_pose(rest, shapes):

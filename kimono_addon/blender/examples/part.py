@@ -33,7 +33,7 @@ def keep_mask(garment, region, margin=MARGIN):
     if margin is None or region.all() or not region.any():
         return np.ones(len(region), dtype=bool)
     mesh = garment.data
-    distance = mesh_graph.edge_distances(scene_data.vertex_positions(mesh), _edges(mesh), region, margin)
+    distance = mesh_graph.edge_distances(scene_data.vertex_positions(mesh), scene_data.edges(mesh), region, margin)
     return np.isfinite(distance)
 
 
@@ -70,7 +70,7 @@ def cut(garment, keep, pin_weights):
             _copy_settings(skinning, copy.modifiers.new(skinning.name, "ARMATURE"))
         inside = np.zeros(len(garment.data.vertices), dtype=bool)
         inside[indices] = True
-        pinned = mesh_graph.rim(_edges(garment.data), inside, RIM_RINGS)
+        pinned = mesh_graph.rim(scene_data.edges(garment.data), inside, RIM_RINGS)
         weights = np.maximum(np.asarray(pin_weights, dtype=float), pinned.astype(float))
         yield copy, indices, weights[indices]
     finally:
@@ -91,14 +91,8 @@ def match_springs(settings, garment, copy):
 
 def mean_edge(mesh):
     """The mean length of ``mesh``'s edges, at rest."""
-    co, edges = scene_data.vertex_positions(mesh), _edges(mesh)
+    co, edges = scene_data.vertex_positions(mesh), scene_data.edges(mesh)
     return float(np.linalg.norm(co[edges[:, 0]] - co[edges[:, 1]], axis=1).mean()) if len(edges) else 1.0
-
-
-def _edges(mesh):
-    edges = np.empty(len(mesh.edges) * 2, dtype=np.int64)
-    mesh.edges.foreach_get("vertices", edges)
-    return edges.reshape(-1, 2)
 
 
 def _copy_settings(source, target):
