@@ -33,6 +33,7 @@ from kimono_addon.blender.pipeline import build, motion, scene
 from kimono_addon.blender.targets import mirroring
 from kimono_addon.core import obj_io
 
+from . import results
 from .assets import body as bodylib
 from .assets import kimono as kimonolib
 from .assets import poses as poselib
@@ -376,16 +377,27 @@ def refuse_made(path, name, pose, report, section, refused):
     broken = check.garment_breaks(objects["Kimono"], objects["Body"], objects["Armature"], pose, check.read_obj_verts(path))
     if broken:
         log(f"  {name:22s} made before: refused, {broken}")
-        moved = os.path.join(OUT, refused_path(os.path.relpath(path, OUT)))
+        moved = refused_path(path)
         os.makedirs(os.path.dirname(moved), exist_ok=True)
         os.replace(path, moved)
         refused[name] = dict(report.get(section, {}).pop(name, {}), broken=broken)
 
 
-def refused_path(rel_path):
+def refused_path(path):
     """Where a shape the bound refuses is kept: ``refused/`` beside its folder."""
-    folder, name = os.path.split(rel_path)
+    folder, name = os.path.split(path)
     return os.path.join(os.path.dirname(folder), "refused", name)
+
+
+def record(report, section, refused, name, figures, broken):
+    """A shape's simulation in the build report: its ``figures`` under ``report[section]``, or,
+    when it broke the bound, under ``refused`` with what it ``broke``."""
+    if broken:
+        refused[name] = dict(figures, broken=broken)
+        report.get(section, {}).pop(name, None)
+    else:
+        refused.pop(name, None)
+        report.setdefault(section, {})[name] = figures
 
 
 def real_rotations():
@@ -429,30 +441,25 @@ def build_real_validation(quality, redo=False, pick_only=False):
     document["note"] = (f"Poses of real capture ({poselib.REAL_CLIP}, frames picked by kimono_lab.assets.poses."
                         "spread_frames among those the body holds) that are NOT in manifest.json; bones not listed "
                         "are at rest. Quaternions: pose_bone.rotation_quaternion (w x y z).")
-    write_json(os.path.join(OUT, "validation_real.json"), document)
+    results.write_json(os.path.join(OUT, "validation_real.json"), document)
     if pick_only:
         return
     report_path = os.path.join(OUT, "build_report.json")
     report = json.load(open(report_path)) if os.path.exists(report_path) else {}
     refused = report.setdefault("real_validation_refused", {})
+    if not redo:  # the scene as saved, not the clip's retarget the picking left on the armature
+        bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
+        for pose in poses:
+            refuse_made(os.path.join(OUT, pose["shape"]), pose["name"], pose["pose"], report, "real_validation", refused)
+        write_report(report_path, report)
     for pose in poses:
-        path = os.path.join(OUT, pose["shape"])
-        if not redo:
-            bpy.ops.wm.open_mainfile(filepath=os.path.join(OUT, "base.blend"))
-            refuse_made(path, pose["name"], pose["pose"], report, "real_validation", refused)
-            write_report(report_path, report)
-        if not redo and (os.path.exists(path) or pose["name"] in refused):
+        if not redo and (os.path.exists(os.path.join(OUT, pose["shape"])) or pose["name"] in refused):
             log(f"  {pose['name']}: made already" + (" (refused)" if pose["name"] in refused else ""))
             continue
         frames_used, seconds, broken = simulate_pose(pose["name"], pose["pose"], quality, pose["shape"], close=True,
                                                      bounded=True)
-        figures = dict(quality=quality, frames=frames_used, seconds=seconds)
-        if broken:
-            refused[pose["name"]] = dict(figures, broken=broken)
-            report.get("real_validation", {}).pop(pose["name"], None)
-        else:
-            refused.pop(pose["name"], None)
-            report.setdefault("real_validation", {})[pose["name"]] = figures
+        record(report, "real_validation", refused, pose["name"], dict(quality=quality, frames=frames_used, seconds=seconds),
+               broken)
         write_report(report_path, report)
 
 
@@ -482,6 +489,12 @@ def reach_manifest(plan, made):
                         for t in plan if t["name"] in made]}
 
 
+def write_reach_manifest(plan):
+    """reach/manifest.json: the planned examples whose shape is made and kept."""
+    results.write_json(os.path.join(REACH, "manifest.json"),
+                       reach_manifest(plan, {t["name"] for t in plan if os.path.exists(os.path.join(REACH, t["shape"]))}))
+
+
 def build_reach(quality, redo=False, limit=None):
     """The left side of the reach database into assets/kimono/reach/: each planned example
     simulated unless its shape is there already, at most ``limit`` of them this run (a build of
@@ -505,8 +518,7 @@ def build_reach(quality, redo=False, limit=None):
         report["shapes"].pop(name)
         log(f"  {name:22s} no longer planned: left out of the manifest")
     write_report(report_path, report)
-    write_json(os.path.join(REACH, "manifest.json"),
-               reach_manifest(plan, {t["name"] for t in plan if os.path.exists(os.path.join(REACH, t["shape"]))}))
+    write_reach_manifest(plan)
     done = 0
     for number, target in enumerate(plan, 1):
         path = os.path.join(REACH, target["shape"])
@@ -517,21 +529,14 @@ def build_reach(quality, redo=False, limit=None):
         log(f"reach {number}/{len(plan)}: {target['name']}")
         frames, seconds, broken = simulate_pose(target["name"], target["pose"], quality, os.path.relpath(path, OUT),
                                                 faces=False, region=target["joint"], bounded=True, close=True)
-        figures = dict(quality=quality, frames=frames, seconds=seconds)
-        if broken:
-            refused[target["name"]] = dict(figures, broken=broken)
-            report.get("shapes", {}).pop(target["name"], None)
-            if os.path.exists(path):  # a shape an earlier run made, simulated again with --redo
-                os.remove(path)
-        else:
-            if os.path.exists(os.path.join(OUT, refused_path(os.path.relpath(path, OUT)))):
-                os.remove(os.path.join(OUT, refused_path(os.path.relpath(path, OUT))))
-            refused.pop(target["name"], None)
-            report.setdefault("shapes", {})[target["name"]] = figures
+        record(report, "shapes", refused, target["name"], dict(quality=quality, frames=frames, seconds=seconds), broken)
+        # With --redo, the other place's shape of an earlier run is no longer this one.
+        stale = path if broken else refused_path(path)
+        if os.path.exists(stale):
+            os.remove(stale)
         write_report(report_path, report)
         done += 1
-        made = {t["name"] for t in plan if os.path.exists(os.path.join(REACH, t["shape"]))}
-        write_json(os.path.join(REACH, "manifest.json"), reach_manifest(plan, made))
+        write_reach_manifest(plan)
     missing = [t["name"] for t in plan if not os.path.exists(os.path.join(REACH, t["shape"]))
                and t["name"] not in refused]
     log(f"reach: {len(plan) - len(missing) - len(refused)} of {len(plan)} examples made, {len(refused)} refused"
@@ -705,16 +710,7 @@ def main():
 
 
 def write_report(path, report):
-    write_json(path, report, sort_keys=True)
-
-
-def write_json(path, document, sort_keys=False):
-    """``document`` as JSON at ``path``, written under a temporary name and renamed: a build
-    stopped half-way leaves the last whole file."""
-    with open(path + ".tmp", "w") as fh:
-        json.dump(document, fh, indent=1, sort_keys=sort_keys)
-        fh.write("\n")
-    os.replace(path + ".tmp", path)
+    results.write_json(path, report, sort_keys=True)
 
 
 if __name__ == "__main__":

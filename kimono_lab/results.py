@@ -3,9 +3,9 @@ import json
 import os
 
 
-def write_json(path, data):
+def write_json(path, data, sort_keys=False):
     with open(path + ".tmp", "w") as handle:
-        json.dump(data, handle, indent=1)
+        json.dump(data, handle, indent=1, sort_keys=sort_keys)
         handle.write("\n")
     os.replace(path + ".tmp", path)
 
