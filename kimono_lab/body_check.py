@@ -203,8 +203,7 @@ def obi():
     depth = {}
     for down in OBI_DOWN:
         for azimuth in OBI_AZIMUTHS:
-            swing, turn = math.radians(down), math.radians(azimuth)
-            direction = Vector((math.sin(swing) * math.cos(turn), -math.sin(swing) * math.sin(turn), -math.cos(swing)))
+            direction = poses.hanging_direction(down, azimuth)
             with posing.rest_pose(arm) as bones:
                 bones["LeftArm"].rotation_quaternion = poses._local(arm, "LeftArm", poses._shortest(rest, direction))
                 bpy.context.view_layer.update()

@@ -140,8 +140,7 @@ def main(argv=None):
     scene.ensure_registered()
     started = time.perf_counter()
     poses, missing = cases()
-    result = dict(command="python scripts/database_accuracy.py" + "".join(
-        f" --manifest {os.path.relpath(m, REPO)}" for m in manifests if args.manifest),
+    result = dict(command=results_io.command("database_accuracy.py", sys.argv[1:] if argv is None else argv, drop=("--out",)),
         blender=bpy.app.version_string, units="mm, per-vertex distance on the evaluated garment",
         missing_validation_shapes=missing, databases=[measure(m, poses) for m in manifests])
     result["seconds"] = round(time.perf_counter() - started, 1)

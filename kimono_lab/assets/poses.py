@@ -263,15 +263,18 @@ def _shortest(a, b):
     return a.rotation_difference(b)
 
 
-def low_directions():
-    """The directions of LOW_EXAMPLES (world, a left arm: x out, -y forward, z up)."""
+def hanging_direction(down, azimuth):
+    """The world direction (a left arm: x out, -y forward, z up) ``down`` degrees from hanging
+    straight down, ``azimuth`` degrees about it from straight out towards the front."""
     from mathutils import Vector
 
-    out = []
-    for down, azimuth in LOW_EXAMPLES:
-        swing, turn = math.radians(down), math.radians(azimuth)
-        out.append(Vector((math.sin(swing) * math.cos(turn), -math.sin(swing) * math.sin(turn), -math.cos(swing))))
-    return out
+    swing, turn = math.radians(down), math.radians(azimuth)
+    return Vector((math.sin(swing) * math.cos(turn), -math.sin(swing) * math.sin(turn), -math.cos(swing)))
+
+
+def low_directions():
+    """The directions of LOW_EXAMPLES (``hanging_direction``)."""
+    return [hanging_direction(down, azimuth) for down, azimuth in LOW_EXAMPLES]
 
 
 def reach_shoulder(arm, side="Left"):
