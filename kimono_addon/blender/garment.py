@@ -144,9 +144,13 @@ def settings(garment):
 
 def setting(garment, name):
     """One of the garment's ``SETTINGS`` as it is now (``configure`` sets them)."""
+    return getattr(garment.kimono, _setting_name(name))
+
+
+def _setting_name(name):
     if name not in SETTINGS:
         raise GarmentError(f"{name!r} is not a garment setting ({', '.join(SETTINGS)})")
-    return getattr(garment.kimono, name)
+    return name
 
 
 def armature_of(obj):
@@ -219,9 +223,7 @@ def taken_names(garment):
 def configure(garment, **settings):
     """Set any of the garment's ``SETTINGS``, in the order given."""
     for name, value in settings.items():
-        if name not in SETTINGS:
-            raise GarmentError(f"{name!r} is not a garment setting ({', '.join(SETTINGS)})")
-        setattr(garment.kimono, name, value)
+        setattr(garment.kimono, _setting_name(name), value)
     changed(garment)
 
 
